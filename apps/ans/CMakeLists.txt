@@ -1,0 +1,7 @@
+# The `ans` program: one binary, git-style subcommands, on top of every layer.
+add_executable(ans
+  main.cpp)
+target_compile_options(ans PRIVATE ${ANS_WARNINGS})
+target_link_libraries(ans PRIVATE ans_common ans_scene CLI11::CLI11)
+# build/ans, where the README says it is.
+set_target_properties(ans PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

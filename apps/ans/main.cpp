@@ -1,0 +1,40 @@
+// ans: simulation-plus-training server for embodied exploration (Active Neural SLAM style).
+#include <cstdio>
+#include <exception>
+#include <string>
+
+#include "apps/ans/commands.h"
+#include "common/error.h"
+#include "common/log.h"
+
+namespace ans::cli {
+
+void add_version_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("version", "Print the ans version");
+  cmd->callback([] { std::printf("ans 0.1.0\n"); });
+}
+
+}  // namespace ans::cli
+
+int main(int argc, char** argv) {
+  CLI::App app{"ans: headless simulation-plus-training server for embodied exploration and navigation"};
+  app.require_subcommand(1);
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "debug|info|warn|error|off")->capture_default_str();
+  app.parse_complete_callback([&] { ans::log::set_level(ans::log::parse_level(log_level)); });
+
+  ans::cli::add_version_command(app);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const ans::Error& e) {
+    std::fprintf(stderr, "ans: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ans: internal error: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}

@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# Installs the dependencies, builds ans and runs every test with ctest.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/install-deps.sh
+scripts/build.sh
+# Tests use distinct DDS domain ids, so they run in parallel.
+ctest --test-dir build --output-on-failure -j"${JOBS:-$(nproc)}" "$@"

@@ -1,0 +1,2 @@
+# The world: scenes, rendering, motion models and the simulator. Depends only on common/.
+add_subdirectory(scene)

@@ -1,0 +1,5 @@
+# Tests mirror the source tree: tests/<dir>/<thing>_test.cpp, one executable per folder.
+add_subdirectory(common)
+if(ANS_BUILD_BENCHMARKS)
+  add_subdirectory(benchmark)
+endif()
