@@ -1,5 +1,6 @@
 # Tests mirror the source tree: tests/<dir>/<thing>_test.cpp, one executable per folder.
 add_subdirectory(common)
+add_subdirectory(server/scene)
 if(ANS_BUILD_BENCHMARKS)
   add_subdirectory(benchmark)
 endif()

@@ -1,0 +1,321 @@
+#include "server/scene/loader.h"
+
+#include <Eigen/Geometry>
+#include <assimp/Importer.hpp>
+#include <assimp/material.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <unordered_map>
+
+#include "common/error.h"
+#include "common/log.h"
+
+namespace ans::scene {
+
+namespace fs = std::filesystem;
+
+UpAxis parse_up_axis(std::string_view name) {
+  if (name == "y" || name == "Y") return UpAxis::Y;
+  if (name == "z" || name == "Z") return UpAxis::Z;
+  throw Error("unknown up axis '" + std::string(name) + "' (expected y or z)");
+}
+
+const char* to_string(UpAxis axis) { return axis == UpAxis::Y ? "y" : "z"; }
+
+void LoadOptions::validate() const {
+  require(std::isfinite(unit_scale) && unit_scale > 0.0,
+          "LoadOptions: unit_scale must be a positive finite number, got " + std::to_string(unit_scale));
+}
+
+namespace {
+
+// OpenCV images (BGR or BGRA or grey, 8 or 16 bit) -> RGB8 Texture.
+bool to_texture(const cv::Mat& image, Texture& out) {
+  if (image.empty()) return false;
+  cv::Mat img8;
+  if (image.depth() == CV_8U) img8 = image;
+  else if (image.depth() == CV_16U) image.convertTo(img8, CV_8U, 1.0 / 257.0);
+  else image.convertTo(img8, CV_8U, 255.0);
+  cv::Mat rgb;
+  switch (img8.channels()) {
+    case 1: cv::cvtColor(img8, rgb, cv::COLOR_GRAY2RGB); break;
+    case 3: cv::cvtColor(img8, rgb, cv::COLOR_BGR2RGB); break;
+    case 4: cv::cvtColor(img8, rgb, cv::COLOR_BGRA2RGB); break;
+    default: return false;
+  }
+  out.width = rgb.cols;
+  out.height = rgb.rows;
+  out.rgb.resize(static_cast<size_t>(rgb.cols) * rgb.rows * 3);
+  for (int r = 0; r < rgb.rows; ++r)
+    std::copy_n(rgb.ptr<uint8_t>(r), static_cast<size_t>(rgb.cols) * 3, out.rgb.data() + static_cast<size_t>(r) * rgb.cols * 3);
+  return true;
+}
+
+bool decode_embedded(const aiTexture& tex, Texture& out) {
+  if (tex.mHeight == 0) {  // compressed: mWidth bytes of a PNG/JPG/... file
+    const cv::Mat buf(1, static_cast<int>(tex.mWidth), CV_8U, const_cast<aiTexel*>(tex.pcData));
+    return to_texture(cv::imdecode(buf, cv::IMREAD_UNCHANGED), out);
+  }
+  out.width = static_cast<int>(tex.mWidth);
+  out.height = static_cast<int>(tex.mHeight);
+  const size_t n = static_cast<size_t>(out.width) * out.height;
+  out.rgb.resize(n * 3);
+  for (size_t i = 0; i < n; ++i) {
+    out.rgb[3 * i] = tex.pcData[i].r;
+    out.rgb[3 * i + 1] = tex.pcData[i].g;
+    out.rgb[3 * i + 2] = tex.pcData[i].b;
+  }
+  return true;
+}
+
+class TextureCache {
+ public:
+  TextureCache(const aiScene& scene, const fs::path& model, Mesh& mesh) : scene_(scene), model_(model), mesh_(mesh) {}
+
+  // Index into mesh.textures, or -1 (warned once per path) when the texture cannot be read.
+  int get(const std::string& ref) {
+    auto it = cache_.find(ref);
+    if (it != cache_.end()) return it->second;
+    const int idx = load(ref);
+    cache_.emplace(ref, idx);
+    return idx;
+  }
+
+ private:
+  int load(const std::string& ref) {
+    Texture tex;
+    if (const aiTexture* emb = scene_.GetEmbeddedTexture(ref.c_str())) {
+      tex.name = ref;
+      if (!decode_embedded(*emb, tex)) {
+        log::warn("scene", model_.string(), ": cannot decode embedded texture ", ref, "; using the base colour");
+        return -1;
+      }
+    } else {
+      std::string rel = ref;
+      std::replace(rel.begin(), rel.end(), '\\', '/');  // Windows-authored .mtl files
+      fs::path file = fs::path(rel).is_absolute() ? fs::path(rel) : model_.parent_path() / rel;
+      tex.name = ref;
+      std::error_code ec;
+      if (!fs::is_regular_file(file, ec)) {
+        log::warn("scene", model_.string(), ": texture file ", file.string(), " not found; using the base colour");
+        return -1;
+      }
+      if (!to_texture(cv::imread(file.string(), cv::IMREAD_UNCHANGED), tex)) {
+        log::warn("scene", model_.string(), ": cannot decode texture file ", file.string(), "; using the base colour");
+        return -1;
+      }
+    }
+    mesh_.textures.push_back(std::move(tex));
+    return static_cast<int>(mesh_.textures.size()) - 1;
+  }
+
+  const aiScene& scene_;
+  fs::path model_;
+  Mesh& mesh_;
+  std::unordered_map<std::string, int> cache_;
+};
+
+Material convert_material(const aiMaterial& m, unsigned index, TextureCache* textures) {
+  Material out;
+  aiString name;
+  if (m.Get(AI_MATKEY_NAME, name) == AI_SUCCESS && name.length > 0) out.name = name.C_Str();
+  else out.name = "material_" + std::to_string(index);
+  aiColor4D c;
+  if (m.Get(AI_MATKEY_BASE_COLOR, c) == AI_SUCCESS || m.Get(AI_MATKEY_COLOR_DIFFUSE, c) == AI_SUCCESS) {
+    out.base_color = Eigen::Vector3f(c.r, c.g, c.b).cwiseMax(0.0f).cwiseMin(1.0f);
+    if (!out.base_color.allFinite()) out.base_color = Material{}.base_color;
+  }
+  if (textures) {
+    for (aiTextureType type : {aiTextureType_BASE_COLOR, aiTextureType_DIFFUSE}) {
+      aiString path;
+      if (m.GetTextureCount(type) > 0 && m.GetTexture(type, 0, &path) == AI_SUCCESS && path.length > 0) {
+        out.texture = textures->get(path.C_Str());
+        break;
+      }
+    }
+  }
+  return out;
+}
+
+// Drops non-finite and zero-area triangles and vertices no triangle uses.
+size_t clean_geometry(Mesh& mesh) {
+  const size_t nt = mesh.triangle_count();
+  std::vector<uint32_t> keep_idx;
+  std::vector<uint32_t> keep_mat;
+  keep_idx.reserve(mesh.indices.size());
+  keep_mat.reserve(nt);
+  size_t dropped = 0;
+  for (size_t t = 0; t < nt; ++t) {
+    const Eigen::Vector3f& a = mesh.positions[mesh.indices[3 * t]];
+    const Eigen::Vector3f& b = mesh.positions[mesh.indices[3 * t + 1]];
+    const Eigen::Vector3f& c = mesh.positions[mesh.indices[3 * t + 2]];
+    const float area2 = (b - a).cross(c - a).norm();
+    if (!a.allFinite() || !b.allFinite() || !c.allFinite() || !(area2 > 1e-12f)) {
+      ++dropped;
+      continue;
+    }
+    keep_idx.insert(keep_idx.end(), {mesh.indices[3 * t], mesh.indices[3 * t + 1], mesh.indices[3 * t + 2]});
+    keep_mat.push_back(mesh.triangle_material[t]);
+  }
+  // Compact vertices so bounds and vertex counts reflect only what is rendered.
+  std::vector<uint32_t> remap(mesh.positions.size(), UINT32_MAX);
+  uint32_t next = 0;
+  for (uint32_t& i : keep_idx) {
+    if (remap[i] == UINT32_MAX) remap[i] = next++;
+    i = remap[i];
+  }
+  auto compact = [&](auto& v) {
+    if (v.empty()) return;
+    std::remove_reference_t<decltype(v)> out(next);
+    for (size_t i = 0; i < remap.size(); ++i)
+      if (remap[i] != UINT32_MAX) out[remap[i]] = v[i];
+    v.swap(out);
+  };
+  compact(mesh.positions);
+  compact(mesh.colors);
+  compact(mesh.uvs);
+  mesh.indices.swap(keep_idx);
+  mesh.triangle_material.swap(keep_mat);
+  return dropped;
+}
+
+}  // namespace
+
+Mesh load_mesh(const fs::path& path, const LoadOptions& options) {
+  options.validate();
+  std::error_code ec;
+  require(fs::is_regular_file(path, ec), "cannot read mesh file " + path.string() + ": no such file");
+
+  Assimp::Importer importer;
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  // Everything we do not use is removed before post-processing, which makes large scans faster to import.
+  importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS | aiComponent_TANGENTS_AND_BITANGENTS |
+                                                          aiComponent_ANIMATIONS | aiComponent_BONEWEIGHTS |
+                                                          aiComponent_LIGHTS | aiComponent_CAMERAS);
+  // No aiProcess_FindInvalidData: it deletes a whole sub-mesh for one NaN vertex (measured with assimp 5.2);
+  // clean_geometry() drops just the bad triangles instead, and non-finite UVs/colours are sanitised below.
+  const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
+                         aiProcess_SortByPType | aiProcess_RemoveComponent | aiProcess_ValidateDataStructure;
+  const aiScene* scene = importer.ReadFile(path.string(), flags);
+  if (!scene) {
+    std::string why = importer.GetErrorString();
+    std::replace(why.begin(), why.end(), '\n', ' ');
+    throw Error("cannot load mesh " + path.string() + ": " + (why.empty() ? "unknown assimp error" : why));
+  }
+  if (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE)
+    throw Error("cannot load mesh " + path.string() + ": assimp marked the scene incomplete");
+
+  Mesh mesh;
+  mesh.source = path.string();
+  TextureCache textures(*scene, path, mesh);
+  mesh.materials.reserve(scene->mNumMaterials);
+  for (unsigned i = 0; i < scene->mNumMaterials; ++i)
+    mesh.materials.push_back(convert_material(*scene->mMaterials[i], i, options.load_textures ? &textures : nullptr));
+  if (mesh.materials.empty()) mesh.materials.push_back(Material{"default", {0.8f, 0.8f, 0.8f}, -1});
+
+  bool any_colors = false, any_uvs = false;
+  size_t nv = 0, nt = 0;
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    const aiMesh& am = *scene->mMeshes[m];
+    if (!(am.mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
+    any_colors |= am.HasVertexColors(0);
+    any_uvs |= am.HasTextureCoords(0);
+    nv += am.mNumVertices;
+    nt += am.mNumFaces;
+  }
+  mesh.positions.reserve(nv);
+  if (any_colors) mesh.colors.reserve(nv);
+  if (any_uvs) mesh.uvs.reserve(nv);
+  mesh.indices.reserve(3 * nt);
+  mesh.triangle_material.reserve(nt);
+
+  const float s = static_cast<float>(options.unit_scale);
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    const aiMesh& am = *scene->mMeshes[m];
+    if (!(am.mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
+    const auto base = static_cast<uint32_t>(mesh.positions.size());
+    const uint32_t mat = am.mMaterialIndex < mesh.materials.size() ? am.mMaterialIndex : 0;
+    for (unsigned v = 0; v < am.mNumVertices; ++v) {
+      const aiVector3D& p = am.mVertices[v];
+      Eigen::Vector3f q(p.x * s, p.y * s, p.z * s);
+      mesh.positions.push_back(options.up_axis == UpAxis::Y ? y_up_to_world(q) : q);
+      if (any_colors) {
+        if (am.HasVertexColors(0)) {
+          const aiColor4D& c = am.mColors[0][v];
+          const Eigen::Vector3f col(c.r, c.g, c.b);
+          mesh.colors.push_back(col.allFinite() ? Eigen::Vector3f(col.cwiseMax(0.0f).cwiseMin(1.0f)) : Eigen::Vector3f::Ones());
+        } else {
+          mesh.colors.emplace_back(Eigen::Vector3f::Ones());
+        }
+      }
+      if (any_uvs) {
+        const Eigen::Vector2f uv = am.HasTextureCoords(0)
+                                       ? Eigen::Vector2f(am.mTextureCoords[0][v].x, am.mTextureCoords[0][v].y)
+                                       : Eigen::Vector2f::Zero();
+        mesh.uvs.push_back(uv.allFinite() ? uv : Eigen::Vector2f::Zero());
+      }
+    }
+    for (unsigned f = 0; f < am.mNumFaces; ++f) {
+      const aiFace& face = am.mFaces[f];
+      if (face.mNumIndices != 3) continue;
+      for (int k = 0; k < 3; ++k) mesh.indices.push_back(base + face.mIndices[k]);
+      mesh.triangle_material.push_back(mat);
+    }
+  }
+
+  const size_t dropped = clean_geometry(mesh);
+  if (dropped > 0)
+    log::warn("scene", path.string(), ": dropped ", dropped, " degenerate or non-finite triangle(s)");
+  if (mesh.triangle_count() == 0) throw Error("mesh " + path.string() + " has no (valid) triangles");
+  log::debug("scene", path.string(), ": ", mesh.triangle_count(), " triangles, ", mesh.materials.size(),
+             " materials, ", mesh.textures.size(), " textures");
+  return mesh;
+}
+
+std::vector<double> floor_heights(const Mesh& mesh, double bin_m, double min_area_m2) {
+  require(bin_m > 0.0 && std::isfinite(bin_m), "floor_heights: bin_m must be positive");
+  constexpr double kMinNormalZ = 0.9;  // cos(~25 deg): ramps and slightly noisy scanned floors still count
+  std::map<long, std::pair<double, double>> bins;  // bin -> (area, area * z)
+  for (size_t t = 0; t < mesh.triangle_count(); ++t) {
+    const Eigen::Vector3d a = mesh.positions[mesh.indices[3 * t]].cast<double>();
+    const Eigen::Vector3d b = mesh.positions[mesh.indices[3 * t + 1]].cast<double>();
+    const Eigen::Vector3d c = mesh.positions[mesh.indices[3 * t + 2]].cast<double>();
+    const Eigen::Vector3d n = (b - a).cross(c - a);
+    const double area2 = n.norm();
+    if (!(area2 > 0.0) || n.z() < kMinNormalZ * area2) continue;
+    const double z = (a.z() + b.z() + c.z()) / 3.0;
+    auto& bin = bins[static_cast<long>(std::floor(z / bin_m))];
+    bin.first += 0.5 * area2;
+    bin.second += 0.5 * area2 * z;
+  }
+  // Greedy peak picking: the largest remaining bin absorbs its neighbours within two bins.
+  std::vector<std::pair<long, std::pair<double, double>>> order(bins.begin(), bins.end());
+  std::sort(order.begin(), order.end(), [](const auto& x, const auto& y) { return x.second.first > y.second.first; });
+  std::map<long, bool> used;
+  std::vector<std::pair<double, double>> peaks;  // (area, z)
+  for (const auto& [key, val] : order) {
+    if (used[key]) continue;
+    double area = 0.0, az = 0.0;
+    for (long k = key - 2; k <= key + 2; ++k) {
+      auto it = bins.find(k);
+      if (it == bins.end() || used[k]) continue;
+      used[k] = true;
+      area += it->second.first;
+      az += it->second.second;
+    }
+    if (area >= min_area_m2) peaks.emplace_back(area, az / area);
+  }
+  std::sort(peaks.begin(), peaks.end(), [](const auto& x, const auto& y) { return x.first > y.first; });
+  std::vector<double> out;
+  out.reserve(peaks.size());
+  for (const auto& p : peaks) out.push_back(p.second);
+  return out;
+}
+
+}  // namespace ans::scene

@@ -1,0 +1,39 @@
+#pragma once
+// Loading indoor meshes through assimp (.glb/.gltf, .obj+.mtl, .ply, .fbx, .dae, .stl, ... anything assimp reads)
+// into the ans world frame: z up, metres. See frames.h for the axis mapping (y-up files: world = (x, -z, y)).
+//
+// What is kept: positions, per-vertex colours (first set), UVs (first set), material names, base colours (glTF base
+// colour factor, else classic diffuse) and the base-colour/diffuse texture (embedded compressed PNG/JPG, embedded
+// uncompressed texels, or an external file relative to the model). Everything else (normals, lights, cameras,
+// animation, points and lines) is dropped.
+//
+// Bad input: an unreadable or corrupt file or a mesh without triangles -> ans::Error naming the file and the reason;
+// a missing or undecodable texture -> one warning naming it, the material keeps its base colour; NaN/Inf or
+// degenerate (zero-area) triangles -> dropped, with one warning giving the count.
+#include <filesystem>
+#include <string_view>
+#include <vector>
+
+#include "server/scene/frames.h"
+#include "server/scene/mesh.h"
+
+namespace ans::scene {
+
+UpAxis parse_up_axis(std::string_view name);  // "y" | "z"; throws ans::Error otherwise
+const char* to_string(UpAxis axis);
+
+struct LoadOptions {
+  UpAxis up_axis = UpAxis::Y;  // the file's up axis; glTF (and thus habitat's Gibson/MP3D .glb) is y-up
+  double unit_scale = 1.0;     // file units -> metres (0.01 for centimetre files, 0.0254 for inches)
+  bool load_textures = true;   // false: keep UVs and base colours, skip image decoding (faster for geometry-only use)
+  void validate() const;
+};
+
+Mesh load_mesh(const std::filesystem::path& path, const LoadOptions& options = {});
+
+// Candidate floor heights (world z, metres) from the area histogram of upward-facing triangles (normal within ~25 deg
+// of +z), largest area first. Peaks closer than two bins are merged; peaks below min_area_m2 are dropped. Table and
+// bed tops show up too: the simulator picks the highest candidate below a start position.
+std::vector<double> floor_heights(const Mesh& mesh, double bin_m = 0.05, double min_area_m2 = 0.5);
+
+}  // namespace ans::scene

@@ -1,0 +1,3 @@
+ans_add_test(scene_test
+  SOURCES loader_test.cpp
+  DEPS ans_scene opencv_core opencv_imgcodecs)

@@ -1,0 +1,233 @@
+#include "server/scene/loader.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <Eigen/Geometry>
+#include <cstring>
+#include <opencv2/imgcodecs.hpp>
+
+#include "common/error.h"
+#include "tests/server/scene/test_files.h"
+
+namespace ans::scene {
+namespace {
+
+using testing::base64;
+using testing::make_temp_dir;
+using testing::write_file;
+
+// A 4x2 PNG: top-left pixel pure red, everything else blue (RGB as stored in Texture).
+std::string write_png(const std::filesystem::path& p) {
+  cv::Mat img(2, 4, CV_8UC3, cv::Scalar(255, 0, 0));  // BGR: blue
+  img.at<cv::Vec3b>(0, 0) = cv::Vec3b(0, 0, 255);     // BGR: red
+  cv::imwrite(p.string(), img);
+  std::vector<uint8_t> buf;
+  cv::imencode(".png", img, buf);
+  return std::string(buf.begin(), buf.end());
+}
+
+const char* kQuadObj =
+    "mtllib quad.mtl\n"
+    "v 0 0 0\nv 2 0 0\nv 2 3 0\nv 0 3 0\n"
+    "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n"
+    "usemtl floor_wood\n"
+    "f 1/1 2/2 3/3 4/4\n";
+
+TEST(LoadMesh, ObjWithMtlAndPngTexture) {
+  const auto dir = make_temp_dir();
+  write_png(dir / "wood.png");
+  write_file(dir / "quad.obj", kQuadObj);
+  write_file(dir / "quad.mtl", "newmtl floor_wood\nKd 0.5 0.25 0.125\nmap_Kd wood.png\n");
+  const Mesh m = load_mesh(dir / "quad.obj", {.up_axis = UpAxis::Z});
+  ASSERT_EQ(m.triangle_count(), 2u);
+  EXPECT_EQ(m.positions.size(), 4u);
+  EXPECT_EQ(m.uvs.size(), m.positions.size());
+  EXPECT_TRUE(m.colors.empty());
+  ASSERT_EQ(m.triangle_material.size(), 2u);
+  const Material& mat = m.materials.at(m.triangle_material[0]);
+  EXPECT_EQ(mat.name, "floor_wood");
+  EXPECT_TRUE(mat.base_color.isApprox(Eigen::Vector3f(0.5f, 0.25f, 0.125f)));
+  ASSERT_GE(mat.texture, 0);
+  const Texture& tex = m.textures.at(mat.texture);
+  EXPECT_EQ(tex.width, 4);
+  EXPECT_EQ(tex.height, 2);
+  ASSERT_EQ(tex.rgb.size(), 24u);
+  EXPECT_EQ(tex.rgb[0], 255);  // top-left red, in RGB order
+  EXPECT_EQ(tex.rgb[1], 0);
+  EXPECT_EQ(tex.rgb[2], 0);
+  EXPECT_EQ(tex.rgb[3 * 5 + 2], 255);  // second row blue
+  EXPECT_TRUE(m.bounds_min().isApprox(Eigen::Vector3f(0, 0, 0)));
+  EXPECT_TRUE(m.bounds_max().isApprox(Eigen::Vector3f(2, 3, 0)));
+}
+
+TEST(LoadMesh, YUpMapsToWorldZUpRightHanded) {
+  const auto dir = make_temp_dir();
+  write_file(dir / "tri.obj", "v 1 2 3\nv 2 2 3\nv 1 2 4\nf 1 2 3\n");
+  const Mesh m = load_mesh(dir / "tri.obj", {.up_axis = UpAxis::Y});
+  ASSERT_EQ(m.triangle_count(), 1u);
+  // (x, y, z) -> (x, -z, y)
+  EXPECT_TRUE(m.positions[m.indices[0]].isApprox(Eigen::Vector3f(1, -3, 2)));
+  EXPECT_TRUE(m.positions[m.indices[1]].isApprox(Eigen::Vector3f(2, -3, 2)));
+  EXPECT_TRUE(m.positions[m.indices[2]].isApprox(Eigen::Vector3f(1, -4, 2)));
+  // The file's triangle faces -y (down there); in the world it must face -z: a rotation, not a reflection.
+  const Eigen::Vector3f n = (m.positions[m.indices[1]] - m.positions[m.indices[0]])
+                                .cross(m.positions[m.indices[2]] - m.positions[m.indices[0]]);
+  EXPECT_NEAR(n.normalized().z(), -1.0f, 1e-6f);  // file normal (1,0,0)x(0,0,1) = (0,-1,0)
+  EXPECT_TRUE(y_up_to_world(world_to_y_up(Eigen::Vector3d(1, 2, 3))).isApprox(Eigen::Vector3d(1, 2, 3)));
+}
+
+TEST(LoadMesh, UnitScale) {
+  const auto dir = make_temp_dir();
+  write_file(dir / "tri.obj", "v 0 0 0\nv 100 0 0\nv 0 200 0\nf 1 2 3\n");
+  const Mesh m = load_mesh(dir / "tri.obj", {.up_axis = UpAxis::Z, .unit_scale = 0.01});
+  EXPECT_TRUE(m.bounds_max().isApprox(Eigen::Vector3f(1, 2, 0)));
+  EXPECT_THROW(load_mesh(dir / "tri.obj", {.unit_scale = 0.0}), Error);
+}
+
+TEST(LoadMesh, PlyVertexColours) {
+  const auto dir = make_temp_dir();
+  write_file(dir / "c.ply",
+             "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+             "property uchar red\nproperty uchar green\nproperty uchar blue\nelement face 1\n"
+             "property list uchar int vertex_indices\nend_header\n"
+             "0 0 0 255 0 0\n1 0 0 0 255 0\n0 1 0 0 0 255\n3 0 1 2\n");
+  const Mesh m = load_mesh(dir / "c.ply", {.up_axis = UpAxis::Z});
+  ASSERT_EQ(m.triangle_count(), 1u);
+  ASSERT_EQ(m.colors.size(), 3u);
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::Vector3f& p = m.positions[m.indices[k]];
+    const Eigen::Vector3f& c = m.colors[m.indices[k]];
+    const Eigen::Vector3f want = p.x() > 0.5f ? Eigen::Vector3f(0, 1, 0)
+                                 : p.y() > 0.5f ? Eigen::Vector3f(0, 0, 1)
+                                                : Eigen::Vector3f(1, 0, 0);
+    EXPECT_TRUE(c.isApprox(want, 1e-3f)) << c.transpose();
+  }
+}
+
+// A glTF with one triangle, a named material with a base colour factor and an embedded (data URI) PNG texture.
+std::string make_gltf(const std::string& png) {
+  std::string bin;
+  const float pos[9] = {0, 0, 0, 1, 0, 0, 0, 0, -1};  // y-up floor triangle, facing +y
+  const float uv[6] = {0, 0, 1, 0, 0, 1};
+  const uint16_t idx[4] = {0, 1, 2, 0};  // padded to 4 bytes
+  bin.append(reinterpret_cast<const char*>(pos), sizeof(pos));
+  bin.append(reinterpret_cast<const char*>(uv), sizeof(uv));
+  bin.append(reinterpret_cast<const char*>(idx), sizeof(idx));
+  return R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],
+ "meshes":[{"primitives":[{"attributes":{"POSITION":0,"TEXCOORD_0":1},"indices":2,"material":0}]}],
+ "materials":[{"name":"floor_tile","pbrMetallicRoughness":{"baseColorFactor":[0.2,0.4,0.6,1.0],
+   "baseColorTexture":{"index":0}}}],
+ "textures":[{"source":0}],
+ "images":[{"uri":"data:image/png;base64,)" + base64(png) + R"("}],
+ "buffers":[{"byteLength":68,"uri":"data:application/octet-stream;base64,)" + base64(bin) + R"("}],
+ "bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":36},{"buffer":0,"byteOffset":36,"byteLength":24},
+   {"buffer":0,"byteOffset":60,"byteLength":6}],
+ "accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,-1],"max":[1,0,0]},
+   {"bufferView":1,"componentType":5126,"count":3,"type":"VEC2"},
+   {"bufferView":2,"componentType":5123,"count":3,"type":"SCALAR"}]})";
+}
+
+TEST(LoadMesh, GltfBaseColourAndEmbeddedTexture) {
+  const auto dir = make_temp_dir();
+  const std::string png = write_png(dir / "unused.png");
+  write_file(dir / "tri.gltf", make_gltf(png));
+  const Mesh m = load_mesh(dir / "tri.gltf");  // y-up by default
+  ASSERT_EQ(m.triangle_count(), 1u);
+  const Material& mat = m.materials.at(m.triangle_material[0]);
+  EXPECT_EQ(mat.name, "floor_tile");
+  EXPECT_TRUE(mat.base_color.isApprox(Eigen::Vector3f(0.2f, 0.4f, 0.6f)));
+  ASSERT_GE(mat.texture, 0);
+  EXPECT_EQ(m.textures.at(mat.texture).width, 4);
+  EXPECT_EQ(m.textures.at(mat.texture).rgb[0], 255);
+  EXPECT_EQ(m.uvs.size(), 3u);
+  // The file's (0, 0, -1) is world (0, 1, 0); the floor faces world +z.
+  EXPECT_TRUE(m.bounds_max().isApprox(Eigen::Vector3f(1, 1, 0)));
+  const auto floors = floor_heights(m, 0.05, 0.1);
+  ASSERT_EQ(floors.size(), 1u);
+  EXPECT_NEAR(floors[0], 0.0, 1e-6);
+}
+
+TEST(LoadMesh, MissingTextureWarnsAndKeepsBaseColour) {
+  const auto dir = make_temp_dir();
+  write_file(dir / "quad.obj", kQuadObj);
+  write_file(dir / "quad.mtl", "newmtl floor_wood\nKd 0.5 0.25 0.125\nmap_Kd missing_wood.png\n");
+  ::testing::internal::CaptureStderr();
+  const Mesh m = load_mesh(dir / "quad.obj");
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("missing_wood.png"), std::string::npos) << err;
+  ASSERT_EQ(m.triangle_count(), 2u);
+  EXPECT_EQ(m.materials.at(m.triangle_material[0]).texture, -1);
+  EXPECT_TRUE(m.materials.at(m.triangle_material[0]).base_color.isApprox(Eigen::Vector3f(0.5f, 0.25f, 0.125f)));
+  EXPECT_TRUE(m.textures.empty());
+}
+
+TEST(LoadMesh, CorruptFileIsAnErrorNamingIt) {
+  const auto dir = make_temp_dir();
+  write_file(dir / "broken.glb", std::string("glTF\x02\0\0\0garbage garbage garbage", 31));
+  try {
+    load_mesh(dir / "broken.glb");
+    FAIL() << "expected ans::Error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("broken.glb"), std::string::npos) << e.what();
+  }
+  write_file(dir / "noise.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\nxx yy\n");
+  EXPECT_THROW(load_mesh(dir / "noise.ply"), Error);
+  EXPECT_THROW(load_mesh(dir / "does_not_exist.obj"), Error);
+}
+
+TEST(LoadMesh, NoTrianglesIsAnError) {
+  const auto dir = make_temp_dir();
+  write_file(dir / "lines.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nl 1 2\nl 2 3\n");
+  try {
+    load_mesh(dir / "lines.obj");
+    FAIL() << "expected ans::Error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("lines.obj"), std::string::npos) << e.what();
+  }
+}
+
+TEST(LoadMesh, DropsNonFiniteAndDegenerateTrianglesWithOneWarning) {
+  const auto dir = make_temp_dir();
+  write_file(dir / "bad.ply",
+             "ply\nformat ascii 1.0\nelement vertex 7\nproperty float x\nproperty float y\nproperty float z\n"
+             "element face 3\nproperty list uchar int vertex_indices\nend_header\n"
+             "0 0 0\n1 0 0\n0 1 0\nnan 0 0\n2 0 0\n3 0 0\n4 0 0\n"
+             "3 0 1 2\n3 0 1 3\n3 4 5 6\n");
+  ::testing::internal::CaptureStderr();
+  const Mesh m = load_mesh(dir / "bad.ply", {.up_axis = UpAxis::Z});
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(m.triangle_count(), 1u);
+  EXPECT_EQ(m.positions.size(), 3u);  // unused and non-finite vertices are gone
+  EXPECT_TRUE(m.bounds_max().allFinite());
+  EXPECT_NE(err.find("dropped 2"), std::string::npos) << err;
+}
+
+TEST(FloorHeights, LargestUpwardAreaFirst) {
+  Mesh m;
+  auto quad = [&](float x0, float y0, float x1, float y1, float z, bool up) {
+    const auto b = static_cast<uint32_t>(m.positions.size());
+    m.positions.insert(m.positions.end(), {{x0, y0, z}, {x1, y0, z}, {x1, y1, z}, {x0, y1, z}});
+    if (up) m.indices.insert(m.indices.end(), {b, b + 1, b + 2, b, b + 2, b + 3});
+    else m.indices.insert(m.indices.end(), {b, b + 2, b + 1, b, b + 3, b + 2});
+    m.triangle_material.insert(m.triangle_material.end(), {0, 0});
+  };
+  m.materials.push_back({});
+  quad(0, 0, 5, 5, 0.0f, true);     // floor, 25 m2
+  quad(1, 1, 2, 2.5f, 0.72f, true);  // table top, 1.5 m2
+  quad(0, 0, 5, 5, 2.8f, false);    // ceiling faces down: not a floor
+  quad(3, 3, 3.2f, 3.2f, 0.4f, true);  // 0.04 m2: below min area
+  const auto h = floor_heights(m, 0.05, 0.5);
+  ASSERT_EQ(h.size(), 2u);
+  EXPECT_NEAR(h[0], 0.0, 1e-6);
+  EXPECT_NEAR(h[1], 0.72, 1e-5);
+}
+
+TEST(LoadOptions, ParseUpAxis) {
+  EXPECT_EQ(parse_up_axis("y"), UpAxis::Y);
+  EXPECT_EQ(parse_up_axis("Z"), UpAxis::Z);
+  EXPECT_THROW(parse_up_axis("x"), Error);
+}
+
+}  // namespace
+}  // namespace ans::scene
