@@ -1,2 +1,3 @@
 # The world: scenes, rendering, motion models and the simulator. Depends only on common/.
 add_subdirectory(scene)
+add_subdirectory(sim)
