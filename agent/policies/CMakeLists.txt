@@ -1,0 +1,3 @@
+ans_add_library(ans_policies
+  SOURCES frontier.cpp
+  DEPS ans_common Eigen3::Eigen)

@@ -1,0 +1,3 @@
+ans_add_test(policies_test
+  SOURCES frontier_test.cpp
+  DEPS ans_policies)
