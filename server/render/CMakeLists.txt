@@ -1,0 +1,6 @@
+# Batched Embree rendering. Public headers (camera.h, frame_batch.h, render_scene.h, renderer.h) include neither
+# Embree nor TBB; those stay private to the .cpp files.
+ans_add_library(ans_render
+  SOURCES camera.cpp frame_batch.cpp render_device.cpp render_scene.cpp renderer.cpp
+  DEPS ans_common ans_scene Eigen3::Eigen
+  PRIVATE_DEPS embree TBB::tbb)
