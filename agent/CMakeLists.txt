@@ -1,2 +1,3 @@
 
 add_subdirectory(policies)
+add_subdirectory(viz)
