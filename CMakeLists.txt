@@ -40,6 +40,8 @@ endif()
 
 # Layers, bottom to top; nothing below includes anything above.
 add_subdirectory(common)
+add_subdirectory(idl)
+add_subdirectory(dds)
 add_subdirectory(server)
 add_subdirectory(agent)
 add_subdirectory(calib)

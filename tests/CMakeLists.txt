@@ -1,5 +1,6 @@
 # Tests mirror the source tree: tests/<dir>/<thing>_test.cpp, one executable per folder.
 add_subdirectory(common)
+add_subdirectory(dds)
 add_subdirectory(server/scene)
 add_subdirectory(server/nav)
 add_subdirectory(server/render)

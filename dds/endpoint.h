@@ -1,0 +1,171 @@
+#pragma once
+// Typed DataWriter / DataReader helpers over a Participant, created from the XML QoS profiles. Heavy (Fast DDS
+// headers): include only in the translation units that make endpoints. PubSub is a fastddsgen XPubSubType.
+#include <chrono>
+#include <functional>
+#include <string>
+#include <thread>
+
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+
+#include "common/error.h"
+#include "common/log.h"
+#include "dds/participant.h"
+#include "dds/wakeup.h"
+
+namespace ans::dds {
+
+// 24 hex digits of the participant GUID prefix behind an instance handle of a remote writer/reader.
+std::string participant_of(const eprosima::fastdds::dds::InstanceHandle_t& handle);
+
+enum class PeerEvent { kMatched, kUnmatched, kLivelinessLost };
+// Called on a Fast DDS thread: keep it short and thread-safe. `peer` is participant_of(remote endpoint).
+using PeerCallback = std::function<void(const std::string& peer, PeerEvent event)>;
+
+namespace detail {
+// Polls `count()` until it reaches `n` or the timeout passes (matching is a rare, slow event: polling is fine).
+template <typename F>
+bool wait_until(F&& done, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!done()) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+}  // namespace detail
+
+template <typename PubSub>
+class Writer {
+ public:
+  using Msg = typename PubSub::type;
+
+  Writer(Participant& participant, const std::string& topic, const std::string& profile)
+      : participant_(participant) {
+    auto* t = participant.topic(topic, new PubSub());
+    writer_ = participant.publisher()->create_datawriter_with_profile(t, profile, &listener_,
+                                                                      eprosima::fastdds::dds::StatusMask::none());
+    require(writer_ != nullptr, "dds: cannot create writer on topic " + topic + " with QoS profile " + profile);
+    participant_.endpoint_created();
+  }
+  ~Writer() {
+    participant_.publisher()->delete_datawriter(writer_);
+    participant_.endpoint_deleted();
+  }
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+
+  // false when the history is full (KEEP_ALL) or the payload does not fit the bounded type.
+  bool write(const Msg& msg) { return writer_->write(const_cast<Msg*>(&msg)); }
+
+  int matched() const {
+    eprosima::fastdds::dds::PublicationMatchedStatus status;
+    writer_->get_publication_matched_status(status);
+    return status.current_count;
+  }
+  bool wait_for_matched(int n, std::chrono::milliseconds timeout) const {
+    return detail::wait_until([&] { return matched() >= n; }, timeout);
+  }
+  eprosima::fastdds::dds::DataWriter* get() const { return writer_; }
+
+ private:
+  Participant& participant_;
+  eprosima::fastdds::dds::DataWriterListener listener_;
+  eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
+};
+
+template <typename PubSub>
+class Reader {
+ public:
+  using Msg = typename PubSub::type;
+
+  // `wakeup` (optional) is notified on every arriving sample; `on_peer` (optional) on remote writers' matching
+  // and liveliness changes. Both must outlive the reader.
+  Reader(Participant& participant, const std::string& topic, const std::string& profile, Wakeup* wakeup = nullptr,
+         PeerCallback on_peer = {})
+      : participant_(participant), listener_(wakeup != nullptr ? wakeup : &own_wakeup_, std::move(on_peer)) {
+    auto* t = participant.topic(topic, new PubSub());
+    using eprosima::fastdds::dds::StatusMask;
+    reader_ = participant.subscriber()->create_datareader_with_profile(
+        t, profile, &listener_,
+        StatusMask::data_available() << StatusMask::subscription_matched() << StatusMask::liveliness_changed());
+    require(reader_ != nullptr, "dds: cannot create reader on topic " + topic + " with QoS profile " + profile);
+    participant_.endpoint_created();
+  }
+  ~Reader() {
+    participant_.subscriber()->delete_datareader(reader_);
+    participant_.endpoint_deleted();
+  }
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+
+  // Takes the next valid sample; `sender` gets the writer's participant (participant_of). false when empty.
+  bool take(Msg& out, std::string* sender = nullptr) {
+    eprosima::fastdds::dds::SampleInfo info;
+    while (reader_->take_next_sample(&out, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;  // instance state changes (disposed / no writers)
+      if (sender != nullptr) *sender = participant_of(info.publication_handle);
+      return true;
+    }
+    return false;
+  }
+
+  // Waits up to `timeout` for a sample and takes it.
+  bool take_wait(Msg& out, std::chrono::microseconds timeout, std::string* sender = nullptr) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    std::uint64_t seen = listener_.wakeup->count();
+    for (;;) {
+      if (take(out, sender)) return true;
+      const auto now = std::chrono::steady_clock::now();
+      if (now >= deadline) return false;
+      seen = listener_.wakeup->wait_for(seen, std::chrono::duration_cast<std::chrono::microseconds>(deadline - now));
+    }
+  }
+
+  int matched() const {
+    eprosima::fastdds::dds::SubscriptionMatchedStatus status;
+    reader_->get_subscription_matched_status(status);
+    return status.current_count;
+  }
+  bool wait_for_matched(int n, std::chrono::milliseconds timeout) const {
+    return detail::wait_until([&] { return matched() >= n; }, timeout);
+  }
+  eprosima::fastdds::dds::DataReader* get() const { return reader_; }
+
+ private:
+  struct Listener : eprosima::fastdds::dds::DataReaderListener {
+    Listener(Wakeup* w, PeerCallback cb) : wakeup(w), on_peer(std::move(cb)) {}
+    void on_data_available(eprosima::fastdds::dds::DataReader*) override { wakeup->notify(); }
+    void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
+                                 const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) override {
+      if (on_peer) {
+        on_peer(participant_of(s.last_publication_handle),
+                s.current_count_change > 0 ? PeerEvent::kMatched : PeerEvent::kUnmatched);
+      }
+      wakeup->notify();
+    }
+    void on_liveliness_changed(eprosima::fastdds::dds::DataReader*,
+                               const eprosima::fastdds::dds::LivelinessChangedStatus& s) override {
+      if (on_peer && s.not_alive_count_change > 0) {
+        on_peer(participant_of(s.last_publication_handle), PeerEvent::kLivelinessLost);
+      }
+      wakeup->notify();
+    }
+    Wakeup* wakeup;
+    PeerCallback on_peer;
+  };
+
+  Participant& participant_;
+  Wakeup own_wakeup_;
+  Listener listener_;
+  eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+};
+
+}  // namespace ans::dds

@@ -1,0 +1,216 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!-- QoS of the ans service. Loaded by ans::dds::load_qos_profiles() before any default QoS is read.
+     Transports, discovery servers and security are set in code from DdsConfig (dds/participant.cpp).
+     Topic -> profile map: docs/DDS.md. Liveliness: 1 s lease so a dead worker is noticed within 2 s. -->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <participant profile_name="ans_participant">
+      <rtps>
+        <builtin>
+          <discovery_config>
+            <!-- Backstop for liveliness: a silent participant is dropped after 3 s. -->
+            <leaseDuration><sec>3</sec></leaseDuration>
+            <leaseAnnouncement><nanosec>500000000</nanosec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <!-- Worker -> server: batches of actions. Unkeyed; the server's reader holds one pending request per worker. -->
+    <data_writer profile_name="ans_request_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>8</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>8</max_samples_per_instance><allocated_samples>8</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration><sec>1</sec></lease_duration>
+          <announcement_period><nanosec>200000000</nanosec></announcement_period>
+        </liveliness>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="ans_request_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>128</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>128</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>128</max_samples_per_instance><allocated_samples>128</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration><sec>1</sec></lease_duration>
+        </liveliness>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+      </qos>
+    </data_reader>
+
+    <!-- Server -> workers: observation batches, keyed on the worker. A worker has at most one batch in flight
+         (it waits for it before the next request), so one sample per instance suffices and bounds the pool. -->
+    <data_writer profile_name="ans_observation_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>32</max_samples><max_instances>32</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance><allocated_samples>4</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration><sec>1</sec></lease_duration>
+          <announcement_period><nanosec>200000000</nanosec></announcement_period>
+        </liveliness>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="ans_observation_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>32</max_samples><max_instances>32</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance><allocated_samples>4</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration><sec>1</sec></lease_duration>
+        </liveliness>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+      </qos>
+    </data_reader>
+
+    <!-- Control (join / assign / reset / release / goodbye) and error replies: small, every message matters. -->
+    <data_writer profile_name="ans_control_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>256</max_samples><max_instances>64</max_instances>
+          <max_samples_per_instance>64</max_samples_per_instance><allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration><sec>1</sec></lease_duration>
+          <announcement_period><nanosec>200000000</nanosec></announcement_period>
+        </liveliness>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="ans_control_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>256</max_samples><max_instances>64</max_instances>
+          <max_samples_per_instance>64</max_samples_per_instance><allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration><sec>1</sec></lease_duration>
+        </liveliness>
+      </qos>
+    </data_reader>
+
+    <!-- Server status: late joiners get the latest one. -->
+    <data_writer profile_name="ans_status_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>1</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance><allocated_samples>1</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="ans_status_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>1</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance><allocated_samples>1</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_reader>
+
+    <!-- Metrics: periodic, a lost sample is replaced by the next. -->
+    <data_writer profile_name="ans_metrics_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>16</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>16</max_samples_per_instance><allocated_samples>4</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos><reliability><kind>BEST_EFFORT</kind></reliability></qos>
+    </data_writer>
+    <data_reader profile_name="ans_metrics_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>64</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>64</max_samples_per_instance><allocated_samples>4</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos><reliability><kind>BEST_EFFORT</kind></reliability></qos>
+    </data_reader>
+
+    <!-- Trainer -> workers: chunked weights. Late joiners get the latest version; no data-sharing (256 KiB chunks
+         would make a large shared pool). -->
+    <data_writer profile_name="ans_weights_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>256</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>256</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>256</max_samples_per_instance><allocated_samples>4</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="ans_weights_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>256</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>256</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>256</max_samples_per_instance><allocated_samples>4</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_reader>
+  </profiles>
+</dds>
