@@ -1,0 +1,56 @@
+#pragma once
+// A Gaussian mixture over a planar increment (x forward m, y left m, theta ccw rad) with full covariances.
+// Evaluation and sampling never allocate; the Cholesky factors are computed once by finalize().
+#include <array>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "common/rng.h"
+
+namespace ans::motion {
+
+using Vec3 = std::array<double, 3>;
+using Mat3 = std::array<double, 9>;  // row-major
+
+struct Gaussian3 {
+  double weight = 1.0;
+  Vec3 mean{};
+  Mat3 cov{};
+  // Derived by finalize(): lower Cholesky factor of cov and log(1/sqrt((2 pi)^3 det cov)).
+  Mat3 chol{};
+  double log_norm = 0.0;
+
+  void finalize(const std::string& what);  // throws ans::Error when cov is not symmetric positive definite
+  // Squared Mahalanobis distance of (y - mean) under cov scaled by scale^2.
+  double mahalanobis2(const Vec3& y, double scale) const;
+  // log N(y; mean, scale^2 cov).
+  double log_pdf(const Vec3& y, double scale) const;
+  // mean + scale * chol * z for standard normal z.
+  Vec3 transform(const Vec3& z, double scale) const;
+};
+
+class Gmm3 {
+ public:
+  std::vector<Gaussian3> components;
+
+  void finalize(const std::string& what);  // normalises weights, factors covariances; throws ans::Error
+  // log sum_k w_k N(y; mu_k, scale^2 Sigma_k), optionally mixed with one extra component of weight extra_w.
+  double log_pdf(const Vec3& y, double scale, const Gaussian3* extra = nullptr, double extra_w = 0.0) const;
+  // Index of a component drawn by weight (extra component = components.size()).
+  size_t draw_component(Rng& rng, double extra_w = 0.0) const;
+  Vec3 mean() const;
+  Mat3 covariance() const;  // moment-matched
+
+  nlohmann::json to_json() const;
+  static Gmm3 from_json(const nlohmann::json& j, const std::string& what);
+};
+
+// Small dense helpers shared with calib.
+bool cholesky3(const Mat3& a, Mat3& l);                    // lower factor; false when not positive definite
+Vec3 solve_lower3(const Mat3& l, const Vec3& b);           // l x = b
+double log_det_from_chol3(const Mat3& l);
+double log_sum_exp(const double* v, size_t n);
+
+}  // namespace ans::motion

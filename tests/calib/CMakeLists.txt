@@ -1,0 +1,1 @@
+# Calibration tool tests (added with the calib library).
