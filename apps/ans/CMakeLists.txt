@@ -1,7 +1,10 @@
 # The `ans` program: one binary, git-style subcommands, on top of every layer.
 add_executable(ans
-  main.cpp)
+  main.cpp
+  cmd_bench.cpp
+  cmd_bench_render.cpp)
 target_compile_options(ans PRIVATE ${ANS_WARNINGS})
 target_link_libraries(ans PRIVATE ans_common ans_scene CLI11::CLI11)
+target_link_libraries(ans PRIVATE ans_render)
 # build/ans, where the README says it is.
 set_target_properties(ans PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -5,5 +5,7 @@
 namespace ans::cli {
 
 void add_version_command(CLI::App& app);
+CLI::App& bench_command(CLI::App& app);  // the `bench` group (cmd_bench.cpp); created on first use
+void add_bench_render_command(CLI::App& app);
 
 }  // namespace ans::cli

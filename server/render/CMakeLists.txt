@@ -1,6 +1,8 @@
 # Batched Embree rendering. Public headers (camera.h, frame_batch.h, render_scene.h, renderer.h) include neither
 # Embree nor TBB; those stay private to the .cpp files.
 ans_add_library(ans_render
-  SOURCES camera.cpp frame_batch.cpp render_device.cpp render_scene.cpp renderer.cpp
+  SOURCES bench_scene.cpp camera.cpp frame_batch.cpp render_device.cpp render_scene.cpp renderer.cpp
   DEPS ans_common ans_scene Eigen3::Eigen
   PRIVATE_DEPS embree TBB::tbb)
+# sqrt without errno handling lets GCC vectorise the per-packet shading loops (no NaN-producing inputs reach it).
+target_compile_options(ans_render PRIVATE -fno-math-errno)

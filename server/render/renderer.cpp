@@ -172,6 +172,8 @@ void Renderer::Impl::render_tile(const Ray0& cam, const RenderScene::Data& scene
 
   const float max_depth = static_cast<float>(camera.max_depth_m);
   float* depth = out.depth(view_index).data();
+  alignas(64) uint8_t shaded[48];
+  if constexpr (kShade) shade_packet(scene, rh, shaded);
   uint8_t* rgb = kShade ? out.rgb(view_index).data() : nullptr;
   uint16_t* mat = kShade && camera.material_ids ? out.material_id(view_index).data() : nullptr;
   for (int k = 0; k < 16; ++k) {
@@ -181,17 +183,8 @@ void Renderer::Impl::render_tile(const Ray0& cam, const RenderScene::Data& scene
     const float t = rh.ray.tfar[k];
     depth[px] = hit && t <= max_depth ? t : 0.0f;
     if constexpr (kShade) {
-      uint8_t* p = rgb + 3 * px;
-      if (!hit) {
-        p[0] = p[1] = p[2] = 0;
-        if (mat) mat[px] = 0;
-        continue;
-      }
-      const unsigned prim = rh.hit.primID[k];
-      const float d[3] = {rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]};
-      const float n[3] = {rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]};
-      shade_hit(scene, prim, rh.hit.u[k], rh.hit.v[k], d, n, p);
-      if (mat) mat[px] = static_cast<uint16_t>(scene.tri_material[prim] + 1);
+      std::copy_n(shaded + 3 * k, 3, rgb + 3 * px);
+      if (mat) mat[px] = hit ? static_cast<uint16_t>(scene.tri_material[rh.hit.primID[k]] + 1) : 0;
     }
   }
 }

@@ -1,2 +1,5 @@
 # Google Benchmark micro-benchmarks (run by hand; `ans bench ...` is the user-facing benchmark).
 find_package(benchmark REQUIRED)
+add_executable(ans_render_bench render_bench.cpp)
+target_compile_options(ans_render_bench PRIVATE ${ANS_WARNINGS})
+target_link_libraries(ans_render_bench PRIVATE ans_render benchmark::benchmark)

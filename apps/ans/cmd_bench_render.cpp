@@ -1,0 +1,236 @@
+// `ans bench render`: batched renderer throughput on scene files (or synthetic scenes), against the raw Embree
+// baseline (depth-only primary packets on the same rays and pool), measured interleaved in the same run so that
+// machine load hits both alike.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "apps/ans/commands.h"
+#include "common/error.h"
+#include "common/log.h"
+#include "common/rng.h"
+#include "server/render/bench_scene.h"
+#include "server/render/renderer.h"
+#include "server/scene/loader.h"
+
+namespace ans::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using render::RenderScene;
+
+struct BenchRenderOptions {
+  std::string scenes;
+  std::vector<int> agents{32};
+  int frames = 100;
+  int threads = 0;
+  int width = 128, height = 128;
+  std::string up_axis = "y";
+  bool per_scene = false;
+  bool robust = false, compact = false;
+  uint64_t seed = 1;
+};
+
+struct LoadedScene {
+  std::string name;
+  std::shared_ptr<const RenderScene> scene;
+};
+
+std::vector<LoadedScene> load_scenes(const BenchRenderOptions& o) {
+  const render::RenderSceneOptions rso{o.robust, o.compact};
+  std::vector<LoadedScene> out;
+  const std::string synthetic = "synthetic:";
+  if (o.scenes.rfind(synthetic, 0) == 0) {  // synthetic:50000,500000
+    std::string list = o.scenes.substr(synthetic.size());
+    size_t pos = 0;
+    while (pos <= list.size()) {
+      const size_t comma = std::min(list.find(',', pos), list.size());
+      const std::string item = list.substr(pos, comma - pos);
+      int tris = 0;
+      try {
+        tris = std::stoi(item);
+      } catch (const std::exception&) {
+        throw Error("--scenes " + o.scenes + ": '" + item + "' is not a triangle count");
+      }
+      out.push_back({"synthetic:" + item, RenderScene::build(render::tessellated_bench_scene(tris), rso)});
+      pos = comma + 1;
+    }
+    return out;
+  }
+  std::vector<fs::path> files;
+  const fs::path root(o.scenes);
+  if (fs::is_directory(root)) {
+    for (const auto& e : fs::directory_iterator(root))
+      if (e.is_regular_file() && e.path().extension() == ".glb") files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    require(!files.empty(), "--scenes " + o.scenes + ": no .glb files in the folder");
+  } else {
+    require(fs::exists(root), "--scenes " + o.scenes + ": no such file or folder");
+    files.push_back(root);
+  }
+  scene::LoadOptions lo;
+  lo.up_axis = scene::parse_up_axis(o.up_axis);
+  for (const auto& f : files) {
+    const scene::Mesh mesh = scene::load_mesh(f, lo);
+    out.push_back({f.filename().string(), RenderScene::build(mesh, rso)});
+  }
+  return out;
+}
+
+// Agents spread round-robin over the scenes, at random points inside the scene bounds (10% margin) at camera
+// height above the lowest point, random headings. Not necessarily navigable: fine for throughput.
+std::vector<render::View> make_views(const std::vector<const RenderScene*>& scenes, int n, uint64_t seed) {
+  Rng rng = make_rng(seed);
+  std::uniform_real_distribution<double> u01(0.1, 0.9), heading(-kPi, kPi);
+  std::vector<render::View> views;
+  for (int i = 0; i < n; ++i) {
+    const RenderScene* s = scenes[i % scenes.size()];
+    const Eigen::Vector3f lo = s->bounds_min(), hi = s->bounds_max();
+    const double x = lo.x() + u01(rng) * (hi.x() - lo.x()), y = lo.y() + u01(rng) * (hi.y() - lo.y());
+    views.emplace_back(s, Pose2{x, y, heading(rng)}, lo.z());
+  }
+  return views;
+}
+
+nlohmann::json rates(const std::vector<double>& seconds, size_t agents, size_t pixels) {
+  double total = 0.0;
+  for (double s : seconds) total += s;
+  std::vector<double> sorted = seconds;
+  std::sort(sorted.begin(), sorted.end());
+  const double frames = static_cast<double>(seconds.size() * agents);
+  return {{"frames_per_s", frames / total},
+          {"mrays_per_s", frames * pixels / total / 1e6},
+          {"ms_per_batch", 1e3 * total / seconds.size()},
+          {"ms_per_batch_median", 1e3 * sorted[sorted.size() / 2]},
+          {"ms_per_batch_min", 1e3 * sorted.front()}};
+}
+
+nlohmann::json run_one(const render::Renderer& renderer, const std::vector<render::View>& views, int frames) {
+  render::FrameBatch out;
+  for (int i = 0; i < 3; ++i) {  // warm-up: buffers, caches, pool threads
+    renderer.render(views, out);
+    renderer.render_depth_only(views, out);
+  }
+  std::vector<double> shaded(frames), raw(frames);
+  using clock = std::chrono::steady_clock;
+  auto time = [&](bool shade) {
+    const auto t0 = clock::now();
+    if (shade) renderer.render(views, out);
+    else renderer.render_depth_only(views, out);
+    return std::chrono::duration<double>(clock::now() - t0).count();
+  };
+  for (int f = 0; f < frames; ++f) {  // interleaved, alternating order: load and turbo hit both modes alike
+    if (f % 2 == 0) {
+      shaded[f] = time(true);
+      raw[f] = time(false);
+    } else {
+      raw[f] = time(false);
+      shaded[f] = time(true);
+    }
+  }
+  double tris = 0.0;
+  for (const auto& v : views) tris += static_cast<double>(v.scene->triangle_count());
+  const size_t pixels = static_cast<size_t>(renderer.camera().width) * renderer.camera().height;
+  nlohmann::json j;
+  j["agents"] = views.size();
+  j["triangles_mean"] = std::lround(tris / views.size());
+  j["renderer"] = rates(shaded, views.size(), pixels);
+  j["raw_embree"] = rates(raw, views.size(), pixels);
+  j["ratio"] = j["renderer"]["frames_per_s"].get<double>() / j["raw_embree"]["frames_per_s"].get<double>();
+  j["ratio_median"] =
+      j["raw_embree"]["ms_per_batch_median"].get<double>() / j["renderer"]["ms_per_batch_median"].get<double>();
+  return j;
+}
+
+std::string cpu_model() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
+  return "unknown";
+}
+
+std::string utc_now() {
+  const std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
+
+void run_bench_render(const BenchRenderOptions& o) {
+  require(o.frames >= 1, "--frames must be >= 1");
+  require(o.threads >= 0, "--threads must be >= 0 (0 = all hardware threads)");
+  for (int a : o.agents) require(a >= 1, "--agents: every count must be >= 1, got " + std::to_string(a));
+  render::CameraConfig camera;
+  camera.width = o.width;
+  camera.height = o.height;
+  camera.validate();
+  const auto scenes = load_scenes(o);
+  const render::Renderer renderer(camera, o.threads);
+
+  nlohmann::json j;
+  j["benchmark"] = "render";
+  j["date"] = utc_now();
+  j["machine"] = {{"hardware_threads", std::thread::hardware_concurrency()}, {"cpu_model", cpu_model()}};
+  j["camera"] = {{"width", camera.width}, {"height", camera.height}, {"hfov_deg", camera.hfov_deg}};
+  j["threads"] = renderer.threads();
+  j["frames"] = o.frames;
+  j["scene_flags"] = {{"robust", o.robust}, {"compact", o.compact}};
+  std::vector<const RenderScene*> all;
+  for (const auto& s : scenes) {
+    j["scenes"].push_back({{"name", s.name}, {"triangles", s.scene->triangle_count()}, {"build_ms", s.scene->build_ms()}});
+    all.push_back(s.scene.get());
+  }
+  for (int agents : o.agents) {
+    nlohmann::json r = run_one(renderer, make_views(all, agents, o.seed), o.frames);
+    r["scenes"] = "all";
+    j["runs"].push_back(r);
+    log::info("bench", "agents ", agents, " all scenes: ", r["renderer"]["frames_per_s"].get<double>(), " frames/s");
+  }
+  if (o.per_scene)  // scaling by triangle count
+    for (const auto& s : scenes)
+      for (int agents : o.agents) {
+        nlohmann::json r = run_one(renderer, make_views({s.scene.get()}, agents, o.seed), o.frames);
+        r["scenes"] = s.name;
+        j["runs"].push_back(r);
+      }
+  std::printf("%s\n", j.dump(1).c_str());
+}
+
+}  // namespace
+
+void add_bench_render_command(CLI::App& app) {
+  auto opts = std::make_shared<BenchRenderOptions>();
+  CLI::App* cmd = bench_command(app).add_subcommand(
+      "render", "Batched RGB-D renderer throughput vs a raw Embree depth-only baseline; prints JSON");
+  cmd->add_option("--scenes", opts->scenes,
+                  "Folder of .glb scenes, one scene file (any format assimp reads), or synthetic:TRIS[,TRIS...]")
+      ->required();
+  cmd->add_option("--agents", opts->agents, "Agents per batch; a comma list sweeps (e.g. 1,8,32)")
+      ->delimiter(',')
+      ->capture_default_str();
+  cmd->add_option("--frames", opts->frames, "Batches timed per run (each batch renders every agent once)")
+      ->capture_default_str();
+  cmd->add_option("--threads", opts->threads, "Render threads including the caller; 0 = all hardware threads")
+      ->capture_default_str();
+  cmd->add_option("--width", opts->width, "Image width in pixels")->capture_default_str();
+  cmd->add_option("--height", opts->height, "Image height in pixels")->capture_default_str();
+  cmd->add_option("--up-axis", opts->up_axis, "Up axis of the scene files: y|z")->capture_default_str();
+  cmd->add_flag("--per-scene", opts->per_scene, "Also run each scene alone (scaling by triangle count)");
+  cmd->add_flag("--robust", opts->robust, "Build scenes with RTC_SCENE_FLAG_ROBUST");
+  cmd->add_flag("--compact", opts->compact, "Build scenes with RTC_SCENE_FLAG_COMPACT");
+  cmd->add_option("--seed", opts->seed, "Seed of the random agent poses")->capture_default_str();
+  cmd->callback([opts] { run_bench_render(*opts); });
+}
+
+}  // namespace ans::cli

@@ -1,0 +1,74 @@
+// Batched rendering: one call over many agents in two scenes gives exactly the frames of one-by-one rendering,
+// whatever the thread count, and steady-state rendering reuses the same buffers.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+
+#include "common/rng.h"
+#include "server/render/renderer.h"
+#include "tests/server/render/test_meshes.h"
+
+namespace ans::render {
+namespace {
+
+TEST(RendererBatch, BatchedEqualsOneByOne) {
+  const auto room = RenderScene::build(testing::box_room(-2, 3, -1.5f, 2.5f, 2.6f));
+  const auto golden = RenderScene::build(testing::golden_scene());
+  CameraConfig cam;
+  cam.width = 38;  // partial tiles
+  cam.height = 30;
+  cam.material_ids = true;
+  cam.pitch_deg = -10.0;
+  Rng rng = make_rng(3);
+  std::uniform_real_distribution<double> u(0.2, 0.8), heading(-kPi, kPi);
+  std::vector<View> views;
+  for (int i = 0; i < 9; ++i) {
+    const RenderScene* s = i % 3 == 0 ? room.get() : golden.get();
+    const auto lo = s->bounds_min(), hi = s->bounds_max();
+    views.emplace_back(s, Pose2{lo.x() + u(rng) * (hi.x() - lo.x()), lo.y() + u(rng) * (hi.y() - lo.y()), heading(rng)},
+                       0.0);
+  }
+  FrameBatch batch;
+  Renderer(cam, 2).render(views, batch);
+  ASSERT_EQ(batch.size(), views.size());
+  const Renderer single(cam, 1);
+  FrameBatch one;
+  for (size_t i = 0; i < views.size(); ++i) {
+    single.render(std::span(&views[i], 1), one);
+    EXPECT_TRUE(std::ranges::equal(one.rgb(0), batch.rgb(i))) << "view " << i;
+    EXPECT_TRUE(std::ranges::equal(one.depth(0), batch.depth(i))) << "view " << i;
+    EXPECT_TRUE(std::ranges::equal(one.material_id(0), batch.material_id(i))) << "view " << i;
+  }
+  // Views of different scenes really differ (the test would pass trivially on a blank image otherwise).
+  EXPECT_FALSE(std::ranges::equal(batch.rgb(0), batch.rgb(1)));
+  // Depth-only rendering produces the same depth.
+  FrameBatch raw;
+  Renderer(cam, 2).render_depth_only(views, raw);
+  EXPECT_TRUE(std::ranges::equal(raw.depth_all(), batch.depth_all()));
+}
+
+TEST(RendererBatch, SteadyStateReusesBuffers) {
+  const auto room = RenderScene::build(testing::box_room(-2, 3, -1.5f, 2.5f, 2.6f));
+  const Renderer renderer(CameraConfig{}, 2);
+  const std::vector<View> views(4, View(room.get(), Pose2{0.5, 0.5, 1.0}, 0.0));
+  FrameBatch out;
+  renderer.render(views, out);
+  const uint8_t* rgb = out.rgb_all().data();
+  const float* depth = out.depth_all().data();
+  for (int i = 0; i < 3; ++i) renderer.render(views, out);
+  EXPECT_EQ(out.rgb_all().data(), rgb);
+  EXPECT_EQ(out.depth_all().data(), depth);
+  EXPECT_EQ(out.rgb_all().size(), 4u * 128 * 128 * 3);
+  EXPECT_EQ(out.depth_all().size(), 4u * 128 * 128);
+  EXPECT_TRUE(out.material_id_all().empty());
+  // A smaller batch keeps the allocation, and an empty batch is a valid no-op.
+  renderer.render(std::span(views).first(2), out);
+  EXPECT_EQ(out.size(), 2u);
+  EXPECT_EQ(out.rgb_all().data(), rgb);
+  renderer.render({}, out);
+  EXPECT_EQ(out.size(), 0u);
+}
+
+}  // namespace
+}  // namespace ans::render
