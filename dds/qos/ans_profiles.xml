@@ -132,6 +132,28 @@
       </qos>
     </data_reader>
 
+    <!-- Error replies, keyed on the worker they answer: a few per worker, bounded over all workers. -->
+    <data_writer profile_name="ans_error_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>256</max_samples><max_instances>64</max_instances>
+          <max_samples_per_instance>4</max_samples_per_instance><allocated_samples>8</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+    </data_writer>
+    <data_reader profile_name="ans_error_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>256</max_samples><max_instances>64</max_instances>
+          <max_samples_per_instance>4</max_samples_per_instance><allocated_samples>8</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+    </data_reader>
+
     <!-- Server status: late joiners get the latest one. -->
     <data_writer profile_name="ans_status_writer">
       <topic>

@@ -1,0 +1,312 @@
+#include "server/service/dds_service.h"
+
+#include <algorithm>
+#include <atomic>
+#include <deque>
+#include <mutex>
+#include <thread>
+
+#include "common/error.h"
+#include "common/log.h"
+#include "dds/endpoint.h"
+#include "dds/participant.h"
+#include "dds/topics.h"
+#include "idl/controlPubSubTypes.h"
+#include "idl/stepPubSubTypes.h"
+#include "server/service/request_validator.h"
+
+namespace ans::service {
+namespace {
+using Clock = std::chrono::steady_clock;
+
+static_assert(static_cast<int>(RejectCode::kNotServing) == static_cast<int>(msg::ERROR_NOT_SERVING));
+static_assert(kNumActions == msg::kActionCount);
+
+}  // namespace
+
+void ServiceConfig::validate() const {
+  require(!name.empty(), "service: the server name is empty");
+  dds.validate();
+  pool.validate();
+  sessions.validate();
+  require(sessions.max_envs_per_worker <= msg::kMaxEnvsPerBatch,
+          "service: max_envs_per_worker " + std::to_string(sessions.max_envs_per_worker) + " exceeds the " +
+              std::to_string(msg::kMaxEnvsPerBatch) + " environments one ObservationBatch can carry");
+  require(status_period.count() > 0, "service: status period must be positive");
+}
+
+struct DdsService::Impl {
+  struct PeerNote {
+    std::string peer;
+    dds::PeerEvent event;
+  };
+
+  Impl(ServiceConfig c, SimulatorSeam* s)
+      : config(std::move(c)),
+        sim(s),
+        pool(config.pool),
+        sessions(pool, config.sessions),
+        participant(config.dds),
+        on_peer([this](const std::string& peer, dds::PeerEvent e) {
+          if (e == dds::PeerEvent::kMatched) return;
+          std::lock_guard lock(notes_mutex);
+          notes.push_back({peer, e});
+        }),
+        requests(participant, dds::topics::kStepRequest, dds::profiles::kRequestReader, &wakeup, on_peer),
+        controls(participant, dds::topics::kControl, dds::profiles::kControlReader, &wakeup, on_peer),
+        observations(participant, dds::topics::kObservation, dds::profiles::kObservationWriter),
+        assignments(participant, dds::topics::kAssignment, dds::profiles::kControlWriter),
+        errors(participant, dds::topics::kError, dds::profiles::kErrorWriter),
+        status(participant, dds::topics::kStatus, dds::profiles::kStatusWriter) {
+    refresh_stats();
+  }
+
+  void run() {
+    std::uint64_t seen = wakeup.count();
+    Clock::time_point next_status = Clock::now();
+    while (!stopping.load()) {
+      seen = wakeup.wait_for(seen, std::chrono::milliseconds(50));
+      handle_peer_notes();
+      while (controls.take(control_in, &sender)) handle_control();
+      while (requests.take(request_in, &sender)) handle_step();
+      if (Clock::now() >= next_status) {
+        publish_status();
+        next_status = Clock::now() + config.status_period;
+      }
+      refresh_stats();
+    }
+  }
+
+  void handle_peer_notes() {
+    std::deque<PeerNote> batch;
+    {
+      std::lock_guard lock(notes_mutex);
+      batch.swap(notes);
+    }
+    for (const PeerNote& n : batch) {
+      sessions.leave(n.peer, n.event == dds::PeerEvent::kLivelinessLost ? LeaveReason::kLivelinessLost
+                                                                          : LeaveReason::kUnmatched);
+    }
+  }
+
+  void reject(const std::string& worker, std::uint64_t request_id, const Rejection& r) {
+    ++rejections;
+    log::warn("service", "rejected (", to_string(r.code), "): ", r.reason);
+    msg::ErrorReply e;
+    e.worker(worker.substr(0, msg::kWorkerIdChars));
+    e.request_id(request_id);
+    e.code(static_cast<msg::ErrorCode>(r.code));
+    e.reason(r.reason.substr(0, 255));
+    refresh_stats();  // before the reply, so a client that saw the reply sees the count
+    if (!errors.write(e)) log::warn("service", "could not send the error reply to ", worker);
+  }
+
+  void handle_control() {
+    const msg::EpisodeControl& c = control_in;
+    const std::uint64_t rid = c.request_id();
+    const std::string who = "control " + std::to_string(rid) + " from " + sender;
+    if (c.worker().to_string() != sender) {
+      return reject(sender, rid,
+                    {RejectCode::kNotOwner, who + ": claims to be worker '" + c.worker().to_string() + "'"});
+    }
+    if (c.env_ids().size() > msg::kMaxEnvsPerBatch) {
+      return reject(sender, rid, {RejectCode::kOversize, who + ": " + std::to_string(c.env_ids().size()) +
+                                                             " env ids, at most " +
+                                                             std::to_string(msg::kMaxEnvsPerBatch)});
+    }
+    switch (c.kind()) {
+      case msg::CONTROL_JOIN: {
+        const SessionManager::JoinResult r = sessions.join(sender, c.count());
+        if (r.rejection) return reject(sender, rid, *r.rejection);
+        msg::EpisodeControl a;
+        a.worker(sender);
+        a.request_id(rid);
+        a.kind(msg::CONTROL_ASSIGN);
+        a.count(static_cast<std::uint32_t>(r.assigned.size()));
+        a.env_ids(std::vector<std::uint32_t>(r.assigned.begin(), r.assigned.end()));
+        if (!assignments.write(a)) log::warn("service", "could not send the assignment to ", sender);
+        return;
+      }
+      case msg::CONTROL_RESET: return handle_reset();
+      case msg::CONTROL_RELEASE:
+        for (std::uint32_t env : c.env_ids()) {
+          if (!sessions.release(sender, env)) {
+            return reject(sender, rid, {RejectCode::kNotOwner,
+                                        who + ": environment " + std::to_string(env) + " is not assigned to it"});
+          }
+        }
+        return;
+      case msg::CONTROL_GOODBYE: sessions.leave(sender, LeaveReason::kGoodbye); return;
+      case msg::CONTROL_ASSIGN: break;
+    }
+    reject(sender, rid, {RejectCode::kMalformed, who + ": control kind " + std::to_string(c.kind()) +
+                                                     " is not a worker request"});
+  }
+
+  void handle_reset() {
+    const msg::EpisodeControl& c = control_in;
+    const std::uint64_t rid = c.request_id();
+    const std::string who = "reset " + std::to_string(rid) + " from " + sender;
+    if (sessions.find(sender) == nullptr) return reject(sender, rid, {RejectCode::kNoSession, who + ": not joined"});
+    if (c.env_ids().empty()) return reject(sender, rid, {RejectCode::kMalformed, who + ": no environment"});
+    for (std::uint32_t env : c.env_ids()) {
+      if (!pool.contains(env)) {
+        return reject(sender, rid, {RejectCode::kUnknownEnv, who + ": unknown environment id " + std::to_string(env)});
+      }
+      if (!pool.owns(sender, env)) {
+        return reject(sender, rid, {RejectCode::kNotOwner,
+                                    who + ": environment " + std::to_string(env) + " is not assigned to it"});
+      }
+    }
+    const std::string scene = c.scene().to_string();
+    if (!scene.empty() && std::find(pool.scenes().begin(), pool.scenes().end(), scene) == pool.scenes().end()) {
+      return reject(sender, rid, {RejectCode::kMalformed, who + ": scene '" + scene + "' is not served here"});
+    }
+    if (sim == nullptr) return reject(sender, rid, {RejectCode::kNotServing, who + ": no simulator connected"});
+    const std::vector<EnvId> envs(c.env_ids().begin(), c.env_ids().end());
+    for (EnvId env : envs) {
+      pool.start_episode(env, scene, c.episode_id());
+      sim->reset(env, pool.slot(env).scene, c.episode_id());
+    }
+    begin_batch(rid, 0);
+    const auto t0 = Clock::now();
+    sim->observe(envs, false, *batch);
+    finish_batch(t0);
+  }
+
+  void handle_step() {
+    const msg::StepRequest& r = request_in;
+    StepRequestView view;
+    view.sender = sender;
+    const std::string claimed = r.worker().to_string();
+    view.claimed = claimed;
+    view.request_id = r.request_id();
+    view.seq = r.seq();
+    view.env_ids = r.env_ids();
+    view.actions = r.actions();
+    if (auto rej = validate_step(view, sessions)) return reject(sender, r.request_id(), *rej);
+    if (sim == nullptr) {
+      return reject(sender, r.request_id(),
+                    {RejectCode::kNotServing,
+                     "step request " + std::to_string(r.request_id()) + " from " + sender + ": no simulator connected"});
+    }
+    Session* s = sessions.find(sender);
+    s->last_seq = r.seq();
+    s->steps += r.env_ids().size();
+    steps += r.env_ids().size();
+    begin_batch(r.request_id(), r.seq());
+    const auto t0 = Clock::now();
+    sim->step(r.env_ids(), r.actions(), r.want_supervision(), *batch);
+    finish_batch(t0);
+  }
+
+  void begin_batch(std::uint64_t rid, std::uint64_t seq) {
+    batch->worker(sender);
+    batch->request_id(rid);
+    batch->seq(seq);
+    batch->envs().clear();
+  }
+
+  void finish_batch(Clock::time_point t0) {
+    const auto us = std::chrono::duration_cast<std::chrono::microseconds>(Clock::now() - t0).count();
+    busy_us += static_cast<std::uint64_t>(us);
+    batch->step_time_us(static_cast<std::uint32_t>(us));
+    refresh_stats();
+    if (!observations.write(*batch)) log::warn("service", "could not send observations to ", sender);
+  }
+
+  void publish_status() {
+    msg::ServerStatus st;
+    st.server(config.name.substr(0, 63));
+    st.envs_total(static_cast<std::uint32_t>(pool.num_envs()));
+    st.envs_free(static_cast<std::uint32_t>(pool.num_free()));
+    st.envs_assigned(static_cast<std::uint32_t>(pool.num_assigned()));
+    st.workers(static_cast<std::uint32_t>(sessions.num_workers()));
+    for (std::size_t i = 0; i < pool.scenes().size() && i < 64; ++i) st.scenes().push_back(pool.scenes()[i]);
+    const auto now = Clock::now();
+    const double wall_us = std::chrono::duration<double, std::micro>(now - last_status).count();
+    st.load(wall_us > 0 ? static_cast<float>(static_cast<double>(busy_us) / wall_us) : 0.0f);
+    st.steps_total(steps);
+    busy_us = 0;
+    last_status = now;
+    status.write(st);
+  }
+
+  void refresh_stats() {
+    std::lock_guard lock(stats_mutex);
+    stats.envs_total = pool.num_envs();
+    stats.envs_free = pool.num_free();
+    stats.envs_assigned = pool.num_assigned();
+    stats.workers = sessions.num_workers();
+    stats.steps = steps;
+    stats.rejections = rejections;
+  }
+
+  ServiceConfig config;
+  SimulatorSeam* sim;
+  EnvPool pool;
+  SessionManager sessions;
+  dds::Participant participant;
+  dds::Wakeup wakeup;
+  std::mutex notes_mutex;
+  std::deque<PeerNote> notes;
+  dds::PeerCallback on_peer;
+  dds::Reader<msg::StepRequestPubSubType> requests;
+  dds::Reader<msg::EpisodeControlPubSubType> controls;
+  dds::Writer<msg::ObservationBatchPubSubType> observations;
+  dds::Writer<msg::EpisodeControlPubSubType> assignments;
+  dds::Writer<msg::ErrorReplyPubSubType> errors;
+  dds::Writer<msg::ServerStatusPubSubType> status;
+
+  // Service-thread state.
+  std::string sender;
+  msg::StepRequest request_in;
+  msg::EpisodeControl control_in;
+  std::unique_ptr<msg::ObservationBatch> batch = std::make_unique<msg::ObservationBatch>();
+  std::uint64_t steps = 0;
+  std::uint64_t rejections = 0;
+  std::uint64_t busy_us = 0;
+  Clock::time_point last_status = Clock::now();
+
+  mutable std::mutex stats_mutex;
+  ServiceStats stats;
+  std::atomic<bool> stopping{false};
+  std::thread thread;
+};
+
+DdsService::DdsService(ServiceConfig config, SimulatorSeam* simulator) {
+  config.validate();
+  impl_ = std::make_unique<Impl>(std::move(config), simulator);
+  log::info("service", impl_->config.name, " serving ", impl_->pool.num_envs(), " environments on domain ",
+            impl_->config.dds.domain_id, simulator == nullptr ? " (no simulator connected)" : "");
+}
+
+DdsService::~DdsService() { stop(); }
+
+void DdsService::start() {
+  if (impl_->thread.joinable()) return;
+  impl_->stopping.store(false);
+  impl_->thread = std::thread([this] {
+    try {
+      impl_->run();
+    } catch (const std::exception& e) {
+      log::error("service", "service thread stopped: ", e.what());
+    }
+  });
+}
+
+void DdsService::stop() {
+  if (!impl_ || !impl_->thread.joinable()) return;
+  impl_->stopping.store(true);
+  impl_->wakeup.notify();
+  impl_->thread.join();
+}
+
+ServiceStats DdsService::stats() const {
+  std::lock_guard lock(impl_->stats_mutex);
+  return impl_->stats;
+}
+
+const std::string& DdsService::participant_id() const { return impl_->participant.guid_prefix(); }
+
+}  // namespace ans::service

@@ -1,0 +1,54 @@
+#pragma once
+// The server side of the ans DDS protocol: applies sessions, the env pool and request validation to the DDS
+// traffic, and hands valid batches to the simulator seam. One service thread; DDS listener threads only queue.
+// No Fast DDS or generated headers here (pimpl).
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "dds/config.h"
+#include "server/service/env_pool.h"
+#include "server/service/sessions.h"
+#include "server/service/simulator_seam.h"
+
+namespace ans::service {
+
+struct ServiceConfig {
+  std::string name = "ans-server";
+  dds::DdsConfig dds;
+  EnvPoolConfig pool;
+  SessionConfig sessions;
+  std::chrono::milliseconds status_period{1000};  // ServerStatus publication period
+  void validate() const;                          // throws ans::Error
+};
+
+struct ServiceStats {
+  std::size_t envs_total = 0;
+  std::size_t envs_free = 0;
+  std::size_t envs_assigned = 0;
+  std::size_t workers = 0;
+  std::uint64_t steps = 0;       // environment steps served
+  std::uint64_t rejections = 0;  // requests answered with an ErrorReply
+};
+
+class DdsService {
+ public:
+  // `simulator` may be null (not connected yet): step / reset requests are then answered with ERROR_NOT_SERVING.
+  // It must outlive the service. Throws ans::Error on bad config or DDS failures.
+  DdsService(ServiceConfig config, SimulatorSeam* simulator);
+  ~DdsService();  // stops the service thread, deletes the DDS entities
+  DdsService(const DdsService&) = delete;
+  DdsService& operator=(const DdsService&) = delete;
+
+  void start();
+  void stop();
+  ServiceStats stats() const;  // thread-safe snapshot, refreshed by the service thread after each wake-up
+  const std::string& participant_id() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace ans::service

@@ -1,0 +1,61 @@
+#pragma once
+// Worker sessions over an EnvPool: join -> assign free environments; goodbye or liveliness lost -> release them.
+// Plain C++, not thread-safe (driven by the service thread).
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <vector>
+
+#include "server/service/env_pool.h"
+#include "server/service/rejection.h"
+
+namespace ans::service {
+
+struct SessionConfig {
+  std::size_t max_envs_per_worker = 16;  // = msg::kMaxEnvsPerBatch: one request steps all of a worker's envs
+  std::size_t max_workers = 32;          // = max_instances of the observation QoS profile
+  void validate() const;                 // throws ans::Error
+};
+
+struct Session {
+  WorkerId worker;
+  std::vector<EnvId> envs;
+  std::optional<std::uint64_t> last_seq;  // highest StepRequest sequence accepted
+  std::uint64_t steps = 0;
+};
+
+enum class LeaveReason { kGoodbye, kLivelinessLost, kUnmatched, kShutdown };
+const char* to_string(LeaveReason reason);
+
+class SessionManager {
+ public:
+  SessionManager(EnvPool& pool, SessionConfig config);
+
+  // A worker asks for `count` environments. A second join adds to its session. Rejected when the worker table
+  // is full, count is 0 or over the per-worker cap, or no environment is free (nothing is assigned then).
+  struct JoinResult {
+    std::vector<EnvId> assigned;  // the newly assigned ones
+    std::optional<Rejection> rejection;
+  };
+  JoinResult join(const WorkerId& worker, std::size_t count);
+
+  // Ends the session and frees its environments (idempotent: an unknown worker frees nothing).
+  std::vector<EnvId> leave(const WorkerId& worker, LeaveReason reason);
+  // Gives one environment back; false when the worker does not own it.
+  bool release(const WorkerId& worker, EnvId env);
+
+  const Session* find(const WorkerId& worker) const;
+  Session* find(const WorkerId& worker);
+  std::size_t num_workers() const { return sessions_.size(); }
+  const EnvPool& pool() const { return pool_; }
+  const SessionConfig& config() const { return config_; }
+
+ private:
+  EnvPool& pool_;
+  SessionConfig config_;
+  std::map<WorkerId, Session> sessions_;
+};
+
+}  // namespace ans::service

@@ -1,0 +1,158 @@
+#include "server/service/worker_client.h"
+
+#include "common/error.h"
+#include "common/log.h"
+#include "dds/endpoint.h"
+#include "dds/participant.h"
+#include "dds/topics.h"
+#include "idl/controlPubSubTypes.h"
+#include "idl/stepPubSubTypes.h"
+
+namespace ans::service {
+namespace {
+using Clock = std::chrono::steady_clock;
+}
+
+struct WorkerClient::Impl {
+  explicit Impl(const dds::DdsConfig& config)
+      : participant(config),
+        requests(participant, dds::topics::kStepRequest, dds::profiles::kRequestWriter),
+        controls(participant, dds::topics::kControl, dds::profiles::kControlWriter),
+        observations(participant, dds::topics::kObservation, dds::profiles::kObservationReader, &wakeup),
+        assignments(participant, dds::topics::kAssignment, dds::profiles::kControlReader, &wakeup),
+        errors(participant, dds::topics::kError, dds::profiles::kErrorReader, &wakeup) {}
+
+  // Waits for the answer to `rid`: an observation batch (into out), an assignment (into assignment) or an error.
+  // Returns the rejection for errors; throws ans::Error on timeout.
+  std::optional<Rejection> await(std::uint64_t rid, msg::ObservationBatch* out, msg::EpisodeControl* assignment,
+                                 std::chrono::milliseconds timeout) {
+    const auto deadline = Clock::now() + timeout;
+    const std::string& me = participant.guid_prefix();
+    std::uint64_t seen = wakeup.count();
+    msg::ErrorReply err;
+    for (;;) {
+      while (errors.take(err)) {
+        if (err.worker() == me && err.request_id() == rid) {
+          return Rejection{static_cast<RejectCode>(err.code()), err.reason().to_string()};
+        }
+      }
+      if (out != nullptr) {
+        while (observations.take(*out)) {
+          if (out->worker() == me && out->request_id() == rid) return std::nullopt;
+        }
+      }
+      if (assignment != nullptr) {
+        while (assignments.take(*assignment)) {
+          if (assignment->worker() == me && assignment->request_id() == rid) return std::nullopt;
+        }
+      }
+      const auto now = Clock::now();
+      if (now >= deadline) {
+        throw Error("worker " + me + ": no answer from the server to request " + std::to_string(rid) + " within " +
+                    std::to_string(timeout.count()) + " ms");
+      }
+      seen = wakeup.wait_for(seen, std::chrono::duration_cast<std::chrono::microseconds>(deadline - now));
+    }
+  }
+
+  dds::Participant participant;
+  dds::Wakeup wakeup;
+  dds::Writer<msg::StepRequestPubSubType> requests;
+  dds::Writer<msg::EpisodeControlPubSubType> controls;
+  dds::Reader<msg::ObservationBatchPubSubType> observations;
+  dds::Reader<msg::EpisodeControlPubSubType> assignments;
+  dds::Reader<msg::ErrorReplyPubSubType> errors;
+};
+
+WorkerClient::WorkerClient(const dds::DdsConfig& config) : impl_(std::make_unique<Impl>(config)) {}
+
+WorkerClient::~WorkerClient() {
+  if (joined_) {
+    try {
+      goodbye();
+    } catch (const std::exception& e) {
+      log::warn("worker", "goodbye failed: ", e.what());
+    }
+  }
+}
+
+const WorkerId& WorkerClient::id() const { return impl_->participant.guid_prefix(); }
+
+bool WorkerClient::wait_for_server(std::chrono::milliseconds timeout) {
+  const auto deadline = Clock::now() + timeout;
+  auto left = [&] {
+    return std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+  };
+  return impl_->requests.wait_for_matched(1, left()) && impl_->controls.wait_for_matched(1, left()) &&
+         impl_->observations.wait_for_matched(1, left()) && impl_->assignments.wait_for_matched(1, left()) &&
+         impl_->errors.wait_for_matched(1, left());
+}
+
+std::vector<EnvId> WorkerClient::join(std::size_t count, std::chrono::milliseconds timeout) {
+  msg::EpisodeControl c;
+  c.worker(id());
+  c.request_id(next_request_id());
+  c.kind(msg::CONTROL_JOIN);
+  c.count(static_cast<std::uint32_t>(count));
+  require(impl_->controls.write(c), "worker " + id() + ": could not send the join request");
+  msg::EpisodeControl assignment;
+  if (auto rej = impl_->await(c.request_id(), nullptr, &assignment, timeout)) {
+    throw Error("worker " + id() + ": join refused: " + rej->reason);
+  }
+  joined_ = true;
+  return {assignment.env_ids().begin(), assignment.env_ids().end()};
+}
+
+std::optional<Rejection> WorkerClient::reset(std::span<const EnvId> envs, const std::string& scene,
+                                             std::uint64_t episode_id, msg::ObservationBatch& out,
+                                             std::chrono::milliseconds timeout) {
+  msg::EpisodeControl c;
+  c.worker(id());
+  c.request_id(next_request_id());
+  c.kind(msg::CONTROL_RESET);
+  c.env_ids(std::vector<std::uint32_t>(envs.begin(), envs.end()));
+  c.scene(scene);
+  c.episode_id(episode_id);
+  require(impl_->controls.write(c), "worker " + id() + ": could not send the reset request");
+  return impl_->await(c.request_id(), &out, nullptr, timeout);
+}
+
+std::optional<Rejection> WorkerClient::step(std::span<const EnvId> envs, std::span<const std::uint8_t> actions,
+                                            msg::ObservationBatch& out, std::chrono::milliseconds timeout) {
+  msg::StepRequest r;
+  r.worker(id());
+  r.request_id(next_request_id());
+  r.seq(++last_seq_);
+  r.env_ids(std::vector<std::uint32_t>(envs.begin(), envs.end()));
+  r.actions(std::vector<std::uint8_t>(actions.begin(), actions.end()));
+  return send_step(r, out, timeout);
+}
+
+std::optional<Rejection> WorkerClient::send_step(const msg::StepRequest& request, msg::ObservationBatch& out,
+                                                 std::chrono::milliseconds timeout) {
+  require(impl_->requests.write(request),
+          "worker " + id() + ": step request " + std::to_string(request.request_id()) + " could not be sent");
+  return impl_->await(request.request_id(), &out, nullptr, timeout);
+}
+
+void WorkerClient::release(std::span<const EnvId> envs) {
+  msg::EpisodeControl c;
+  c.worker(id());
+  c.request_id(next_request_id());
+  c.kind(msg::CONTROL_RELEASE);
+  c.env_ids(std::vector<std::uint32_t>(envs.begin(), envs.end()));
+  require(impl_->controls.write(c), "worker " + id() + ": could not send the release request");
+}
+
+void WorkerClient::goodbye() {
+  msg::EpisodeControl c;
+  c.worker(id());
+  c.request_id(next_request_id());
+  c.kind(msg::CONTROL_GOODBYE);
+  joined_ = false;
+  require(impl_->controls.write(c), "worker " + id() + ": could not send goodbye");
+  // Give the reliable writer a moment to deliver it before the participant goes away.
+  impl_->controls.get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(0, 500'000'000));
+}
+
+}  // namespace ans::service

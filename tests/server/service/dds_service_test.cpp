@@ -1,0 +1,154 @@
+// The DDS adapter over real Fast DDS participants in one process. Domain ids 110-112 (docs/DDS.md).
+#include "server/service/dds_service.h"
+
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "common/error.h"
+#include "idl/step.h"
+#include "server/service/worker_client.h"
+
+namespace ans::service {
+namespace {
+using namespace std::chrono_literals;
+
+// Test double of the simulator seam: the real simulator (issue 3) is not connected to the service yet. It stamps
+// each observation with its env id and step count so the test can see the batch went through intact.
+class RecordingSeam : public SimulatorSeam {
+ public:
+  void reset(EnvId env, const std::string&, std::uint64_t episode_id) override {
+    steps_[env] = 0;
+    episodes_[env] = episode_id;
+  }
+  void observe(std::span<const EnvId> envs, bool, msg::ObservationBatch& out) override {
+    for (EnvId e : envs) out.envs().push_back(make(e, true));
+  }
+  void step(std::span<const EnvId> envs, std::span<const std::uint8_t> actions, bool, msg::ObservationBatch& out) override {
+    for (std::size_t i = 0; i < envs.size(); ++i) {
+      ++steps_[envs[i]];
+      out.envs().push_back(make(envs[i], false));
+      out.envs().back().rgb()[1] = actions[i];
+    }
+  }
+
+ private:
+  msg::EnvObservation make(EnvId e, bool reset) {
+    msg::EnvObservation o;
+    o.env_id(e);
+    o.episode_id(episodes_[e]);
+    o.step(steps_[e]);
+    o.reset(reset);
+    o.rgb()[0] = static_cast<std::uint8_t>(e);
+    o.depth_mm()[16383] = 1234;
+    return o;
+  }
+  std::map<EnvId, std::uint32_t> steps_;
+  std::map<EnvId, std::uint64_t> episodes_;
+};
+
+ServiceConfig service_config(int domain, std::size_t envs) {
+  ServiceConfig c;
+  c.dds.domain_id = domain;
+  c.dds.participant_name = "test-server";
+  c.pool = EnvPoolConfig{envs, {"scene_a", "scene_b"}};
+  c.sessions.max_envs_per_worker = 3;
+  return c;
+}
+
+dds::DdsConfig worker_config(int domain) {
+  dds::DdsConfig c;
+  c.domain_id = domain;
+  c.participant_name = "test-worker";
+  return c;
+}
+
+TEST(DdsService, JoinResetStepRoundTrip) {
+  RecordingSeam seam;
+  DdsService service(service_config(110, 4), &seam);
+  service.start();
+  WorkerClient worker(worker_config(110));
+  ASSERT_TRUE(worker.wait_for_server(10s));
+  const std::vector<EnvId> envs = worker.join(2, 5s);
+  EXPECT_EQ(envs, (std::vector<EnvId>{0, 1}));
+
+  msg::ObservationBatch batch;
+  ASSERT_EQ(worker.reset(envs, "scene_b", 77, batch, 5s), std::nullopt);
+  ASSERT_EQ(batch.envs().size(), 2u);
+  EXPECT_TRUE(batch.envs()[0].reset());
+  EXPECT_EQ(batch.envs()[1].episode_id(), 77u);
+
+  const std::vector<std::uint8_t> actions{msg::kActionTurnLeft, msg::kActionTurnRight};
+  for (int i = 1; i <= 3; ++i) {
+    ASSERT_EQ(worker.step(envs, actions, batch, 5s), std::nullopt);
+    ASSERT_EQ(batch.envs().size(), 2u);
+    EXPECT_EQ(batch.worker(), worker.id());
+    EXPECT_EQ(batch.envs()[1].env_id(), 1u);
+    EXPECT_EQ(batch.envs()[1].rgb()[0], 1);
+    EXPECT_EQ(batch.envs()[1].rgb()[1], msg::kActionTurnRight);
+    EXPECT_EQ(batch.envs()[0].step(), static_cast<std::uint32_t>(i));
+    EXPECT_EQ(batch.envs()[0].depth_mm()[16383], 1234);
+  }
+  EXPECT_EQ(service.stats().steps, 6u);
+  worker.goodbye();
+  for (int i = 0; i < 100 && service.stats().envs_free != 4; ++i) std::this_thread::sleep_for(20ms);
+  EXPECT_EQ(service.stats().envs_free, 4u);
+}
+
+TEST(DdsService, MalformedTrafficIsRejectedAndServingContinues) {
+  RecordingSeam seam;
+  DdsService service(service_config(111, 5), &seam);
+  service.start();
+  WorkerClient w1(worker_config(111));
+  WorkerClient w2(worker_config(111));
+  ASSERT_TRUE(w1.wait_for_server(10s));
+  ASSERT_TRUE(w2.wait_for_server(10s));
+  const std::vector<EnvId> mine = w1.join(2, 5s);   // 0, 1
+  const std::vector<EnvId> other = w2.join(2, 5s);  // 2, 3
+  msg::ObservationBatch batch;
+
+  auto expect_code = [&](RejectCode code, std::vector<std::uint32_t> envs, std::vector<std::uint8_t> actions,
+                         std::string claimed = "") {
+    msg::StepRequest r;
+    r.worker(claimed.empty() ? w1.id() : claimed);
+    r.request_id(w1.next_request_id());
+    r.seq(1000 + r.request_id());
+    r.env_ids(envs);
+    r.actions(actions);
+    auto rej = w1.send_step(r, batch, 5s);
+    ASSERT_TRUE(rej.has_value()) << "expected " << to_string(code);
+    EXPECT_EQ(rej->code, code) << rej->reason;
+    EXPECT_FALSE(rej->reason.empty());
+  };
+  expect_code(RejectCode::kUnknownEnv, {99}, {0});
+  expect_code(RejectCode::kBadAction, {mine[0]}, {7});
+  expect_code(RejectCode::kNotOwner, {other[0]}, {0});
+  expect_code(RejectCode::kMalformed, {mine[0], mine[1]}, {0});          // truncated action list
+  expect_code(RejectCode::kOversize, {0, 1, 2, 3}, {0, 0, 0, 0});        // over the 3-per-worker cap
+  expect_code(RejectCode::kOversize, std::vector<std::uint32_t>(17, 0),  // over the IDL bound, still on the wire
+              std::vector<std::uint8_t>(17, 0));
+  expect_code(RejectCode::kNotOwner, {mine[0]}, {0}, w2.id());           // spoofing another worker's id
+  EXPECT_GE(service.stats().rejections, 7u);
+
+  // The server still serves both workers.
+  ASSERT_EQ(w1.step(mine, std::vector<std::uint8_t>{0, 1}, batch, 5s), std::nullopt);
+  EXPECT_EQ(batch.envs().size(), 2u);
+  ASSERT_EQ(w2.step(other, std::vector<std::uint8_t>{2, 2}, batch, 5s), std::nullopt);
+  EXPECT_EQ(batch.envs()[0].env_id(), other[0]);
+}
+
+TEST(DdsService, WithoutSimulatorAnswersNotServing) {
+  DdsService service(service_config(112, 2), nullptr);
+  service.start();
+  WorkerClient worker(worker_config(112));
+  ASSERT_TRUE(worker.wait_for_server(10s));
+  const std::vector<EnvId> envs = worker.join(1, 5s);
+  msg::ObservationBatch batch;
+  auto rej = worker.step(envs, std::vector<std::uint8_t>{0}, batch, 5s);
+  ASSERT_TRUE(rej.has_value());
+  EXPECT_EQ(rej->code, RejectCode::kNotServing);
+  EXPECT_THROW(worker.join(5, 5s), Error);  // over the per-worker cap: refused with the server's reason
+}
+
+}  // namespace
+}  // namespace ans::service
