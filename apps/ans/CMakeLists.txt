@@ -1,6 +1,7 @@
 # The `ans` program: one binary, git-style subcommands, on top of every layer.
 add_executable(ans
   main.cpp
+  cmd_scenes.cpp
   cmd_bench.cpp
   cmd_bench_render.cpp)
 target_compile_options(ans PRIVATE ${ANS_WARNINGS})

@@ -8,4 +8,6 @@ void add_version_command(CLI::App& app);
 CLI::App& bench_command(CLI::App& app);  // the `bench` group (cmd_bench.cpp); created on first use
 void add_bench_render_command(CLI::App& app);
 
+void add_scenes_command(CLI::App& app);  // cmd_scenes.cpp: scenes generate|info
+
 }  // namespace ans::cli

@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   app.parse_complete_callback([&] { ans::log::set_level(ans::log::parse_level(log_level)); });
 
   ans::cli::add_version_command(app);
+  ans::cli::add_scenes_command(app);
   ans::cli::add_bench_render_command(app);
 
   try {

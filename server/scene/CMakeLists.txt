@@ -1,4 +1,4 @@
 ans_add_library(ans_scene
-  SOURCES mesh.cpp loader.cpp exporter.cpp mesh_builder.cpp textures.cpp layout.cpp furniture.cpp generator.cpp
+  SOURCES mesh.cpp loader.cpp exporter.cpp manifest.cpp episodes.cpp mesh_builder.cpp textures.cpp layout.cpp furniture.cpp generator.cpp
   DEPS ans_common
   PRIVATE_DEPS assimp::assimp opencv_core opencv_imgproc opencv_imgcodecs)
