@@ -1,3 +1,5 @@
 
+add_subdirectory(mapping)
+add_subdirectory(planning)
 add_subdirectory(policies)
 add_subdirectory(viz)

@@ -1,3 +1,3 @@
 ans_add_test(nav_test
-  SOURCES top_down_test.cpp projection_test.cpp map_cache_test.cpp
+  SOURCES top_down_test.cpp projection_test.cpp map_cache_test.cpp fast_marching_test.cpp coverage_test.cpp
   DEPS ans_nav)

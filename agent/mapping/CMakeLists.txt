@@ -1,0 +1,3 @@
+ans_add_library(ans_mapping
+  SOURCES mapper.cpp
+  DEPS ans_nav)

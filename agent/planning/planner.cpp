@@ -1,0 +1,183 @@
+#include "agent/planning/planner.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "common/error.h"
+
+namespace ans::planning {
+
+void PlannerConfig::validate() const {
+  require(obstacle_threshold >= 0.0f && obstacle_threshold < 1.0f, "planner: obstacle_threshold must be in [0, 1)");
+  require(dilation_radius_m >= 0.0, "planner: dilation_radius_m must be >= 0");
+  require(step_m > 0.0, "planner: step_m must be > 0");
+  require(goal_radius_m >= 0.0, "planner: goal_radius_m must be >= 0");
+  require(agent_clearance_m >= 0.0, "planner: agent_clearance_m must be >= 0");
+  require(collision_threshold_m >= 0.0, "planner: collision_threshold_m must be >= 0");
+  require(collision_length_cells > 0 && collision_buffer_cells >= 0 && collision_width_max >= 1,
+          "planner: collision block sizes must be positive");
+  require(stuck_steps > 0, "planner: stuck_steps must be > 0");
+  require(turn_threshold_deg > 0.0 && turn_threshold_deg < 180.0, "planner: turn_threshold_deg must be in (0, 180)");
+}
+
+namespace {
+
+std::vector<Eigen::Vector2i> disk_offsets(double radius_cells) {
+  std::vector<Eigen::Vector2i> out;
+  const int k = static_cast<int>(std::floor(radius_cells));
+  for (int dy = -k; dy <= k; ++dy)
+    for (int dx = -k; dx <= k; ++dx)
+      if (dx * dx + dy * dy <= radius_cells * radius_cells + 1e-9) out.push_back({dx, dy});
+  return out;
+}
+
+}  // namespace
+
+Planner::Planner(const PlannerConfig& config) : config_(config) { config_.validate(); }
+
+void Planner::reset(PlannerState& s, const nav::GridSpec& map) const {
+  if (s.collision.data.size() != static_cast<size_t>(map.size())) {
+    s.collision = nav::Grid<uint8_t>(map, 0);
+  } else {
+    s.collision.spec = map;
+    std::fill(s.collision.data.begin(), s.collision.data.end(), uint8_t{0});
+  }
+  s.blocked.resize(static_cast<size_t>(map.size()));
+  s.traversable.resize(static_cast<size_t>(map.size()));
+  s.collision_width = 1;
+  s.consecutive_collisions = 0;
+  s.dilation = disk_offsets(config_.dilation_radius_m / map.cell_m);
+  s.clearance = disk_offsets(config_.agent_clearance_m / map.cell_m);
+}
+
+bool Planner::observe_motion(PlannerState& s, const Pose2& before, const Pose2& after, bool forward) const {
+  if (!forward) return false;
+  const double dx = after.x - before.x, dy = after.y - before.y;
+  if (std::abs(dx) < 0.05 && std::abs(dy) < 0.05) {
+    s.collision_width = std::min(s.collision_width + 2, config_.collision_width_max);
+  } else {
+    s.collision_width = 1;
+  }
+  if (std::hypot(dx, dy) >= config_.collision_threshold_m) {
+    s.consecutive_collisions = 0;
+    return false;
+  }
+  ++s.consecutive_collisions;
+  const nav::GridSpec& g = s.collision.spec;
+  const double c = std::cos(before.theta), sn = std::sin(before.theta);
+  const int w = s.collision_width;
+  for (int i = 0; i < config_.collision_length_cells; ++i) {
+    for (int j = 0; j < w; ++j) {
+      // +0.5: aim at cell centres, so float rounding at cell borders cannot skip a cell.
+      const double ahead = (i + config_.collision_buffer_cells + 0.5) * g.cell_m, right = (j - w / 2) * g.cell_m;
+      const Eigen::Vector2i cell = g.cell_of(before.x + ahead * c + right * sn, before.y + ahead * sn - right * c);
+      if (g.contains(cell.x(), cell.y())) s.collision.at(cell.x(), cell.y()) = 1;
+    }
+  }
+  return true;
+}
+
+void Planner::build_traversable(PlannerState& s, std::span<const float> obstacle, const Pose2& T_map_agent) const {
+  const nav::GridSpec& g = s.collision.spec;
+  const int w = g.width, h = g.height;
+  std::fill(s.traversable.begin(), s.traversable.end(), uint8_t{1});
+  for (int iy = 0; iy < h; ++iy) {
+    for (int ix = 0; ix < w; ++ix) {
+      const size_t k = static_cast<size_t>(iy) * w + ix;
+      if (!(obstacle[k] > config_.obstacle_threshold) && !s.collision.data[k]) continue;
+      for (const auto& d : s.dilation) {
+        const int x = ix + d.x(), y = iy + d.y();
+        if (x >= 0 && y >= 0 && x < w && y < h) s.traversable[static_cast<size_t>(y) * w + x] = 0;
+      }
+    }
+  }
+  const Eigen::Vector2i a = g.cell_of(T_map_agent.x, T_map_agent.y);
+  for (const auto& d : s.clearance) {
+    const int x = a.x() + d.x(), y = a.y() + d.y();
+    if (g.contains(x, y)) s.traversable[static_cast<size_t>(g.index(x, y))] = 1;
+  }
+}
+
+PlanResult Planner::plan(PlannerState& s, std::span<const float> obstacle, const Pose2& T_map_agent,
+                         const Eigen::Vector2d& goal) const {
+  const nav::GridSpec& g = s.collision.spec;
+  require(g.size() > 0, "planner: plan before reset");
+  require(obstacle.size() == static_cast<size_t>(g.size()), "planner: obstacle map size differs from the reset grid");
+  const Eigen::Vector2d agent(T_map_agent.x, T_map_agent.y);
+  const Eigen::Vector2i a = g.cell_of(agent.x(), agent.y());
+  if (!g.contains(a.x(), a.y())) {
+    std::ostringstream os;
+    os << "planner: agent position (" << agent.x() << ", " << agent.y() << ") is outside the map";
+    throw Error(os.str());
+  }
+  build_traversable(s, obstacle, T_map_agent);
+  const int64_t agent_index = g.index(a.x(), a.y());
+
+  PlanResult r;
+  Eigen::Vector2i gc = g.cell_of(goal.x(), goal.y());
+  gc = gc.cwiseMax(0).cwiseMin(Eigen::Vector2i(g.width - 1, g.height - 1));
+  r.goal_used = g.contains(g.cell_of(goal.x(), goal.y()).x(), g.cell_of(goal.x(), goal.y()).y()) ? goal
+                                                                                                   : g.center_of(gc.x(), gc.y());
+  s.to_goal.start(g, s.traversable);
+  s.to_goal.add_source_cell(gc.x(), gc.y());
+  s.to_goal.run(agent_index);
+  if (!(s.to_goal.at(a.x(), a.y()) < nav::FastMarching::kInf)) {
+    // Unreachable (or on an obstacle): aim at the reachable cell nearest to it.
+    r.goal_reachable = false;
+    s.from_agent.start(g, s.traversable);
+    s.from_agent.add_source_cell(a.x(), a.y());
+    s.from_agent.run();
+    const std::vector<float>& d = s.from_agent.distances();
+    double best = 1e300, best_geo = 1e300;
+    Eigen::Vector2i best_cell = a;
+    for (int iy = 0; iy < g.height; ++iy) {
+      for (int ix = 0; ix < g.width; ++ix) {
+        const float geo = d[static_cast<size_t>(g.index(ix, iy))];
+        if (!(geo < nav::FastMarching::kInf)) continue;
+        const double e = (Eigen::Vector2i(ix, iy) - gc).cast<double>().squaredNorm();
+        if (e < best || (e == best && geo < best_geo)) best = e, best_geo = geo, best_cell = {ix, iy};
+      }
+    }
+    gc = best_cell;
+    r.goal_used = g.center_of(gc.x(), gc.y());
+    s.to_goal.start(g, s.traversable);
+    s.to_goal.add_source_cell(gc.x(), gc.y());
+    s.to_goal.run(agent_index);
+  }
+  r.goal_distance_m = s.to_goal.at(a.x(), a.y());
+  const double straight = (r.goal_used - agent).norm();
+  r.goal_reached = straight <= config_.goal_radius_m;
+  if (straight <= config_.step_m) {
+    r.short_term_goal = r.goal_used;
+  } else {
+    // The cell nearest to the goal (by FMM distance) within step_m of the agent.
+    const int k = static_cast<int>(std::ceil(config_.step_m / g.cell_m)) + 1;
+    float best = s.to_goal.at(a.x(), a.y());
+    r.short_term_goal = agent;
+    for (int dy = -k; dy <= k; ++dy) {
+      for (int dx = -k; dx <= k; ++dx) {
+        const int x = a.x() + dx, y = a.y() + dy;
+        const float v = s.to_goal.at(x, y);
+        if (v < best && (g.center_of(x, y) - agent).norm() <= config_.step_m) {
+          best = v;
+          r.short_term_goal = g.center_of(x, y);
+        }
+      }
+    }
+  }
+  const Eigen::Vector2d to = r.short_term_goal - agent;
+  r.distance_m = to.norm();
+  r.angle_deg = r.distance_m > 0 ? rad2deg(wrap_angle(std::atan2(to.y(), to.x()) - T_map_agent.theta)) : 0.0;
+  r.stuck = s.consecutive_collisions >= config_.stuck_steps;
+  return r;
+}
+
+LocalAction deterministic_action(const PlanResult& plan, const PlannerConfig& config) {
+  if (plan.goal_reached) return LocalAction::Stop;
+  if (plan.angle_deg > config.turn_threshold_deg) return LocalAction::TurnLeft;
+  if (plan.angle_deg < -config.turn_threshold_deg) return LocalAction::TurnRight;
+  return LocalAction::Forward;
+}
+
+}  // namespace ans::planning

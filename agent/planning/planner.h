@@ -1,0 +1,80 @@
+#pragma once
+// The planner of Active Neural SLAM: Fast Marching distance from the long-term goal on the predicted obstacle map
+// (unexplored counts as free, obstacles dilated, collision cells added), and the short-term goal = the cell with the
+// smallest distance within step_m of the agent (the farthest point along the path within 0.25 m). Goal unreachable
+// -> the reachable cell nearest to it. Collision marking as the reference: when a forward step moved less than
+// collision_threshold_m, a length x width block of cells ahead (starting buffer cells ahead) becomes an obstacle for
+// the episode; the width grows by 2 (up to collision_width_max) while the agent stays within 5 cm.
+//
+// All positions are in the map frame of the grid (mapping/mapper.h); angles counter-clockwise, positive = left.
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "common/geometry.h"
+#include "server/nav/fast_marching.h"
+#include "server/nav/grid.h"
+
+namespace ans::planning {
+
+struct PlannerConfig {
+  float obstacle_threshold = 0.5f;   // map value above which a cell is an obstacle
+  double dilation_radius_m = 0.1;    // obstacles grown by this (the robot radius)
+  double step_m = 0.25;              // short-term goal horizon
+  double goal_radius_m = 0.25;       // the long-term goal counts as reached within this
+  double agent_clearance_m = 0.1;    // cells this close to the agent are always free (mapping noise under it)
+  double collision_threshold_m = 0.2;
+  int collision_length_cells = 2, collision_buffer_cells = 3, collision_width_max = 9;
+  int stuck_steps = 8;               // consecutive collisions after which the result says stuck
+  double turn_threshold_deg = 15.0;  // deterministic local policy
+  void validate() const;
+};
+
+// Per-environment state: collision cells and the planning workspaces. No allocation per step after reset().
+struct PlannerState {
+  nav::Grid<uint8_t> collision;   // episode-long collision obstacles
+  std::vector<uint8_t> blocked;   // scratch: obstacle cells above threshold
+  std::vector<uint8_t> traversable;
+  nav::FastMarching to_goal, from_agent;
+  int collision_width = 1;
+  int consecutive_collisions = 0;
+  std::vector<Eigen::Vector2i> dilation, clearance;  // disk offsets in cells, for the map's cell size
+};
+
+struct PlanResult {
+  Eigen::Vector2d short_term_goal{0, 0};  // map frame, metres
+  double distance_m = 0.0;                // from the agent to the short-term goal
+  double angle_deg = 0.0;                 // relative to the agent heading, positive = to the left
+  double goal_distance_m = 0.0;           // geodesic distance from the agent to the goal used (inf = none)
+  Eigen::Vector2d goal_used{0, 0};        // the long-term goal, or the nearest reachable cell to it
+  bool goal_reachable = true;             // false: goal_used was substituted
+  bool goal_reached = false;              // within goal_radius_m of goal_used
+  bool stuck = false;                     // stuck_steps consecutive collisions
+};
+
+enum class LocalAction { Stop, Forward, TurnLeft, TurnRight };
+
+class Planner {
+ public:
+  explicit Planner(const PlannerConfig& config = {});
+  const PlannerConfig& config() const { return config_; }
+
+  void reset(PlannerState& state, const nav::GridSpec& map) const;
+  // After every action: marks collision cells when a forward step moved less than collision_threshold_m.
+  // Returns whether it counted as a collision.
+  bool observe_motion(PlannerState& state, const Pose2& T_map_before, const Pose2& T_map_after, bool forward) const;
+  // obstacle: the predicted obstacle map over the reset() grid.
+  PlanResult plan(PlannerState& state, std::span<const float> obstacle, const Pose2& T_map_agent,
+                  const Eigen::Vector2d& goal) const;
+
+ private:
+  void build_traversable(PlannerState& state, std::span<const float> obstacle, const Pose2& T_map_agent) const;
+
+  PlannerConfig config_;
+};
+
+// The deterministic local policy: stop at the goal, turn toward the short-term goal when |angle| > threshold,
+// else forward.
+LocalAction deterministic_action(const PlanResult& plan, const PlannerConfig& config);
+
+}  // namespace ans::planning

@@ -1,0 +1,211 @@
+#include "server/nav/fast_marching.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+
+#include "common/error.h"
+
+namespace ans::nav {
+
+void FastMarching::start(const GridSpec& spec, std::span<const uint8_t> traversable) {
+  require(traversable.size() == static_cast<size_t>(spec.size()),
+          "fast marching: mask has " + std::to_string(traversable.size()) + " cells, grid has " +
+              std::to_string(spec.size()));
+  require(spec.size() < (int64_t{1} << 31), "fast marching: grid too large");
+  spec_ = spec;
+  mask_ = traversable;
+  const auto n = static_cast<size_t>(spec.size());
+  dist_.assign(n, kInf);  // no reallocation when the size is unchanged
+  known_.assign(n, 0);
+  heap_pos_.assign(n, -1);
+  heap_.clear();
+  heap_.reserve(n);
+}
+
+void FastMarching::add_source_cell(int ix, int iy, float distance_m) {
+  if (!spec_.contains(ix, iy)) return;
+  const auto c = static_cast<int32_t>(spec_.index(ix, iy));
+  if (!mask_[c]) return;
+  // Sources are boundary values: the march never lowers them (a second-order update near a point source would).
+  known_[c] = 0;
+  push_or_decrease(c, distance_m);
+  known_[c] = kFixed;
+}
+
+bool FastMarching::straight_line_free(const Eigen::Vector2d& a, const Eigen::Vector2d& b) const {
+  for (int k = 0; k <= 16; ++k) {
+    const Eigen::Vector2d p = a + (b - a) * (k / 16.0);
+    const Eigen::Vector2i c = spec_.cell_of(p.x(), p.y());
+    if (!spec_.contains(c.x(), c.y()) || !mask_[spec_.index(c.x(), c.y())]) return false;
+  }
+  return true;
+}
+
+void FastMarching::add_source_point(const Eigen::Vector2d& xy) {
+  // Exact distances in a small disk (where first-order marching is least accurate) to the cells in plain view.
+  const Eigen::Vector2i c = spec_.cell_of(xy.x(), xy.y());
+  const double r = kSourceRadiusCells * spec_.cell_m;
+  const int k = static_cast<int>(std::ceil(kSourceRadiusCells));
+  for (int dy = -k; dy <= k; ++dy) {
+    for (int dx = -k; dx <= k; ++dx) {
+      const int x = c.x() + dx, y = c.y() + dy;
+      if (!spec_.contains(x, y)) continue;
+      const Eigen::Vector2d p = spec_.center_of(x, y);
+      const double d = (p - xy).norm();
+      if ((std::abs(dx) <= 1 && std::abs(dy) <= 1) || (d <= r && straight_line_free(xy, p))) {
+        add_source_cell(x, y, static_cast<float>(d));
+      }
+    }
+  }
+}
+
+void FastMarching::push_or_decrease(int32_t cell, float value) {
+  if (!(value < dist_[cell])) return;
+  dist_[cell] = value;
+  int32_t i = heap_pos_[cell];
+  if (i < 0) {
+    i = static_cast<int32_t>(heap_.size());
+    heap_.push_back(cell);
+  }
+  // Sift up.
+  while (i > 0) {
+    const int32_t parent = (i - 1) >> 1;
+    const int32_t pc = heap_[parent];
+    if (!(dist_[pc] > value)) break;
+    heap_[i] = pc;
+    heap_pos_[pc] = i;
+    i = parent;
+  }
+  heap_[i] = cell;
+  heap_pos_[cell] = i;
+}
+
+int32_t FastMarching::pop() {
+  const int32_t top = heap_[0];
+  heap_pos_[top] = -1;
+  const int32_t last = heap_.back();
+  heap_.pop_back();
+  const auto n = static_cast<int32_t>(heap_.size());
+  if (n > 0) {
+    const float v = dist_[last];
+    int32_t i = 0;
+    while (true) {
+      int32_t child = 2 * i + 1;
+      if (child >= n) break;
+      if (child + 1 < n && dist_[heap_[child + 1]] < dist_[heap_[child]]) ++child;
+      if (!(dist_[heap_[child]] < v)) break;
+      heap_[i] = heap_[child];
+      heap_pos_[heap_[i]] = i;
+      i = child;
+    }
+    heap_[i] = last;
+    heap_pos_[last] = i;
+  }
+  return top;
+}
+
+// The upwind Eikonal update of a cell from its known neighbours.
+float FastMarching::solve(int32_t cell) const {
+  const int w = spec_.width, h = spec_.height;
+  const int ix = cell % w, iy = cell / w;
+  const double step = spec_.cell_m;
+  // Per axis: (alpha, beta) of the term alpha (T - beta)^2; alpha = 0 when the axis has no known neighbour.
+  double alpha[2] = {0, 0}, beta[2] = {0, 0}, first[2] = {0, 0};
+  for (int axis = 0; axis < 2; ++axis) {
+    const int pos = axis == 0 ? ix : iy, size = axis == 0 ? w : h;
+    const int32_t stride = axis == 0 ? 1 : w;
+    double best1 = kInf, best2 = kInf;
+    for (int dir = -1; dir <= 1; dir += 2) {
+      const int p1 = pos + dir;
+      if (p1 < 0 || p1 >= size) continue;
+      const int32_t n1 = cell + dir * stride;
+      if (known_[n1] != kFinal || !(dist_[n1] < best1)) continue;
+      best1 = dist_[n1];
+      best2 = kInf;
+      const int p2 = pos + 2 * dir;
+      if (p2 >= 0 && p2 < size) {
+        const int32_t n2 = cell + 2 * dir * stride;
+        if (known_[n2] == kFinal && dist_[n2] <= dist_[n1]) best2 = dist_[n2];
+      }
+    }
+    if (best1 == kInf) continue;
+    first[axis] = best1;
+    if (second_order && best2 < kInf) {
+      alpha[axis] = 2.25;
+      beta[axis] = (4.0 * best1 - best2) / 3.0;
+    } else {
+      alpha[axis] = 1.0;
+      beta[axis] = best1;
+    }
+  }
+  auto solve_terms = [&](const double* al, const double* be) -> double {
+    double a = 0, b = 0, c = -step * step;
+    for (int k = 0; k < 2; ++k) {
+      a += al[k];
+      b -= 2.0 * al[k] * be[k];
+      c += al[k] * be[k] * be[k];
+    }
+    const double disc = b * b - 4.0 * a * c;
+    return disc < 0 ? kInf : (-b + std::sqrt(disc)) / (2.0 * a);
+  };
+  if (alpha[0] > 0 && alpha[1] > 0) {
+    // Both axes are upwind only if the result exceeds both neighbour values; else the smaller axis alone decides.
+    const double upper = std::max(first[0], first[1]);
+    double t = solve_terms(alpha, beta);
+    if (t < kInf && t >= upper) return static_cast<float>(t);
+    const double a1[2] = {1.0, 1.0};
+    t = solve_terms(a1, first);
+    if (t < kInf && t >= upper) return static_cast<float>(t);
+  }
+  int axis = alpha[0] > 0 ? 0 : 1;
+  if (alpha[0] > 0 && alpha[1] > 0 && first[1] < first[0]) axis = 1;
+  if (alpha[axis] == 0) return kInf;
+  return static_cast<float>(beta[axis] + step / std::sqrt(alpha[axis]));
+}
+
+void FastMarching::run(int64_t stop_at) {
+  const int w = spec_.width, h = spec_.height;
+  while (!heap_.empty()) {
+    const int32_t c = pop();
+    known_[c] = kFinal;
+    if (c == stop_at) return;
+    const int ix = c % w, iy = c / w;
+    const int32_t nb[4] = {ix > 0 ? c - 1 : -1, ix + 1 < w ? c + 1 : -1, iy > 0 ? c - w : -1, iy + 1 < h ? c + w : -1};
+    for (int32_t n : nb) {
+      if (n < 0 || known_[n] || !mask_[n]) continue;
+      push_or_decrease(n, solve(n));
+    }
+  }
+}
+
+double FastMarching::at_point(const Eigen::Vector2d& xy) const {
+  // Bilinear weights over the centres around xy.
+  const double fx = (xy.x() - spec_.origin.x()) / spec_.cell_m - 0.5;
+  const double fy = (xy.y() - spec_.origin.y()) / spec_.cell_m - 0.5;
+  const int x0 = static_cast<int>(std::floor(fx)), y0 = static_cast<int>(std::floor(fy));
+  const double tx = fx - x0, ty = fy - y0;
+  const float d00 = at(x0, y0), d10 = at(x0 + 1, y0), d01 = at(x0, y0 + 1), d11 = at(x0 + 1, y0 + 1);
+  if (d00 < kInf && d10 < kInf && d01 < kInf && d11 < kInf) {
+    return (1 - ty) * ((1 - tx) * d00 + tx * d10) + ty * ((1 - tx) * d01 + tx * d11);
+  }
+  const Eigen::Vector2i c = spec_.cell_of(xy.x(), xy.y());
+  double best = kInf;
+  for (int dy = -1; dy <= 1; ++dy) {
+    for (int dx = -1; dx <= 1; ++dx) {
+      const float d = at(c.x() + dx, c.y() + dy);
+      if (d < kInf) best = std::min(best, d + (spec_.center_of(c.x() + dx, c.y() + dy) - xy).norm());
+    }
+  }
+  return best;
+}
+
+double geodesic_distance(FastMarching& ws, const GridSpec& spec, std::span<const uint8_t> traversable,
+                         const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  ws.start(spec, traversable);
+  ws.add_source_point(a);
+  ws.run();
+  return ws.at_point(b);
+}
+
+}  // namespace ans::nav
