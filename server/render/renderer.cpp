@@ -90,10 +90,11 @@ Renderer::Renderer(const CameraConfig& camera, int threads) : impl_(std::make_un
   m.tiles_y = (camera.height + kTile - 1) / kTile;
   const double tan_h = std::tan(deg2rad(camera.hfov_deg) / 2.0);
   const double tan_v = tan_h * camera.height / camera.width;
-  m.col_a.resize(camera.width);
-  m.row_b.resize(camera.height);
-  for (int c = 0; c < camera.width; ++c) m.col_a[c] = static_cast<float>(((c + 0.5) / camera.width * 2.0 - 1.0) * tan_h);
-  for (int r = 0; r < camera.height; ++r) m.row_b[r] = static_cast<float>((1.0 - (r + 0.5) / camera.height * 2.0) * tan_v);
+  // Padded to whole tiles: lanes past the image edge read the padding and are masked invalid.
+  m.col_a.resize(m.tiles_x * kTile);
+  m.row_b.resize(m.tiles_y * kTile);
+  for (int c = 0; c < static_cast<int>(m.col_a.size()); ++c) m.col_a[c] = static_cast<float>(((c + 0.5) / camera.width * 2.0 - 1.0) * tan_h);
+  for (int r = 0; r < static_cast<int>(m.row_b.size()); ++r) m.row_b[r] = static_cast<float>((1.0 - (r + 0.5) / camera.height * 2.0) * tan_v);
   // One slot for the calling thread, threads - 1 pool workers; created here, once.
   m.arena.initialize(m.threads, 1);
   m.observer = std::make_unique<FtzDazObserver>(m.arena);
@@ -144,18 +145,25 @@ void Renderer::Impl::render_tile(const Ray0& cam, const RenderScene::Data& scene
                                  FrameBatch& out) const {
   const int x0 = (tile % tiles_x) * kTile, y0 = (tile / tiles_x) * kTile;
   const int W = camera.width, H = camera.height;
+  const int ncols = std::min(kTile, W - x0), nrows = std::min(kTile, H - y0);
+  // Branch-free lane loops over contiguous arrays, so the compiler vectorises the packet set-up.
+  const float* ca = &col_a[x0];  // padded to whole tiles
+  const float* rb = &row_b[y0];
   alignas(64) RTCRayHit16 rh;
   alignas(64) int valid[16];
+  alignas(64) float a[16], b[16];
   for (int k = 0; k < 16; ++k) {
-    const int row = y0 + k / kTile, col = x0 + k % kTile;
-    valid[k] = (row < H && col < W) ? -1 : 0;
-    const float a = col_a[std::min(col, W - 1)], b = row_b[std::min(row, H - 1)];
+    a[k] = ca[k & 3];
+    b[k] = rb[k >> 2];
+    valid[k] = ((k & 3) < ncols && (k >> 2) < nrows) ? -1 : 0;
+  }
+  for (int k = 0; k < 16; ++k) {
     rh.ray.org_x[k] = cam.o[0];
     rh.ray.org_y[k] = cam.o[1];
     rh.ray.org_z[k] = cam.o[2];
-    rh.ray.dir_x[k] = cam.f[0] + a * cam.r[0] + b * cam.u[0];
-    rh.ray.dir_y[k] = cam.f[1] + a * cam.r[1] + b * cam.u[1];
-    rh.ray.dir_z[k] = cam.f[2] + a * cam.r[2] + b * cam.u[2];
+    rh.ray.dir_x[k] = cam.f[0] + a[k] * cam.r[0] + b[k] * cam.u[0];
+    rh.ray.dir_y[k] = cam.f[1] + a[k] * cam.r[1] + b[k] * cam.u[1];
+    rh.ray.dir_z[k] = cam.f[2] + a[k] * cam.r[2] + b[k] * cam.u[2];
     rh.ray.tnear[k] = 0.0f;
     rh.ray.tfar[k] = std::numeric_limits<float>::infinity();
     rh.ray.time[k] = 0.0f;
@@ -171,20 +179,26 @@ void Renderer::Impl::render_tile(const Ray0& cam, const RenderScene::Data& scene
   rtcIntersect16(valid, scene.scene, &ctx, &rh);
 
   const float max_depth = static_cast<float>(camera.max_depth_m);
-  float* depth = out.depth(view_index).data();
+  alignas(64) float z[16];
+  for (int k = 0; k < 16; ++k)
+    z[k] = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID && rh.ray.tfar[k] <= max_depth ? rh.ray.tfar[k] : 0.0f;
   alignas(64) uint8_t shaded[48];
   if constexpr (kShade) shade_packet(scene, rh, shaded);
+  float* depth = out.depth(view_index).data();
   uint8_t* rgb = kShade ? out.rgb(view_index).data() : nullptr;
   uint16_t* mat = kShade && camera.material_ids ? out.material_id(view_index).data() : nullptr;
-  for (int k = 0; k < 16; ++k) {
-    if (!valid[k]) continue;
-    const size_t px = static_cast<size_t>(y0 + k / kTile) * W + (x0 + k % kTile);
-    const bool hit = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
-    const float t = rh.ray.tfar[k];
-    depth[px] = hit && t <= max_depth ? t : 0.0f;
+  for (int ry = 0; ry < nrows; ++ry) {  // one contiguous run of ncols pixels per tile row
+    const size_t px = static_cast<size_t>(y0 + ry) * W + x0;
+    std::copy_n(z + kTile * ry, ncols, depth + px);
     if constexpr (kShade) {
-      std::copy_n(shaded + 3 * k, 3, rgb + 3 * px);
-      if (mat) mat[px] = hit ? static_cast<uint16_t>(scene.tri_material[rh.hit.primID[k]] + 1) : 0;
+      std::copy_n(shaded + 3 * kTile * ry, 3 * ncols, rgb + 3 * px);
+      if (mat)
+        for (int cx = 0; cx < ncols; ++cx) {
+          const int k = kTile * ry + cx;
+          mat[px + cx] = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID
+                             ? static_cast<uint16_t>(scene.tri_material[rh.hit.primID[k]] + 1)
+                             : uint16_t{0};
+        }
     }
   }
 }

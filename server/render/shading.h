@@ -33,7 +33,7 @@ inline void sample_bilinear(const ShadeTexture& tex, float u, float v, float out
 // Shades the 16 lanes of a packet into rgb[3k + c]; lanes that missed (or are invalid) come out black. Written as
 // gather -> branch-free lane loops (vectorised by the compiler) -> rare texture path, because per-lane branches and
 // scalar maths cost as much as the ray traversal itself.
-inline void shade_packet(const RenderScene::Data& s, const RTCRayHit16& rh, uint8_t rgb[48]) {
+__attribute__((target_clones("arch=x86-64-v3", "default"))) inline void shade_packet(const RenderScene::Data& s, const RTCRayHit16& rh, uint8_t rgb[48]) {
   alignas(64) uint32_t c0[16], c1[16], c2[16];
   alignas(64) float nx[16], ny[16], nz[16], hitf[16];
   for (int k = 0; k < 16; ++k) {
