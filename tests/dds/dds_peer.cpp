@@ -1,0 +1,136 @@
+// Helper process for the DDS tests and the transport benchmark. Usage:
+//   dds_peer MODE domain=D [discovery=HOST:PORT] [security=DIR identity=NAME] [shm=0] [timeout_ms=T]
+// MODE: echo       answer each StepRequest with an ObservationBatch of as many envs (until SIGTERM)
+//       idle       create endpoints (observation writer + reader, data-sharing), wait for SIGTERM
+//       publish    write an ObservationBatch every 20 ms (until SIGTERM)
+//       subscribe  print "received N" after the first batch, or "received 0" after timeout_ms
+//       inject     write StepRequests every 20 ms (until SIGTERM)
+//       discovery  run a discovery server on address=A port=P (until SIGTERM)
+// Prints "ready" once its endpoints exist; exits 0 on SIGTERM after deleting every DDS entity.
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "common/error.h"
+#include "dds/discovery_server.h"
+#include "dds/endpoint.h"
+#include "dds/shutdown.h"
+#include "dds/topics.h"
+#include "idl/stepPubSubTypes.h"
+
+namespace {
+using namespace std::chrono_literals;
+
+namespace msg = ans::msg;
+using ans::Error;
+
+void ready() {
+  std::printf("ready\n");
+  std::fflush(stdout);
+}
+
+int run(const std::string& mode, std::map<std::string, std::string>& opt) {
+  ans::dds::ShutdownSignal signals;
+  if (mode == "discovery") {
+    ans::dds::DiscoveryServerConfig c;
+    c.address = opt.count("address") ? opt["address"] : "0.0.0.0";
+    c.port = static_cast<std::uint16_t>(std::atoi(opt["port"].c_str()));
+    c.domain_id = std::atoi(opt["domain"].c_str());
+    ans::dds::DiscoveryServer server(c);
+    ready();
+    while (!ans::dds::ShutdownSignal::wait_for(1000ms)) {
+    }
+    return 0;
+  }
+  ans::dds::DdsConfig c;
+  c.domain_id = std::atoi(opt["domain"].c_str());
+  c.participant_name = "dds-peer-" + mode;
+  c.discovery_server = opt["discovery"];
+  c.security.dir = opt["security"];
+  c.security.identity = opt["identity"];
+  if (opt["shm"] == "0") c.transport.shm = false;
+  ans::dds::Participant p(c);
+  msg::ObservationBatch batch;
+  if (mode == "echo") {
+    ans::dds::Reader<msg::StepRequestPubSubType> requests(p, ans::dds::topics::kStepRequest, ans::dds::profiles::kRequestReader);
+    ans::dds::Writer<msg::ObservationBatchPubSubType> obs(p, ans::dds::topics::kObservation, ans::dds::profiles::kObservationWriter);
+    ready();
+    msg::StepRequest req;
+    while (!ans::dds::ShutdownSignal::requested()) {
+      if (!requests.take_wait(req, 200ms)) continue;
+      batch.worker(req.worker());
+      batch.request_id(req.request_id());
+      batch.seq(req.seq());
+      batch.envs().resize(req.env_ids().size());
+      for (std::size_t i = 0; i < req.env_ids().size(); ++i) {
+        batch.envs()[i].env_id(req.env_ids()[i]);
+        batch.envs()[i].rgb()[0] = req.actions()[i];
+        batch.envs()[i].depth_mm()[100] = static_cast<std::uint16_t>(req.request_id());
+      }
+      obs.write(batch);
+    }
+  } else if (mode == "idle") {
+    ans::dds::Writer<msg::ObservationBatchPubSubType> w(p, ans::dds::topics::kObservation, ans::dds::profiles::kObservationWriter);
+    ans::dds::Reader<msg::ObservationBatchPubSubType> r(p, ans::dds::topics::kObservation, ans::dds::profiles::kObservationReader);
+    ready();
+    while (!ans::dds::ShutdownSignal::wait_for(1000ms)) {
+    }
+  } else if (mode == "publish") {
+    ans::dds::Writer<msg::ObservationBatchPubSubType> w(p, ans::dds::topics::kObservation, ans::dds::profiles::kObservationWriter);
+    batch.worker("any");
+    batch.envs().resize(1);
+    ready();
+    for (std::uint64_t i = 1; !ans::dds::ShutdownSignal::wait_for(20ms); ++i) {
+      batch.request_id(i);
+      w.write(batch);
+    }
+  } else if (mode == "inject") {
+    ans::dds::Writer<msg::StepRequestPubSubType> w(p, ans::dds::topics::kStepRequest, ans::dds::profiles::kRequestWriter);
+    msg::StepRequest req;
+    req.worker(p.guid_prefix());
+    req.env_ids({0});
+    req.actions({0});
+    ready();
+    for (std::uint64_t i = 1; !ans::dds::ShutdownSignal::wait_for(20ms); ++i) {
+      req.request_id(i);
+      w.write(req);
+    }
+  } else if (mode == "subscribe") {
+    ans::dds::Reader<msg::ObservationBatchPubSubType> r(p, ans::dds::topics::kObservation, ans::dds::profiles::kObservationReader);
+    ready();
+    const int timeout_ms = opt.count("timeout_ms") ? std::atoi(opt["timeout_ms"].c_str()) : 5000;
+    const bool got = r.take_wait(batch, std::chrono::milliseconds(timeout_ms));
+    std::printf("received %d\n", got ? 1 : 0);
+    std::fflush(stdout);
+  } else {
+    throw Error("dds_peer: unknown mode " + mode);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: dds_peer MODE key=value...\n");
+    return 2;
+  }
+  std::map<std::string, std::string> opt;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    const auto eq = a.find('=');
+    if (eq == std::string::npos) {
+      std::fprintf(stderr, "dds_peer: bad option %s\n", argv[i]);
+      return 2;
+    }
+    opt[a.substr(0, eq)] = a.substr(eq + 1);
+  }
+  try {
+    return run(argv[1], opt);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "dds_peer: %s\n", e.what());
+    return 1;
+  }
+}
