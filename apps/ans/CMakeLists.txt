@@ -3,9 +3,11 @@ add_executable(ans
   main.cpp
   cmd_scenes.cpp
   cmd_bench.cpp
-  cmd_bench_render.cpp)
+  cmd_bench_render.cpp
+  cmd_discovery.cpp)
 target_compile_options(ans PRIVATE ${ANS_WARNINGS})
 target_link_libraries(ans PRIVATE ans_common ans_scene CLI11::CLI11)
 target_link_libraries(ans PRIVATE ans_render)
+target_link_libraries(ans PRIVATE ans_dds)
 # build/ans, where the README says it is.
 set_target_properties(ans PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -9,5 +9,6 @@ CLI::App& bench_command(CLI::App& app);  // the `bench` group (cmd_bench.cpp); c
 void add_bench_render_command(CLI::App& app);
 
 void add_scenes_command(CLI::App& app);  // cmd_scenes.cpp: scenes generate|info
+void add_discovery_command(CLI::App& app);  // cmd_discovery.cpp: DDS discovery server
 
 }  // namespace ans::cli
