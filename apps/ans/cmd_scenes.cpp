@@ -96,7 +96,8 @@ void run_info(const std::string& file, const std::string& up, double scale) {
   std::printf("bounds      [%.3f, %.3f, %.3f] .. [%.3f, %.3f, %.3f] m (world, z up)\n", lo.x(), lo.y(), lo.z(), hi.x(),
               hi.y(), hi.z());
   std::printf("size        %.2f x %.2f x %.2f m\n", hi.x() - lo.x(), hi.y() - lo.y(), hi.z() - lo.z());
-  std::printf("attributes  vertex colours: %s, uvs: %s\n", m.colors.empty() ? "no" : "yes", m.uvs.empty() ? "no" : "yes");
+  std::printf("attributes  vertex colours: %s, uvs: %s\n", m.colors.empty() ? "no" : "yes",
+              m.uvs.empty() ? "no" : "yes");
   std::vector<size_t> tris(m.materials.size(), 0);
   for (uint32_t t : m.triangle_material) ++tris[t];
   std::printf("materials   %zu\n", m.materials.size());
@@ -130,7 +131,8 @@ void add_scenes_command(CLI::App& app) {
   gen->add_option("--size", args->size, "small|large|xl|mixed (mixed: val like Gibson val, mostly small)")
       ->capture_default_str()
       ->check(CLI::IsMember({"small", "large", "xl", "mixed"}));
-  gen->add_option("--detail", args->detail, "multiplies the triangle budget (10 -> ~500k triangles)")->capture_default_str();
+  gen->add_option("--detail", args->detail, "multiplies the triangle budget (10 -> ~500k triangles)")
+      ->capture_default_str();
   gen->add_option("--triangles", args->triangles, "triangle budget per scene at detail 1")->capture_default_str();
   gen->add_option("--furniture", args->furniture, "furniture density, 0 = empty rooms")->capture_default_str();
   gen->add_flag("--no-textures", args->no_textures, "base colours only");
@@ -139,7 +141,8 @@ void add_scenes_command(CLI::App& app) {
   auto file = std::make_shared<std::string>();
   auto up = std::make_shared<std::string>("y");
   auto scale = std::make_shared<double>(1.0);
-  auto* info = scenes->add_subcommand("info", "Print triangles, bounds, materials, textures and floor heights of a mesh");
+  auto* info =
+      scenes->add_subcommand("info", "Print triangles, bounds, materials, textures and floor heights of a mesh");
   info->add_option("file", *file, "mesh file (.glb, .gltf, .obj, .ply, ...)")->required();
   info->add_option("--up", *up, "the file's up axis: y (glTF, habitat) or z")->capture_default_str();
   info->add_option("--scale", *scale, "file units to metres")->capture_default_str();

@@ -22,7 +22,8 @@ struct Ctx {
 
 template <int N>
 Eigen::Matrix<double, N, 1> vec(const nlohmann::json& j, const char* name, const Ctx& ctx) {
-  if (!j.is_array() || j.size() != N) ctx.fail(std::string(name) + " must be an array of " + std::to_string(N) + " numbers");
+  if (!j.is_array() || j.size() != N)
+    ctx.fail(std::string(name) + " must be an array of " + std::to_string(N) + " numbers");
   Eigen::Matrix<double, N, 1> v;
   for (int k = 0; k < N; ++k) {
     if (!j[k].is_number()) ctx.fail(std::string(name) + " must be an array of " + std::to_string(N) + " numbers");
@@ -101,7 +102,9 @@ EpisodeDataset parse_episodes(const nlohmann::json& j, const std::string& source
   return ds;
 }
 
-EpisodeDataset read_episodes(const std::filesystem::path& path) { return parse_episodes(read_json_file(path), path.string()); }
+EpisodeDataset read_episodes(const std::filesystem::path& path) {
+  return parse_episodes(read_json_file(path), path.string());
+}
 
 nlohmann::json to_json(const EpisodeDataset& ds) {
   nlohmann::json j = ds.extra.is_object() ? ds.extra : nlohmann::json::object();
@@ -128,7 +131,9 @@ nlohmann::json to_json(const EpisodeDataset& ds) {
   return j;
 }
 
-void write_episodes(const std::filesystem::path& path, const EpisodeDataset& ds) { write_json_file(path, to_json(ds), -1); }
+void write_episodes(const std::filesystem::path& path, const EpisodeDataset& ds) {
+  write_json_file(path, to_json(ds), -1);
+}
 
 Eigen::Vector3d habitat_to_world(const Eigen::Vector3d& p) { return y_up_to_world(p); }
 Eigen::Vector3d world_to_habitat(const Eigen::Vector3d& p) { return world_to_y_up(p); }

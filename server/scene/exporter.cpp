@@ -1,9 +1,9 @@
 #include "server/scene/exporter.h"
 
-#include <assimp/Exporter.hpp>
 #include <assimp/material.h>
 #include <assimp/scene.h>
 
+#include <assimp/Exporter.hpp>
 #include <cstring>
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
@@ -80,7 +80,8 @@ void export_glb(const Mesh& mesh, const fs::path& path, UpAxis file_up_axis) {
   scene->mNumMaterials = static_cast<unsigned>(n_mat);
   scene->mMaterials = new aiMaterial*[n_mat];
   for (size_t m = 0; m < n_mat; ++m)
-    scene->mMaterials[m] = convert(m < mesh.materials.size() ? mesh.materials[m] : Material{"default"}, mesh.textures.size());
+    scene->mMaterials[m] =
+        convert(m < mesh.materials.size() ? mesh.materials[m] : Material{"default"}, mesh.textures.size());
   if (!mesh.textures.empty()) {
     scene->mNumTextures = static_cast<unsigned>(mesh.textures.size());
     scene->mTextures = new aiTexture*[mesh.textures.size()]();
@@ -109,7 +110,8 @@ void export_glb(const Mesh& mesh, const fs::path& path, UpAxis file_up_axis) {
       am->mNumUVComponents[0] = 2;
     }
     for (size_t i = 0; i < verts.size(); ++i) {
-      const Eigen::Vector3f p = file_up_axis == UpAxis::Y ? world_to_y_up(mesh.positions[verts[i]]) : mesh.positions[verts[i]];
+      const Eigen::Vector3f p =
+          file_up_axis == UpAxis::Y ? world_to_y_up(mesh.positions[verts[i]]) : mesh.positions[verts[i]];
       am->mVertices[i] = aiVector3D(p.x(), p.y(), p.z());
       if (has_colors) {
         const Eigen::Vector3f& c = mesh.colors[verts[i]];

@@ -92,7 +92,9 @@ Piece toilet() {
   return p;
 }
 
-Piece rug(const std::string& kind, double w, double d) { return Piece{kind, w, d, {{{0, 0, 0}, {w, d, 0.01}, "rug_wool"}}}; }
+Piece rug(const std::string& kind, double w, double d) {
+  return Piece{kind, w, d, {{{0, 0, 0}, {w, d, 0.01}, "rug_wool"}}};
+}
 
 Piece tv_stand(Rng& rng) {
   const double w = uniform(rng, 1.2, 1.8);
@@ -112,7 +114,9 @@ Eigen::Vector2d to_world(double x, double y, const Piece& p, int back, const Eig
   }
 }
 
-Eigen::Vector2d extent(const Piece& p, int back) { return back < 2 ? Eigen::Vector2d(p.w, p.d) : Eigen::Vector2d(p.d, p.w); }
+Eigen::Vector2d extent(const Piece& p, int back) {
+  return back < 2 ? Eigen::Vector2d(p.w, p.d) : Eigen::Vector2d(p.d, p.w);
+}
 
 class Furnisher {
  public:
@@ -129,10 +133,12 @@ class Furnisher {
     auto n = [&](double per_room) { return static_cast<int>(std::floor(per_room * k + uniform01(rng_))); };
     switch (r.type) {
       case RoomType::Living:
-        if (chance(rng_, 0.8 * std::min(1.0, k))) free_place(rug("rug", uniform(rng_, 1.6, 3.0), uniform(rng_, 1.2, 2.2)), 0.0, true);
+        if (chance(rng_, 0.8 * std::min(1.0, k)))
+          free_place(rug("rug", uniform(rng_, 1.6, 3.0), uniform(rng_, 1.2, 2.2)), 0.0, true);
         wall_place(sofa(rng_, uniform(rng_, 1.6, 2.4)));
         for (int i = 0; i < n(1.0); ++i) wall_place(sofa(rng_, uniform(rng_, 0.75, 0.9)));
-        free_place(table("coffee_table", uniform(rng_, 0.9, 1.2), uniform(rng_, 0.5, 0.6), 0.42, "furniture_table"), 0.45);
+        free_place(table("coffee_table", uniform(rng_, 0.9, 1.2), uniform(rng_, 0.5, 0.6), 0.42, "furniture_table"),
+                   0.45);
         wall_place(tv_stand(rng_));
         for (int i = 0; i < n(1.2); ++i) wall_place(shelf(rng_));
         if (chance(rng_, 0.5)) free_place(box("pouf", 0.5, 0.5, 0.15, "furniture_sofa"), 0.3);
@@ -143,7 +149,8 @@ class Furnisher {
         wall_place(box("wardrobe", uniform(rng_, 1.0, 2.0), 0.6, uniform(rng_, 1.9, 2.2), "furniture_wardrobe"));
         for (int i = 0; i < n(1.5); ++i) wall_place(box("nightstand", 0.45, 0.4, 0.55, "furniture_cabinet"));
         if (chance(rng_, 0.5)) desk_with_chair();
-        if (chance(rng_, 0.6 * std::min(1.0, k))) free_place(rug("rug", uniform(rng_, 1.2, 2.0), uniform(rng_, 0.8, 1.4)), 0.0, true);
+        if (chance(rng_, 0.6 * std::min(1.0, k)))
+          free_place(rug("rug", uniform(rng_, 1.2, 2.0), uniform(rng_, 0.8, 1.4)), 0.0, true);
         break;
       case RoomType::Kitchen:
         wall_place(counter(rng_, P_.ceiling_m));
@@ -164,14 +171,16 @@ class Furnisher {
         for (int i = 0; i < std::max(1, static_cast<int>(area / 7.0 * k)); ++i) desk_with_chair();
         for (int i = 0; i < n(1.0); ++i) wall_place(box("filing_cabinet", 0.5, 0.6, 1.2, "furniture_cabinet"));
         for (int i = 0; i < n(0.8); ++i) wall_place(shelf(rng_));
-        if (area > 30) for (int i = 0; i < 2; ++i) free_place(box("column", 0.5, 0.5, P_.ceiling_m, "column_concrete"), 0.6);
+        if (area > 30)
+          for (int i = 0; i < 2; ++i) free_place(box("column", 0.5, 0.5, P_.ceiling_m, "column_concrete"), 0.6);
         break;
       case RoomType::Meeting:
         table_with_chairs(uniform(rng_, 2.0, 3.2), uniform(rng_, 1.0, 1.3));
         for (int i = 0; i < n(0.8); ++i) wall_place(box("sideboard", 1.2, 0.45, 0.8, "furniture_cabinet"));
         break;
       case RoomType::Corridor:
-        if (chance(rng_, 0.4 * std::min(1.0, k))) free_place(rug("carpet_runner", 0.8, uniform(rng_, 2.0, 4.0)), 0.0, true);
+        if (chance(rng_, 0.4 * std::min(1.0, k)))
+          free_place(rug("carpet_runner", 0.8, uniform(rng_, 2.0, 4.0)), 0.0, true);
         if (area > 12 && chance(rng_, 0.4)) wall_place(box("bench", 1.2, 0.4, 0.45, "furniture_table"));
         break;
       case RoomType::Storage:
@@ -186,10 +195,13 @@ class Furnisher {
   bool budget_left() const { return obstacle_cells_ < 0.35 * room_cells_; }
 
   // Cells [i0, i1) x [j0, j1) covered by a world footprint (by cell centres).
-  struct CellBox { int i0, j0, i1, j1; };
+  struct CellBox {
+    int i0, j0, i1, j1;
+  };
   CellBox cells_of(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi) const {
     return {static_cast<int>(std::ceil(lo.x() / kCell - 0.5)), static_cast<int>(std::ceil(lo.y() / kCell - 0.5)),
-            static_cast<int>(std::floor(hi.x() / kCell - 0.5)) + 1, static_cast<int>(std::floor(hi.y() / kCell - 0.5)) + 1};
+            static_cast<int>(std::floor(hi.x() / kCell - 0.5)) + 1,
+            static_cast<int>(std::floor(hi.y() / kCell - 0.5)) + 1};
   }
   // flat: rugs may lie on reserved door zones; `margin` cells around must hold no wall or obstacle.
   bool fits(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, bool flat, double margin) const {
@@ -221,7 +233,8 @@ class Furnisher {
       const Eigen::Vector2d c = to_world(part.hi.x(), part.hi.y(), p, back, origin);
       const Eigen::Vector3d lo(std::min(a.x(), c.x()), std::min(a.y(), c.y()), part.lo.z());
       const Eigen::Vector3d hi(std::max(a.x(), c.x()), std::max(a.y(), c.y()), part.hi.z());
-      b_.add_box(lo, hi, P_.material(part.material), part.bottom, part.material == "rug_wool" ? std::max(p.w, p.d) : 0.6);
+      b_.add_box(lo, hi, P_.material(part.material), part.bottom,
+                 part.material == "rug_wool" ? std::max(p.w, p.d) : 0.6);
       item.lo = item.lo.cwiseMin(lo);
       item.hi = item.hi.cwiseMax(hi);
       if (!flat && hi.z() > kObstacleMinZ && lo.z() < kObstacleMaxZ) {
@@ -259,17 +272,24 @@ class Furnisher {
     for (int attempt = 0; attempt < 40; ++attempt) {
       const int back = uniform_int(rng_, 0, 3);
       const Eigen::Vector2d e = extent(p, back);
-      const Eigen::Vector2d dir = back == 0 ? Eigen::Vector2d(0, 1) : back == 1 ? Eigen::Vector2d(0, -1)
-                                : back == 2 ? Eigen::Vector2d(1, 0) : Eigen::Vector2d(-1, 0);
+      const Eigen::Vector2d dir = back == 0   ? Eigen::Vector2d(0, 1)
+                                  : back == 1 ? Eigen::Vector2d(0, -1)
+                                  : back == 2 ? Eigen::Vector2d(1, 0)
+                                              : Eigen::Vector2d(-1, 0);
       Eigen::Vector2d lo = random_point() - e / 2;
       if (!fits(lo, lo + e, false, 0.0)) continue;
-      for (int step = 0; step < 400 && fits(lo + dir * kCell, lo + e + dir * kCell, false, 0.0); ++step) lo += dir * kCell;
+      for (int step = 0; step < 400 && fits(lo + dir * kCell, lo + e + dir * kCell, false, 0.0); ++step)
+        lo += dir * kCell;
       // The front strip (0.5 m deep) must be free so the piece is usable and does not wall off the room.
       Eigen::Vector2d flo = lo, fhi = lo + e;
-      if (back == 0) flo.y() -= 0.5, fhi.y() = lo.y();
-      else if (back == 1) fhi.y() += 0.5, flo.y() = lo.y() + e.y();
-      else if (back == 2) flo.x() -= 0.5, fhi.x() = lo.x();
-      else fhi.x() += 0.5, flo.x() = lo.x() + e.x();
+      if (back == 0)
+        flo.y() -= 0.5, fhi.y() = lo.y();
+      else if (back == 1)
+        fhi.y() += 0.5, flo.y() = lo.y() + e.y();
+      else if (back == 2)
+        flo.x() -= 0.5, fhi.x() = lo.x();
+      else
+        fhi.x() += 0.5, flo.x() = lo.x() + e.x();
       if (!fits(flo, fhi, true, 0.0)) continue;
       emit(p, back, lo, false);
       if (placed_lo) *placed_lo = lo;
@@ -304,8 +324,8 @@ class Furnisher {
       const int per_side = std::max(1, static_cast<int>(w / 0.65));
       for (int k = 0; k < per_side; ++k) {
         const double x = lo.x() + (k + 0.5) * w / per_side - 0.225;
-        emit(c, 1, {x, lo.y() - 0.5}, false);      // south side, back to -y
-        emit(c, 0, {x, lo.y() + d + 0.05}, false); // north side, back to +y
+        emit(c, 1, {x, lo.y() - 0.5}, false);       // south side, back to -y
+        emit(c, 0, {x, lo.y() + d + 0.05}, false);  // north side, back to +y
       }
       return;
     }

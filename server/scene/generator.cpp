@@ -61,14 +61,14 @@ void GeneratorConfig::validate() const {
   require(std::isfinite(detail) && detail > 0.0 && detail <= 100.0,
           "GeneratorConfig: detail must be in (0, 100], got " + std::to_string(detail));
   require(target_triangles >= 1000, "GeneratorConfig: target_triangles must be at least 1000");
-  require(office_probability >= 0.0 && office_probability <= 1.0, "GeneratorConfig: office_probability must be in [0, 1]");
+  require(office_probability >= 0.0 && office_probability <= 1.0,
+          "GeneratorConfig: office_probability must be in [0, 1]");
   require(furniture_density >= 0.0 && furniture_density <= 3.0, "GeneratorConfig: furniture_density must be in [0, 3]");
 }
 
 namespace {
 
 struct Look {
-  const char* name;
   Eigen::Vector3f color;
   TexturePattern pattern;
   bool textured;
@@ -77,7 +77,8 @@ struct Look {
 
 Eigen::Vector3f jitter(const Eigen::Vector3f& c, Rng& rng, float amount = 0.08f) {
   Eigen::Vector3f out = c;
-  for (int k = 0; k < 3; ++k) out[k] = std::clamp(out[k] + static_cast<float>(uniform(rng, -amount, amount)), 0.02f, 1.0f);
+  for (int k = 0; k < 3; ++k)
+    out[k] = std::clamp(out[k] + static_cast<float>(uniform(rng, -amount, amount)), 0.02f, 1.0f);
   return out;
 }
 
@@ -103,30 +104,33 @@ class Palette {
     uv_scale_.emplace(name, look.uv_scale_m);
     return m;
   }
-  double uv_scale(const std::string& name) { get(name); return uv_scale_.at(name); }
+  double uv_scale(const std::string& name) {
+    get(name);
+    return uv_scale_.at(name);
+  }
 
  private:
   static Look look_for(const std::string& n) {
     using P = TexturePattern;
-    if (n == "floor_wood") return {"", {0.55f, 0.38f, 0.22f}, P::Wood, true, 1.2};
-    if (n == "floor_tile") return {"", {0.82f, 0.8f, 0.75f}, P::Tile, true, 1.2};
-    if (n == "floor_carpet") return {"", {0.45f, 0.42f, 0.4f}, P::Carpet, true, 0.8};
-    if (n == "floor_concrete") return {"", {0.6f, 0.6f, 0.58f}, P::Plaster, true, 2.0};
-    if (n == "wall_brick") return {"", {0.62f, 0.3f, 0.22f}, P::Brick, true, 1.0};
-    if (n == "wall_tile") return {"", {0.85f, 0.87f, 0.88f}, P::Tile, true, 0.8};
-    if (n == "ceiling_plaster") return {"", {0.93f, 0.93f, 0.9f}, P::Plaster, true, 2.0};
-    if (n == "rug_wool") return {"", {0.6f, 0.25f, 0.2f}, P::Rug, true, 1.0};
+    if (n == "floor_wood") return {{0.55f, 0.38f, 0.22f}, P::Wood, true, 1.2};
+    if (n == "floor_tile") return {{0.82f, 0.8f, 0.75f}, P::Tile, true, 1.2};
+    if (n == "floor_carpet") return {{0.45f, 0.42f, 0.4f}, P::Carpet, true, 0.8};
+    if (n == "floor_concrete") return {{0.6f, 0.6f, 0.58f}, P::Plaster, true, 2.0};
+    if (n == "wall_brick") return {{0.62f, 0.3f, 0.22f}, P::Brick, true, 1.0};
+    if (n == "wall_tile") return {{0.85f, 0.87f, 0.88f}, P::Tile, true, 0.8};
+    if (n == "ceiling_plaster") return {{0.93f, 0.93f, 0.9f}, P::Plaster, true, 2.0};
+    if (n == "rug_wool") return {{0.6f, 0.25f, 0.2f}, P::Rug, true, 1.0};
     if (n == "furniture_table" || n == "furniture_desk" || n == "furniture_shelf" || n == "furniture_bed" ||
         n == "furniture_wardrobe")
-      return {"", {0.5f, 0.34f, 0.2f}, P::Wood, true, 0.8};
+      return {{0.5f, 0.34f, 0.2f}, P::Wood, true, 0.8};
     if (n == "furniture_sofa" || n == "bed_mattress" || n == "furniture_chair")
-      return {"", {0.35f, 0.4f, 0.55f}, P::Fabric, true, 0.5};
-    if (n == "furniture_ceramic") return {"", {0.95f, 0.95f, 0.95f}, P::Plaster, false, 1.0};
-    if (n == "furniture_tv") return {"", {0.05f, 0.05f, 0.06f}, P::Plaster, false, 1.0};
-    if (n == "furniture_counter") return {"", {0.3f, 0.3f, 0.32f}, P::Plaster, true, 1.0};
-    if (n == "column_concrete") return {"", {0.7f, 0.7f, 0.68f}, P::Plaster, true, 1.0};
-    if (n.rfind("wall_paint", 0) == 0) return {"", {0.85f, 0.82f, 0.75f}, P::Plaster, false, 1.0};
-    return {"", {0.6f, 0.55f, 0.5f}, P::Plaster, false, 1.0};  // cabinets and anything else
+      return {{0.35f, 0.4f, 0.55f}, P::Fabric, true, 0.5};
+    if (n == "furniture_ceramic") return {{0.95f, 0.95f, 0.95f}, P::Plaster, false, 1.0};
+    if (n == "furniture_tv") return {{0.05f, 0.05f, 0.06f}, P::Plaster, false, 1.0};
+    if (n == "furniture_counter") return {{0.3f, 0.3f, 0.32f}, P::Plaster, true, 1.0};
+    if (n == "column_concrete") return {{0.7f, 0.7f, 0.68f}, P::Plaster, true, 1.0};
+    if (n.rfind("wall_paint", 0) == 0) return {{0.85f, 0.82f, 0.75f}, P::Plaster, false, 1.0};
+    return {{0.6f, 0.55f, 0.5f}, P::Plaster, false, 1.0};  // cabinets and anything else
   }
 
   MeshBuilder& b_;
@@ -157,10 +161,6 @@ int wall_material(RoomType t, Rng& rng, MeshBuilder& b, Palette& pal) {
                                             {0.7f, 0.8f, 0.7f},  {0.92f, 0.92f, 0.92f}, {0.8f, 0.7f, 0.75f}};
   return b.material("wall_paint", jitter(kPaints[uniform_int(rng, 0, 5)], rng, 0.04f));
 }
-
-struct Shell {
-  double floor_area_m2 = 0;
-};
 
 void build_shell(const Layout& L, double ceiling, double door_h, MeshBuilder& b, Palette& pal, Rng& rng) {
   std::vector<int> wall_mat(L.rooms.size());
@@ -227,7 +227,9 @@ GeneratedScene generate_scene(const GeneratorConfig& config, uint64_t seed, cons
     switch (config.size) {
       case SizeClass::Small: lp.rooms = uniform_int(rng, 1, 3); break;
       case SizeClass::Large: lp.rooms = uniform_int(rng, 3, 7); break;
-      case SizeClass::XL: lp.rooms = std::clamp(static_cast<int>(lp.target_area_m2 / uniform(rng, 16, 24)), 6, 12); break;
+      case SizeClass::XL:
+        lp.rooms = std::clamp(static_cast<int>(lp.target_area_m2 / uniform(rng, 16, 24)), 6, 12);
+        break;
     }
     s.layout = make_layout(lp, rng);
 
@@ -238,9 +240,12 @@ GeneratedScene generate_scene(const GeneratorConfig& config, uint64_t seed, cons
       const double along = d.width_m / 2 + 0.1, across = 1.0;
       const Eigen::Vector2d half = d.wall_along_x ? Eigen::Vector2d(along, across) : Eigen::Vector2d(across, along);
       const Eigen::Vector2d lo = d.center - half, hi = d.center + half;
-      for (int j = std::max(0, static_cast<int>(lo.y() / Layout::kCell)); j < std::min(s.layout.ny, static_cast<int>(hi.y() / Layout::kCell) + 1); ++j)
-        for (int i = std::max(0, static_cast<int>(lo.x() / Layout::kCell)); i < std::min(s.layout.nx, static_cast<int>(hi.x() / Layout::kCell) + 1); ++i)
-          if (occ[static_cast<size_t>(j) * s.layout.nx + i] == kFree) occ[static_cast<size_t>(j) * s.layout.nx + i] = kReserved;
+      for (int j = std::max(0, static_cast<int>(lo.y() / Layout::kCell));
+           j < std::min(s.layout.ny, static_cast<int>(hi.y() / Layout::kCell) + 1); ++j)
+        for (int i = std::max(0, static_cast<int>(lo.x() / Layout::kCell));
+             i < std::min(s.layout.nx, static_cast<int>(hi.x() / Layout::kCell) + 1); ++i)
+          if (occ[static_cast<size_t>(j) * s.layout.nx + i] == kFree)
+            occ[static_cast<size_t>(j) * s.layout.nx + i] = kReserved;
     }
 
     MeshBuilder builder;

@@ -135,16 +135,25 @@ void assign_types(Layout& L, Rng& rng, const std::vector<bool>& is_corridor) {
   for (size_t k = 0; k < n; ++k) {
     Room& r = L.rooms[static_cast<size_t>(order[k])];
     if (L.office) {
-      if (k == 0 && n > 2) r.type = chance(rng, 0.5) ? RoomType::Meeting : RoomType::Office;
-      else if (k + 1 == n && n > 3) r.type = chance(rng, 0.5) ? RoomType::Storage : RoomType::Bathroom;
-      else r.type = RoomType::Office;
+      if (k == 0 && n > 2)
+        r.type = chance(rng, 0.5) ? RoomType::Meeting : RoomType::Office;
+      else if (k + 1 == n && n > 3)
+        r.type = chance(rng, 0.5) ? RoomType::Storage : RoomType::Bathroom;
+      else
+        r.type = RoomType::Office;
     } else {
-      if (k == 0) r.type = RoomType::Living;
-      else if (k + 1 == n && n >= 3) r.type = RoomType::Bathroom;
-      else if (k == 1 && n >= 3) r.type = RoomType::Kitchen;
-      else if (k == 2 && n >= 6) r.type = RoomType::Dining;
-      else if (r.area_m2 < 5.0) r.type = RoomType::Storage;
-      else r.type = RoomType::Bedroom;
+      if (k == 0)
+        r.type = RoomType::Living;
+      else if (k + 1 == n && n >= 3)
+        r.type = RoomType::Bathroom;
+      else if (k == 1 && n >= 3)
+        r.type = RoomType::Kitchen;
+      else if (k == 2 && n >= 6)
+        r.type = RoomType::Dining;
+      else if (r.area_m2 < 5.0)
+        r.type = RoomType::Storage;
+      else
+        r.type = RoomType::Bedroom;
     }
   }
 }
@@ -219,14 +228,19 @@ bool try_layout(const LayoutParams& P, Rng& rng, Layout& L) {
     Part p = parts[static_cast<size_t>(best)];
     const int w = p.r.x1 - p.r.x0, h = p.r.y1 - p.r.y0;
     bool cut_x;  // cut line perpendicular to x
-    if (p.split_axis == 0) cut_x = true;
-    else if (p.split_axis == 1) cut_x = false;
-    else cut_x = (w >= 2 * min_c) && (h < 2 * min_c || w > h || (w == h && chance(rng, 0.5)));
+    if (p.split_axis == 0)
+      cut_x = true;
+    else if (p.split_axis == 1)
+      cut_x = false;
+    else
+      cut_x = (w >= 2 * min_c) && (h < 2 * min_c || w > h || (w == h && chance(rng, 0.5)));
     const int len = cut_x ? w : h;
     const int at = std::clamp(static_cast<int>(len * uniform(rng, 0.35, 0.65)), min_c, len - min_c);
     Part q = p;
-    if (cut_x) p.r.x1 = p.r.x0 + at, q.r.x0 = p.r.x0 + at;
-    else p.r.y1 = p.r.y0 + at, q.r.y0 = p.r.y0 + at;
+    if (cut_x)
+      p.r.x1 = p.r.x0 + at, q.r.x0 = p.r.x0 + at;
+    else
+      p.r.y1 = p.r.y0 + at, q.r.y0 = p.r.y0 + at;
     parts[static_cast<size_t>(best)] = p;
     parts.push_back(q);
   }
@@ -313,7 +327,10 @@ bool try_layout(const LayoutParams& P, Rng& rng, Layout& L) {
   scan(false);
 
   // Doors: a random spanning tree over adjacent rooms (corridor links preferred) plus a few loops.
-  struct Edge { int a, b; double weight; };
+  struct Edge {
+    int a, b;
+    double weight;
+  };
   std::map<std::pair<int, int>, size_t> longest;  // room pair -> index of its longest shared wall
   for (size_t k = 0; k < L.walls.size(); ++k) {
     const Wall& w = L.walls[k];

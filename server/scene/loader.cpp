@@ -1,12 +1,12 @@
 #include "server/scene/loader.h"
 
-#include <Eigen/Geometry>
-#include <assimp/Importer.hpp>
 #include <assimp/material.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
+#include <assimp/Importer.hpp>
 #include <cmath>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
@@ -39,9 +39,12 @@ namespace {
 bool to_texture(const cv::Mat& image, Texture& out) {
   if (image.empty()) return false;
   cv::Mat img8;
-  if (image.depth() == CV_8U) img8 = image;
-  else if (image.depth() == CV_16U) image.convertTo(img8, CV_8U, 1.0 / 257.0);
-  else image.convertTo(img8, CV_8U, 255.0);
+  if (image.depth() == CV_8U)
+    img8 = image;
+  else if (image.depth() == CV_16U)
+    image.convertTo(img8, CV_8U, 1.0 / 257.0);
+  else
+    image.convertTo(img8, CV_8U, 255.0);
   cv::Mat rgb;
   switch (img8.channels()) {
     case 1: cv::cvtColor(img8, rgb, cv::COLOR_GRAY2RGB); break;
@@ -53,7 +56,8 @@ bool to_texture(const cv::Mat& image, Texture& out) {
   out.height = rgb.rows;
   out.rgb.resize(static_cast<size_t>(rgb.cols) * rgb.rows * 3);
   for (int r = 0; r < rgb.rows; ++r)
-    std::copy_n(rgb.ptr<uint8_t>(r), static_cast<size_t>(rgb.cols) * 3, out.rgb.data() + static_cast<size_t>(r) * rgb.cols * 3);
+    std::copy_n(rgb.ptr<uint8_t>(r), static_cast<size_t>(rgb.cols) * 3,
+                out.rgb.data() + static_cast<size_t>(r) * rgb.cols * 3);
   return true;
 }
 
@@ -124,8 +128,10 @@ class TextureCache {
 Material convert_material(const aiMaterial& m, unsigned index, TextureCache* textures) {
   Material out;
   aiString name;
-  if (m.Get(AI_MATKEY_NAME, name) == AI_SUCCESS && name.length > 0) out.name = name.C_Str();
-  else out.name = "material_" + std::to_string(index);
+  if (m.Get(AI_MATKEY_NAME, name) == AI_SUCCESS && name.length > 0)
+    out.name = name.C_Str();
+  else
+    out.name = "material_" + std::to_string(index);
   aiColor4D c;
   if (m.Get(AI_MATKEY_BASE_COLOR, c) == AI_SUCCESS || m.Get(AI_MATKEY_COLOR_DIFFUSE, c) == AI_SUCCESS) {
     out.base_color = Eigen::Vector3f(c.r, c.g, c.b).cwiseMax(0.0f).cwiseMin(1.0f);
@@ -249,7 +255,8 @@ Mesh load_mesh(const fs::path& path, const LoadOptions& options) {
         if (am.HasVertexColors(0)) {
           const aiColor4D& c = am.mColors[0][v];
           const Eigen::Vector3f col(c.r, c.g, c.b);
-          mesh.colors.push_back(col.allFinite() ? Eigen::Vector3f(col.cwiseMax(0.0f).cwiseMin(1.0f)) : Eigen::Vector3f::Ones());
+          mesh.colors.push_back(col.allFinite() ? Eigen::Vector3f(col.cwiseMax(0.0f).cwiseMin(1.0f))
+                                                : Eigen::Vector3f::Ones());
         } else {
           mesh.colors.emplace_back(Eigen::Vector3f::Ones());
         }
@@ -270,17 +277,16 @@ Mesh load_mesh(const fs::path& path, const LoadOptions& options) {
   }
 
   const size_t dropped = clean_geometry(mesh);
-  if (dropped > 0)
-    log::warn("scene", path.string(), ": dropped ", dropped, " degenerate or non-finite triangle(s)");
+  if (dropped > 0) log::warn("scene", path.string(), ": dropped ", dropped, " degenerate or non-finite triangle(s)");
   if (mesh.triangle_count() == 0) throw Error("mesh " + path.string() + " has no (valid) triangles");
-  log::debug("scene", path.string(), ": ", mesh.triangle_count(), " triangles, ", mesh.materials.size(),
-             " materials, ", mesh.textures.size(), " textures");
+  log::debug("scene", path.string(), ": ", mesh.triangle_count(), " triangles, ", mesh.materials.size(), " materials, ",
+             mesh.textures.size(), " textures");
   return mesh;
 }
 
 std::vector<double> floor_heights(const Mesh& mesh, double bin_m, double min_area_m2) {
   require(bin_m > 0.0 && std::isfinite(bin_m), "floor_heights: bin_m must be positive");
-  constexpr double kMinNormalZ = 0.9;  // cos(~25 deg): ramps and slightly noisy scanned floors still count
+  constexpr double kMinNormalZ = 0.9;              // cos(~25 deg): ramps and slightly noisy scanned floors still count
   std::map<long, std::pair<double, double>> bins;  // bin -> (area, area * z)
   for (size_t t = 0; t < mesh.triangle_count(); ++t) {
     const Eigen::Vector3d a = mesh.positions[mesh.indices[3 * t]].cast<double>();

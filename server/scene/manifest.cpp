@@ -16,8 +16,8 @@ nlohmann::json manifest_entry(const GeneratedScene& s, const std::string& file) 
   for (const Room& r : s.layout.rooms) {
     nlohmann::json poly = nlohmann::json::array();
     for (const auto& p : r.polygon) poly.push_back({round_to(p.x(), 1e-3), round_to(p.y(), 1e-3)});
-    rooms.push_back({{"id", r.id}, {"type", to_string(r.type)}, {"area_m2", round_to(r.area_m2, 1e-3)},
-                     {"polygon", poly}});
+    rooms.push_back(
+        {{"id", r.id}, {"type", to_string(r.type)}, {"area_m2", round_to(r.area_m2, 1e-3)}, {"polygon", poly}});
   }
   nlohmann::json doors = nlohmann::json::array();
   for (const Door& d : s.layout.doors)
@@ -39,8 +39,8 @@ nlohmann::json manifest_entry(const GeneratedScene& s, const std::string& file) 
 }
 
 nlohmann::json to_json(const GeneratorConfig& c) {
-  return {{"size_class", to_string(c.size)},         {"detail", c.detail},
-          {"target_triangles", c.target_triangles},  {"office_probability", c.office_probability},
+  return {{"size_class", to_string(c.size)},          {"detail", c.detail},
+          {"target_triangles", c.target_triangles},   {"office_probability", c.office_probability},
           {"furniture_density", c.furniture_density}, {"textures", c.textures}};
 }
 

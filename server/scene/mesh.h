@@ -24,7 +24,9 @@ struct Material {
 struct Mesh {
   std::vector<Eigen::Vector3f> positions;  // world frame, metres
   std::vector<Eigen::Vector3f> colors;     // per vertex 0..1; empty = white
-  std::vector<Eigen::Vector2f> uvs;        // per vertex; empty = no texture coordinates
+  std::vector<Eigen::Vector2f> uvs;        // per vertex; empty = no texture coordinates. OpenGL/assimp convention:
+                                           // v = 0 is the image's bottom row (row = (1 - v) * height); they may
+                                           // exceed [0, 1] and then repeat (generated scenes use metric UVs)
   std::vector<uint32_t> indices;           // 3 per triangle
   std::vector<uint32_t> triangle_material; // one per triangle, index into materials
   std::vector<Material> materials;

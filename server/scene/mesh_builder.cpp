@@ -23,8 +23,8 @@ int MeshBuilder::add_texture(Texture texture) {
   return static_cast<int>(textures_.size()) - 1;
 }
 
-void MeshBuilder::add_quad(const Eigen::Vector3d& o, const Eigen::Vector3d& u, const Eigen::Vector3d& v,
-                           int material, double uv_scale_m) {
+void MeshBuilder::add_quad(const Eigen::Vector3d& o, const Eigen::Vector3d& u, const Eigen::Vector3d& v, int material,
+                           double uv_scale_m) {
   if (material < 0 || u.squaredNorm() < 1e-12 || v.squaredNorm() < 1e-12) return;
   quads_.push_back({o, u, v, material, uv_scale_m});
 }
@@ -33,12 +33,12 @@ void MeshBuilder::add_box(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, 
                           double uv_scale_m) {
   const Eigen::Vector3d d = hi - lo;
   const Eigen::Vector3d dx(d.x(), 0, 0), dy(0, d.y(), 0), dz(0, 0, d.z());
-  add_quad(lo, dz, dy, m[0], uv_scale_m);                                // -x
-  add_quad({hi.x(), lo.y(), lo.z()}, dy, dz, m[1], uv_scale_m);          // +x
-  add_quad(lo, dx, dz, m[2], uv_scale_m);                                // -y
-  add_quad({lo.x(), hi.y(), lo.z()}, dz, dx, m[3], uv_scale_m);          // +y
-  add_quad(lo, dy, dx, m[4], uv_scale_m);                                // -z
-  add_quad({lo.x(), lo.y(), hi.z()}, dx, dy, m[5], uv_scale_m);          // +z
+  add_quad(lo, dz, dy, m[0], uv_scale_m);                        // -x
+  add_quad({hi.x(), lo.y(), lo.z()}, dy, dz, m[1], uv_scale_m);  // +x
+  add_quad(lo, dx, dz, m[2], uv_scale_m);                        // -y
+  add_quad({lo.x(), hi.y(), lo.z()}, dz, dx, m[3], uv_scale_m);  // +y
+  add_quad(lo, dy, dx, m[4], uv_scale_m);                        // -z
+  add_quad({lo.x(), lo.y(), hi.z()}, dx, dy, m[5], uv_scale_m);  // +z
 }
 
 void MeshBuilder::add_box(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, int material, bool bottom,

@@ -24,7 +24,8 @@ class Noise {
       return values_[static_cast<size_t>(j) * period_ + i];
     };
     const float sx = fx * fx * (3 - 2 * fx), sy = fy * fy * (3 - 2 * fy);
-    return (v(x0, y0) * (1 - sx) + v(x0 + 1, y0) * sx) * (1 - sy) + (v(x0, y0 + 1) * (1 - sx) + v(x0 + 1, y0 + 1) * sx) * sy;
+    return (v(x0, y0) * (1 - sx) + v(x0 + 1, y0) * sx) * (1 - sy) +
+           (v(x0, y0 + 1) * (1 - sx) + v(x0 + 1, y0 + 1) * sx) * sy;
   }
 
  private:
@@ -65,7 +66,8 @@ Texture make_texture(TexturePattern pattern, const Eigen::Vector3f& tint, Rng& r
         case TexturePattern::Tile: {  // 4x4 tiles with grout
           const double fx = x * 4 - std::floor(x * 4), fy = y * 4 - std::floor(y * 4);
           col = tint * (0.93f + 0.1f * n2);
-          if (fx < 0.05 || fy < 0.05) col = Eigen::Vector3f::Constant(0.55f).cwiseProduct(tint + Eigen::Vector3f::Constant(0.3f));
+          if (fx < 0.05 || fy < 0.05)
+            col = Eigen::Vector3f::Constant(0.55f).cwiseProduct(tint + Eigen::Vector3f::Constant(0.3f));
           break;
         }
         case TexturePattern::Carpet: col = tint * (0.8f + 0.25f * n2 + 0.1f * n1); break;

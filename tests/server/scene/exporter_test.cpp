@@ -51,7 +51,8 @@ TEST(ExportGlb, RoundTripsThroughLoadMesh) {
   for (const Material& orig : s.mesh.materials) {
     if (orig.texture >= 0) continue;
     bool found = false;
-    for (const Material& mat : m.materials) found |= mat.name == orig.name && mat.base_color.isApprox(orig.base_color, 1e-4f);
+    for (const Material& mat : m.materials)
+      found |= mat.name == orig.name && mat.base_color.isApprox(orig.base_color, 1e-4f);
     EXPECT_TRUE(found) << orig.name;
   }
   // Vertex colours and UVs of a vertex: find the loaded vertex nearest to the first generated one.

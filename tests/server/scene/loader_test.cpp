@@ -140,7 +140,15 @@ TEST(LoadMesh, GltfBaseColourAndEmbeddedTexture) {
   ASSERT_GE(mat.texture, 0);
   EXPECT_EQ(m.textures.at(mat.texture).width, 4);
   EXPECT_EQ(m.textures.at(mat.texture).rgb[0], 255);
-  EXPECT_EQ(m.uvs.size(), 3u);
+  ASSERT_EQ(m.uvs.size(), 3u);
+  // glTF's UV origin is the image's top-left; assimp (and Mesh) use the bottom-left: v' = 1 - v.
+  int origin_vertices = 0;
+  for (size_t i = 0; i < 3; ++i) {
+    if (!m.positions[i].isZero()) continue;
+    ++origin_vertices;
+    EXPECT_TRUE(m.uvs[i].isApprox(Eigen::Vector2f(0, 1))) << m.uvs[i].transpose();
+  }
+  EXPECT_EQ(origin_vertices, 1);
   // The file's (0, 0, -1) is world (0, 1, 0); the floor faces world +z.
   EXPECT_TRUE(m.bounds_max().isApprox(Eigen::Vector3f(1, 1, 0)));
   const auto floors = floor_heights(m, 0.05, 0.1);
