@@ -205,7 +205,8 @@ double geodesic_distance(FastMarching& ws, const GridSpec& spec, std::span<const
   ws.start(spec, traversable);
   ws.add_source_point(a);
   ws.run();
-  return ws.at_point(b);
+  // A geodesic is never shorter than the straight line (second-order FMM undershoots diagonals by ~0.2%).
+  return std::max(ws.at_point(b), (b - a).norm());
 }
 
 }  // namespace ans::nav

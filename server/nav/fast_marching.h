@@ -55,7 +55,7 @@ class FastMarching {
 };
 
 // Geodesic (shortest navigable path) distance in metres between two world points on a traversable grid, using
-// `ws` as the workspace; +inf when b is unreachable from a.
+// `ws` as the workspace; +inf when b is unreachable from a. At least |b - a|.
 double geodesic_distance(FastMarching& ws, const GridSpec& spec, std::span<const uint8_t> traversable,
                          const Eigen::Vector2d& a, const Eigen::Vector2d& b);
 

@@ -59,7 +59,7 @@ uint64_t mesh_hash(const scene::Mesh& mesh) {
   return f.h;
 }
 
-uint64_t scene_maps_key(uint64_t hash, const NavOptions& o, const FloorQuery& q) {
+uint64_t scene_maps_key(uint64_t hash, const NavOptions& o, double floor_z) {
   Fnv f;
   f.value(hash);
   for (double v : {o.cell_m, o.obstacle_min_m, o.obstacle_max_m, o.robot_radius_m, o.floor_tolerance_m, o.padding_m,
@@ -67,11 +67,7 @@ uint64_t scene_maps_key(uint64_t hash, const NavOptions& o, const FloorQuery& q)
     f.value(v);
   }
   f.value(o.floor.two_sided);
-  const double qx = q.start_xy ? q.start_xy->x() : 1e300, qy = q.start_xy ? q.start_xy->y() : 1e300;
-  const double qz = q.start_z ? *q.start_z : 1e300;
-  f.value(qx);
-  f.value(qy);
-  f.value(qz);
+  f.value(floor_z);
   return f.h;
 }
 
@@ -132,7 +128,8 @@ std::optional<SceneMaps> read_scene_maps(const fs::path& path, uint64_t key) {
 SceneMaps load_or_build_scene_maps(const scene::Mesh& mesh, const NavOptions& options, const FloorQuery& floor,
                                    const fs::path& cache_file) {
   options.validate();
-  const uint64_t key = scene_maps_key(mesh_hash(mesh), options, floor);
+  const double floor_z = find_floor_height(mesh, floor, options.floor);
+  const uint64_t key = scene_maps_key(mesh_hash(mesh), options, floor_z);
   try {
     if (auto m = read_scene_maps(cache_file, key)) {
       m->scene = mesh.source;
@@ -142,7 +139,7 @@ SceneMaps load_or_build_scene_maps(const scene::Mesh& mesh, const NavOptions& op
   } catch (const Error& e) {
     log::warn("nav", e.what(), "; rebuilding it");
   }
-  SceneMaps m = build_scene_maps(mesh, options, floor);
+  SceneMaps m = build_scene_maps_at(mesh, floor_z, options);
   try {
     write_scene_maps(cache_file, m, key);
   } catch (const std::exception& e) {

@@ -1,6 +1,6 @@
 #pragma once
 // Caching SceneMaps next to the scene file: a gzip-compressed binary keyed by a hash of the mesh geometry, the
-// options and the floor query, so a scene's maps are computed once and later loads (and every episode reset) are
+// options and the floor height (so every start on the same floor shares one file), so a scene's maps are computed once and later loads (and every episode reset) are
 // cheap. A missing, stale or corrupt cache file is rebuilt (a warning for corrupt ones), never trusted.
 #include <cstdint>
 #include <filesystem>
@@ -11,7 +11,7 @@
 namespace ans::nav {
 
 uint64_t mesh_hash(const scene::Mesh& mesh);  // FNV-1a over positions and indices
-uint64_t scene_maps_key(uint64_t mesh_hash, const NavOptions& options, const FloorQuery& floor);
+uint64_t scene_maps_key(uint64_t mesh_hash, const NavOptions& options, double floor_z);
 
 // "<scene_file>.navmaps-<key as 16 hex digits>.bin.gz"
 std::filesystem::path scene_maps_cache_path(const std::filesystem::path& scene_file, uint64_t key);
@@ -20,7 +20,9 @@ void write_scene_maps(const std::filesystem::path& path, const SceneMaps& maps, 
 // nullopt when the file is missing or was written for another key; ans::Error naming the file when corrupt.
 std::optional<SceneMaps> read_scene_maps(const std::filesystem::path& path, uint64_t key);
 
-// Reads cache_file when it matches, else builds and writes it (an unwritable location only warns).
+// Finds the floor (cheap), then reads cache_file when it matches, else builds and writes it (an unwritable location
+// only warns). cache_file is typically scene_maps_cache_path(scene_file, key) for a per-floor file name; a fixed
+// name works too (a file for another key is replaced).
 SceneMaps load_or_build_scene_maps(const scene::Mesh& mesh, const NavOptions& options, const FloorQuery& floor,
                                    const std::filesystem::path& cache_file);
 

@@ -24,7 +24,7 @@ fs::path temp_dir(const std::string& name) {
 TEST(SceneMapsCache, RoundTripsAndRejectsOtherKeys) {
   const scene::Mesh mesh = test::box_room(3.0f, 2.0f);
   const fs::path dir = temp_dir("cache");
-  const uint64_t key = scene_maps_key(mesh_hash(mesh), {}, {});
+  const uint64_t key = scene_maps_key(mesh_hash(mesh), {}, 0.0);
   const fs::path file = scene_maps_cache_path(dir / "room.glb", key);
   EXPECT_FALSE(fs::exists(file));
   const SceneMaps built = load_or_build_scene_maps(mesh, {}, {}, file);
@@ -40,7 +40,7 @@ TEST(SceneMapsCache, RoundTripsAndRejectsOtherKeys) {
 
   NavOptions wider;
   wider.robot_radius_m = 0.2;
-  EXPECT_NE(scene_maps_key(mesh_hash(mesh), wider, {}), key);
+  EXPECT_NE(scene_maps_key(mesh_hash(mesh), wider, 0.0), key);
   scene::Mesh moved = mesh;
   moved.positions[0].x() += 0.01f;
   EXPECT_NE(mesh_hash(moved), mesh_hash(mesh));
@@ -50,7 +50,7 @@ TEST(SceneMapsCache, RoundTripsAndRejectsOtherKeys) {
 TEST(SceneMapsCache, CorruptFileIsAnErrorAndGetsRebuilt) {
   const scene::Mesh mesh = test::box_room(3.0f, 2.0f);
   const fs::path dir = temp_dir("corrupt");
-  const uint64_t key = scene_maps_key(mesh_hash(mesh), {}, {});
+  const uint64_t key = scene_maps_key(mesh_hash(mesh), {}, 0.0);
   const fs::path file = dir / "maps.bin.gz";
   write_text_file(file, gzip("not a cache file at all"));
   EXPECT_THROW(read_scene_maps(file, key), Error);
