@@ -18,13 +18,13 @@ FrontierFinder::FrontierFinder(FrontierConfig config) : config_(config) { config
 
 const std::vector<FrontierCluster>& FrontierFinder::find(const nav::Grid<float>& obstacle,
                                                           const nav::Grid<float>& explored,
-                                                          const nav::Grid<float>* distance_m) {
+                                                          std::span<const float> distance_m) {
   const nav::GridSpec& s = obstacle.spec;
   require(explored.width() == s.width && explored.height() == s.height,
           "frontier: the explored map is " + std::to_string(explored.width()) + "x" +
               std::to_string(explored.height()) + ", the obstacle map " + std::to_string(s.width) + "x" +
               std::to_string(s.height));
-  require(!distance_m || (distance_m->width() == s.width && distance_m->height() == s.height),
+  require(distance_m.empty() || distance_m.size() == static_cast<size_t>(s.size()),
           "frontier: the distance field does not match the map size");
   const int w = s.width, h = s.height;
   const size_t n = static_cast<size_t>(s.size());
@@ -61,8 +61,8 @@ const std::vector<FrontierCluster>& FrontierFinder::find(const nav::Grid<float>&
       ++c.cells;
       sx += ix;
       sy += iy;
-      if (distance_m) {
-        const float d = distance_m->data[static_cast<size_t>(i)];
+      if (!distance_m.empty()) {
+        const float d = distance_m[static_cast<size_t>(i)];
         if (d < c.distance_m) {
           c.distance_m = d;
           c.closest = {ix, iy};

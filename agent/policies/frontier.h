@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <limits>
+#include <span>
 #include <vector>
 
 #include "server/nav/grid.h"
@@ -35,9 +36,10 @@ class FrontierFinder {
   explicit FrontierFinder(FrontierConfig config = {});
 
   // Labels frontier cells and builds clusters. distance_m: geodesic distance from the agent per cell (inf where
-  // unreachable), same spec as the maps; pass nullptr to skip distances (then clusters keep distance inf).
+  // unreachable; e.g. nav::FastMarching::distances()), one value per map cell; empty = no distances (clusters keep
+  // distance inf).
   const std::vector<FrontierCluster>& find(const nav::Grid<float>& obstacle, const nav::Grid<float>& explored,
-                                           const nav::Grid<float>* distance_m = nullptr);
+                                           std::span<const float> distance_m = {});
 
   // The closest reachable frontier cell of the last find() (clusters with >= min_cluster_cells), preferring
   // those at least min_goal_distance_m away; false when no reachable frontier is left.

@@ -59,7 +59,7 @@ TEST(FrontierFinder, TinyHolesAreIgnoredAsGoals) {
   explored.at(20, 20) = 0.0f;  // one unseen cell between rays
   FrontierFinder f;
   const nav::Grid<float> dist = euclidean_from(spec40(), 5, 5);
-  const auto& clusters = f.find(obstacle, explored, &dist);
+  const auto& clusters = f.find(obstacle, explored, dist.data);
   ASSERT_EQ(clusters.size(), 1u);
   EXPECT_EQ(clusters[0].cells, 4);
   Eigen::Vector2i cell;
@@ -72,7 +72,7 @@ TEST(FrontierFinder, PicksTheGeodesicallyClosestFrontierCell) {
   fill_box(explored, 0, 0, 40, 20, 1.0f);  // the south half seen: the frontier is the row y = 19
   FrontierFinder f;
   nav::Grid<float> dist = euclidean_from(spec40(), 30, 5);
-  f.find(obstacle, explored, &dist);
+  f.find(obstacle, explored, dist.data);
   Eigen::Vector2i cell;
   float d;
   ASSERT_TRUE(f.closest(cell, d));
@@ -81,7 +81,7 @@ TEST(FrontierFinder, PicksTheGeodesicallyClosestFrontierCell) {
   // Unreachable cells (inf) are never chosen: block the east part.
   for (int y = 0; y < 40; ++y)
     for (int x = 25; x < 40; ++x) dist.at(x, y) = std::numeric_limits<float>::infinity();
-  f.find(obstacle, explored, &dist);
+  f.find(obstacle, explored, dist.data);
   ASSERT_TRUE(f.closest(cell, d));
   EXPECT_EQ(cell, Eigen::Vector2i(24, 19));
 }
@@ -93,7 +93,7 @@ TEST(FrontierFinder, PrefersFrontiersBeyondTheMinimumGoalDistance) {
   config.min_goal_distance_m = 0.5;  // 10 cells
   FrontierFinder f(config);
   const nav::Grid<float> dist = euclidean_from(spec40(), 20, 17);  // 2 cells below the frontier row
-  f.find(obstacle, explored, &dist);
+  f.find(obstacle, explored, dist.data);
   Eigen::Vector2i cell;
   float d;
   ASSERT_TRUE(f.closest(cell, d));

@@ -1,0 +1,178 @@
+#include "agent/policies/planner_policy.h"
+
+#include <cmath>
+#include <string>
+
+#include "agent/policies/random_policy.h"
+#include "common/error.h"
+
+namespace ans::policies {
+
+namespace {
+
+motion::Action to_action(planning::LocalAction a) {
+  switch (a) {
+    case planning::LocalAction::Forward: return motion::Action::Forward;
+    case planning::LocalAction::TurnLeft: return motion::Action::TurnLeft;
+    case planning::LocalAction::TurnRight: return motion::Action::TurnRight;
+    case planning::LocalAction::Stop: break;
+  }
+  return motion::Action::Stop;
+}
+
+std::span<const float> cells(const nav::Grid<float>& g) { return g.data; }
+
+}  // namespace
+
+void FbeConfig::validate() const {
+  require(goal_interval_steps >= 1, "fbe: goal_interval_steps must be >= 1");
+  require(visited_radius_m >= 0.0, "fbe: visited_radius_m must be >= 0");
+  frontier.validate();
+  planner.validate();
+}
+
+FbePolicy::FbePolicy(size_t num_envs, const FbeConfig& config)
+    : Policy(num_envs), config_(config), planner_(config.planner) {
+  config_.validate();
+  envs_.reserve(num_envs);
+  for (size_t i = 0; i < num_envs; ++i) envs_.emplace_back(config_.frontier);
+}
+
+void FbePolicy::reset(size_t env, const nav::GridSpec& map, uint64_t) {
+  Env& e = envs_.at(env);
+  planner_.reset(e.planner, map);
+  for (auto* g : {&e.visited}) {
+    if (g->data.size() != static_cast<size_t>(map.size())) *g = nav::Grid<uint8_t>(map, 0);
+    g->spec = map;
+    std::fill(g->data.begin(), g->data.end(), uint8_t{0});
+  }
+  if (e.known.data.size() != static_cast<size_t>(map.size())) e.known = nav::Grid<float>(map, 0.0f);
+  e.known.spec = map;
+  if (visited_disk_.empty() || visited_cell_m_ != map.cell_m) {
+    // Shared by all envs; every env of one policy uses the same map spec, so this runs once.
+    visited_disk_.clear();
+    const int k = static_cast<int>(std::floor(config_.visited_radius_m / map.cell_m));
+    for (int dy = -k; dy <= k; ++dy)
+      for (int dx = -k; dx <= k; ++dx)
+        if (std::hypot(dx, dy) * map.cell_m <= config_.visited_radius_m) visited_disk_.emplace_back(dx, dy);
+    visited_cell_m_ = map.cell_m;
+  }
+  e.has_goal = false;
+  e.steps_since_goal = 0;
+  e.history.clear();
+  e.history.reserve(256);  // a goal every 25 steps of a 1000-step episode is 40; re-choices add some
+}
+
+void FbePolicy::observe(size_t env, const Pose2& before, const Pose2& after, motion::Action action) {
+  planner_.observe_motion(envs_.at(env).planner, before, after, action == motion::Action::Forward);
+}
+
+void FbePolicy::mark_visited(Env& e, const Pose2& T_map_agent) const {
+  const nav::GridSpec& g = e.visited.spec;
+  const Eigen::Vector2i a = g.cell_of(T_map_agent.x, T_map_agent.y);
+  for (const Eigen::Vector2i& d : visited_disk_) {
+    const int x = a.x() + d.x(), y = a.y() + d.y();
+    if (g.contains(x, y)) e.visited.at(x, y) = 1;
+  }
+}
+
+bool FbePolicy::choose_goal(Env& e, const PolicyInput& in) const {
+  const mapping::MapState& map = *in.map;
+  const Eigen::Vector2d agent(in.T_map_agent.x, in.T_map_agent.y);
+  // Planning to the agent's own position builds the planner's traversable grid at this pose (obstacles dilated,
+  // collision cells, clearance under the agent) at almost no cost; distances from the agent use that same grid.
+  planner_.plan(e.planner, cells(map.obstacle), in.T_map_agent, agent);
+  e.from_agent.start(map.obstacle.spec, e.planner.traversable);
+  e.from_agent.add_source_point(agent);
+  e.from_agent.run();
+  for (size_t k = 0; k < e.known.data.size(); ++k)
+    e.known.data[k] = e.visited.data[k] ? 1.0f : map.explored.data[k];
+  e.finder.find(map.obstacle, e.known, e.from_agent.distances());
+  Eigen::Vector2i cell;
+  float distance_m = 0.0f;
+  e.steps_since_goal = 0;
+  bool found = e.finder.closest(cell, distance_m);
+  if (!found) {
+    // Only the blind spots along the way are left: go and look at them (approaching one reveals it).
+    e.finder.find(map.obstacle, map.explored, e.from_agent.distances());
+    found = e.finder.closest(cell, distance_m);
+  }
+  if (!found) {
+    e.has_goal = false;
+    return false;
+  }
+  e.goal = map.obstacle.spec.center_of(cell.x(), cell.y());
+  e.has_goal = true;
+  if (e.history.size() < e.history.capacity()) e.history.push_back(e.goal);
+  return true;
+}
+
+motion::Action FbePolicy::act(size_t env, const PolicyInput& in) {
+  require(in.map != nullptr, "fbe: no map");
+  Env& e = envs_.at(env);
+  const std::span<const float> obstacle = cells(in.map->obstacle);
+  mark_visited(e, in.T_map_agent);
+  planning::PlanResult plan;
+  bool need_goal = !e.has_goal || e.steps_since_goal >= config_.goal_interval_steps;
+  if (!need_goal) {
+    plan = planner_.plan(e.planner, obstacle, in.T_map_agent, e.goal);
+    need_goal = plan.goal_reached || !plan.goal_reachable || plan.stuck;
+  }
+  if (need_goal) {
+    if (!choose_goal(e, in)) {
+      ++e.steps_since_goal;
+      return motion::Action::TurnLeft;  // nothing left to explore that we know of: keep looking
+    }
+    plan = planner_.plan(e.planner, obstacle, in.T_map_agent, e.goal);
+  }
+  ++e.steps_since_goal;
+  const motion::Action a = to_action(planning::deterministic_action(plan, config_.planner));
+  // Exploration never ends the episode: a goal reached right away means look around instead.
+  return a == motion::Action::Stop ? motion::Action::TurnLeft : a;
+}
+
+std::optional<Eigen::Vector2d> FbePolicy::long_term_goal(size_t env) const {
+  const Env& e = envs_.at(env);
+  return e.has_goal ? std::optional<Eigen::Vector2d>(e.goal) : std::nullopt;
+}
+
+void PointGoalConfig::validate() const {
+  require(stop_radius_m > 0.0, "pointgoal: stop_radius_m must be > 0");
+  planner.validate();
+}
+
+PointGoalPolicy::PointGoalPolicy(size_t num_envs, const PointGoalConfig& config)
+    : Policy(num_envs), config_(config), planner_([&] {
+        planning::PlannerConfig p = config.planner;
+        p.goal_radius_m = config.stop_radius_m;  // the planner's "reached" is the success radius
+        return p;
+      }()),
+      states_(num_envs), goals_(num_envs) {
+  config_.validate();
+}
+
+void PointGoalPolicy::reset(size_t env, const nav::GridSpec& map, uint64_t) {
+  planner_.reset(states_.at(env), map);
+  goals_.at(env).reset();
+}
+
+void PointGoalPolicy::observe(size_t env, const Pose2& before, const Pose2& after, motion::Action action) {
+  planner_.observe_motion(states_.at(env), before, after, action == motion::Action::Forward);
+}
+
+motion::Action PointGoalPolicy::act(size_t env, const PolicyInput& in) {
+  require(in.map != nullptr, "pointgoal: no map");
+  require(in.goal.has_value(), "pointgoal: env " + std::to_string(env) + " has no goal");
+  goals_.at(env) = in.goal;
+  const planning::PlanResult plan = planner_.plan(states_.at(env), cells(in.map->obstacle), in.T_map_agent, *in.goal);
+  return to_action(planning::deterministic_action(plan, planner_.config()));
+}
+
+std::unique_ptr<Policy> make_policy(std::string_view name, size_t num_envs) {
+  if (name == "fbe") return std::make_unique<FbePolicy>(num_envs);
+  if (name == "random") return std::make_unique<RandomPolicy>(num_envs);
+  if (name == "pointgoal") return std::make_unique<PointGoalPolicy>(num_envs);
+  throw Error("policy '" + std::string(name) + "' is not one of fbe, random, pointgoal");
+}
+
+}  // namespace ans::policies

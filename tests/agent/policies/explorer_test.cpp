@@ -1,0 +1,98 @@
+#include "agent/policies/explorer.h"
+
+#include <gtest/gtest.h>
+
+#include "agent/policies/planner_policy.h"
+#include "agent/policies/random_policy.h"
+#include "common/error.h"
+#include "tests/server/sim/test_scenes.h"
+
+namespace ans::policies {
+namespace {
+
+ExploreConfig config(int steps, double noise = 1.0) {
+  ExploreConfig c;
+  c.sim.max_steps = steps;
+  c.sim.noise_multiplier = noise;
+  c.sim.render_threads = 2;
+  c.mapper.map_size = 240;  // 12 m: enough for the test rooms
+  c.threads = 2;
+  return c;
+}
+
+sim::EpisodeSpec episode(std::shared_ptr<const sim::SceneModel> scene, Pose2 start, uint64_t seed) {
+  sim::EpisodeSpec e;
+  e.scene = std::move(scene);
+  e.T_world_start = start;
+  e.seed = seed;
+  e.id = "ep" + std::to_string(seed);
+  return e;
+}
+
+// The paper's FBE covers small scenes almost completely; a closed 5 x 4 m room must be > 95% covered in 1000 steps.
+TEST(FbePolicy, CoversAClosedBoxRoom) {
+  const auto scene = sim::SceneModel::build(sim::testing::box_room(5.0f, 4.0f));
+  FbePolicy policy(1);
+  Explorer explorer(config(1000), motion::MotionModel::builtin("locobot"), policy);
+  const std::vector<sim::EpisodeSpec> eps{episode(scene, {1.0, 1.0, 0.3}, 3)};
+  const auto records = explorer.run(eps);
+  ASSERT_EQ(records.size(), 1u);
+  const EpisodeRecord& r = records[0];
+  EXPECT_EQ(r.steps, 1000);
+  EXPECT_FALSE(r.stopped);
+  EXPECT_GT(r.coverage_ratio(), 0.95) << "covered " << r.covered_m2() << " of " << r.explorable_m2 << " m2";
+  EXPECT_GE(r.goals.size(), 2u);
+  EXPECT_EQ(r.curve_steps.front(), 0);
+  EXPECT_EQ(r.curve_steps.back(), 1000);
+  EXPECT_EQ(r.curve_steps.size(), 41u);  // every 25 steps
+  for (size_t k = 1; k < r.curve_m2.size(); ++k) EXPECT_GE(r.curve_m2[k], r.curve_m2[k - 1]);
+}
+
+TEST(RandomPolicy, RunsBatchedEpisodesAndIsReproducible) {
+  const auto scene = sim::SceneModel::build(sim::testing::box_room(4.0f, 4.0f));
+  std::vector<sim::EpisodeSpec> eps;
+  for (uint64_t k = 0; k < 3; ++k) eps.push_back(episode(scene, {2.0, 2.0, 0.5 * k}, 10 + k));
+  auto run = [&] {
+    RandomPolicy policy(2);
+    Explorer explorer(config(60), motion::MotionModel::builtin("locobot"), policy);
+    return explorer.run(eps);
+  };
+  const auto a = run(), b = run();
+  ASSERT_EQ(a.size(), 3u);
+  for (size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(a[k].episode_id, eps[k].id);
+    EXPECT_EQ(a[k].steps, 60);
+    EXPECT_EQ(a[k].true_trajectory.back().x, b[k].true_trajectory.back().x);
+    EXPECT_EQ(a[k].covered_m2(), b[k].covered_m2());
+  }
+  EXPECT_NE(a[0].true_trajectory.back().x, a[1].true_trajectory.back().x);
+}
+
+// A wall with a gap between start and goal: the planner goes around and stops within 0.2 m.
+TEST(PointGoalPolicy, ReachesAGoalBehindAWallAndStops) {
+  scene::Mesh m = sim::testing::box_room(6.0f, 4.0f);
+  const int wall = sim::testing::add_material(m, "wall_paint", {0.9f, 0.9f, 0.85f});
+  sim::testing::add_box(m, {2.9f, 0.0f, 0.0f}, {3.1f, 3.0f, 2.5f}, wall);  // gap at y in [3, 4]
+  const auto scene = sim::SceneModel::build(std::move(m));
+  PointGoalPolicy policy(1);
+  Explorer explorer(config(500, 0.0), motion::MotionModel::builtin("locobot"), policy);
+  sim::EpisodeSpec e = episode(scene, {1.0, 1.0, 0.0}, 1);
+  e.goal = Eigen::Vector2d(5.0, 1.0);
+  const auto records = explorer.run(std::vector<sim::EpisodeSpec>{e});
+  EXPECT_TRUE(records[0].stopped);
+  EXPECT_LT(records[0].goal_distance_m, 0.2);
+  double max_y = 0.0;
+  for (const Pose2& p : records[0].true_trajectory) max_y = std::max(max_y, p.y);
+  EXPECT_GT(max_y, 3.0);  // went through the gap
+}
+
+TEST(Explorer, RejectsMoreEnvsThanEpisodesAndUnknownPolicies) {
+  const auto scene = sim::SceneModel::build(sim::testing::box_room(4.0f, 4.0f));
+  RandomPolicy policy(2);
+  Explorer explorer(config(10), motion::MotionModel::builtin("locobot"), policy);
+  EXPECT_THROW(explorer.run(std::vector<sim::EpisodeSpec>{episode(scene, {2.0, 2.0, 0.0}, 1)}), ans::Error);
+  EXPECT_THROW(make_policy("greedy", 1), ans::Error);
+}
+
+}  // namespace
+}  // namespace ans::policies
