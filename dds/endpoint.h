@@ -3,6 +3,8 @@
 // headers): include only in the translation units that make endpoints. PubSub is a fastddsgen XPubSubType.
 #include <chrono>
 #include <functional>
+#include <map>
+#include <mutex>
 #include <string>
 #include <thread>
 
@@ -47,11 +49,12 @@ class Writer {
  public:
   using Msg = typename PubSub::type;
 
-  Writer(Participant& participant, const std::string& topic, const std::string& profile)
-      : participant_(participant) {
+  // `wakeup` (optional, must outlive the writer) is notified when a remote reader matches or leaves.
+  Writer(Participant& participant, const std::string& topic, const std::string& profile, Wakeup* wakeup = nullptr)
+      : participant_(participant), listener_(wakeup) {
     auto* t = participant.topic(topic, new PubSub());
-    writer_ = participant.publisher()->create_datawriter_with_profile(t, profile, &listener_,
-                                                                      eprosima::fastdds::dds::StatusMask::none());
+    writer_ = participant.publisher()->create_datawriter_with_profile(
+        t, profile, &listener_, eprosima::fastdds::dds::StatusMask::publication_matched());
     require(writer_ != nullptr, "dds: cannot create writer on topic " + topic + " with QoS profile " + profile);
     participant_.endpoint_created();
   }
@@ -73,11 +76,38 @@ class Writer {
   bool wait_for_matched(int n, std::chrono::milliseconds timeout) const {
     return detail::wait_until([&] { return matched() >= n; }, timeout);
   }
+  // Whether this writer has matched a reader of participant `peer` (participant_of format). Matching is not
+  // symmetric in time: a remote reader can see this writer before this writer knows the reader, and a VOLATILE
+  // sample written in between never reaches it. Servers check this before answering a newcomer.
+  bool matched_participant(const std::string& peer) const {
+    std::lock_guard lock(listener_.mutex);
+    return listener_.peers.count(peer) != 0;
+  }
   eprosima::fastdds::dds::DataWriter* get() const { return writer_; }
 
  private:
+  struct Listener : eprosima::fastdds::dds::DataWriterListener {
+    explicit Listener(Wakeup* w) : wakeup(w) {}
+    void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
+                                const eprosima::fastdds::dds::PublicationMatchedStatus& s) override {
+      {
+        std::lock_guard lock(mutex);
+        const std::string peer = participant_of(s.last_subscription_handle);
+        if (s.current_count_change > 0) {
+          ++peers[peer];
+        } else if (auto it = peers.find(peer); it != peers.end() && --it->second <= 0) {
+          peers.erase(it);
+        }
+      }
+      if (wakeup != nullptr) wakeup->notify();
+    }
+    Wakeup* wakeup;
+    mutable std::mutex mutex;
+    std::map<std::string, int> peers;  // remote participant -> matched readers of it
+  };
+
   Participant& participant_;
-  eprosima::fastdds::dds::DataWriterListener listener_;
+  Listener listener_;
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
 };
 

@@ -40,6 +40,13 @@ struct DdsService::Impl {
     std::string peer;
     dds::PeerEvent event;
   };
+  struct PendingJoin {
+    std::string worker;
+    std::uint64_t request_id = 0;
+    std::uint32_t count = 0;
+    Clock::time_point deadline;
+  };
+  static constexpr std::chrono::milliseconds kJoinMatchWait{2000};
 
   Impl(ServiceConfig c, SimulatorSeam* s)
       : config(std::move(c)),
@@ -54,9 +61,9 @@ struct DdsService::Impl {
         }),
         requests(participant, dds::topics::kStepRequest, dds::profiles::kRequestReader, &wakeup, on_peer),
         controls(participant, dds::topics::kControl, dds::profiles::kControlReader, &wakeup, on_peer),
-        observations(participant, dds::topics::kObservation, dds::profiles::kObservationWriter),
-        assignments(participant, dds::topics::kAssignment, dds::profiles::kControlWriter),
-        errors(participant, dds::topics::kError, dds::profiles::kErrorWriter),
+        observations(participant, dds::topics::kObservation, dds::profiles::kObservationWriter, &wakeup),
+        assignments(participant, dds::topics::kAssignment, dds::profiles::kControlWriter, &wakeup),
+        errors(participant, dds::topics::kError, dds::profiles::kErrorWriter, &wakeup),
         status(participant, dds::topics::kStatus, dds::profiles::kStatusWriter) {
     refresh_stats();
   }
@@ -68,6 +75,7 @@ struct DdsService::Impl {
       seen = wakeup.wait_for(seen, std::chrono::milliseconds(50));
       handle_peer_notes();
       while (controls.take(control_in, &sender)) handle_control();
+      handle_pending_joins();
       while (requests.take(request_in, &sender)) handle_step();
       if (Clock::now() >= next_status) {
         publish_status();
@@ -84,6 +92,7 @@ struct DdsService::Impl {
       batch.swap(notes);
     }
     for (const PeerNote& n : batch) {
+      std::erase_if(pending_joins, [&](const PendingJoin& j) { return j.worker == n.peer; });
       sessions.leave(n.peer, n.event == dds::PeerEvent::kLivelinessLost ? LeaveReason::kLivelinessLost
                                                                           : LeaveReason::kUnmatched);
     }
@@ -115,18 +124,11 @@ struct DdsService::Impl {
                                                              std::to_string(msg::kMaxEnvsPerBatch)});
     }
     switch (c.kind()) {
-      case msg::CONTROL_JOIN: {
-        const SessionManager::JoinResult r = sessions.join(sender, c.count());
-        if (r.rejection) return reject(sender, rid, *r.rejection);
-        msg::EpisodeControl a;
-        a.worker(sender);
-        a.request_id(rid);
-        a.kind(msg::CONTROL_ASSIGN);
-        a.count(static_cast<std::uint32_t>(r.assigned.size()));
-        a.env_ids(std::vector<std::uint32_t>(r.assigned.begin(), r.assigned.end()));
-        if (!assignments.write(a)) log::warn("service", "could not send the assignment to ", sender);
+      case msg::CONTROL_JOIN:
+        // A newcomer's readers may have matched our writers before our writers know them; an answer written
+        // then is lost (VOLATILE). Hold the join until they match (or the deadline passes).
+        pending_joins.push_back({sender, rid, c.count(), Clock::now() + kJoinMatchWait});
         return;
-      }
       case msg::CONTROL_RESET: return handle_reset();
       case msg::CONTROL_RELEASE:
         for (std::uint32_t env : c.env_ids()) {
@@ -141,6 +143,37 @@ struct DdsService::Impl {
     }
     reject(sender, rid, {RejectCode::kMalformed, who + ": control kind " + std::to_string(c.kind()) +
                                                      " is not a worker request"});
+  }
+
+  bool answers_reach(const std::string& worker) const {
+    return assignments.matched_participant(worker) && errors.matched_participant(worker) &&
+           observations.matched_participant(worker);
+  }
+
+  void handle_pending_joins() {
+    const auto now = Clock::now();
+    for (auto it = pending_joins.begin(); it != pending_joins.end();) {
+      const bool reachable = answers_reach(it->worker);
+      if (!reachable && now < it->deadline) {
+        ++it;
+        continue;
+      }
+      if (!reachable) log::warn("service", "worker ", it->worker, " has not matched every answer topic; joining anyway");
+      join(*it);
+      it = pending_joins.erase(it);
+    }
+  }
+
+  void join(const PendingJoin& j) {
+    const SessionManager::JoinResult r = sessions.join(j.worker, j.count);
+    if (r.rejection) return reject(j.worker, j.request_id, *r.rejection);
+    msg::EpisodeControl a;
+    a.worker(j.worker);
+    a.request_id(j.request_id);
+    a.kind(msg::CONTROL_ASSIGN);
+    a.count(static_cast<std::uint32_t>(r.assigned.size()));
+    a.env_ids(std::vector<std::uint32_t>(r.assigned.begin(), r.assigned.end()));
+    if (!assignments.write(a)) log::warn("service", "could not send the assignment to ", j.worker);
   }
 
   void handle_reset() {
@@ -260,6 +293,7 @@ struct DdsService::Impl {
 
   // Service-thread state.
   std::string sender;
+  std::vector<PendingJoin> pending_joins;
   msg::StepRequest request_in;
   msg::EpisodeControl control_in;
   std::unique_ptr<msg::ObservationBatch> batch = std::make_unique<msg::ObservationBatch>();

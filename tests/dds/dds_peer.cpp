@@ -58,8 +58,11 @@ int run(const std::string& mode, std::map<std::string, std::string>& opt) {
     ans::dds::Writer<msg::ObservationBatchPubSubType> obs(p, ans::dds::topics::kObservation, ans::dds::profiles::kObservationWriter);
     ready();
     msg::StepRequest req;
+    std::string sender;
     while (!ans::dds::ShutdownSignal::requested()) {
-      if (!requests.take_wait(req, 200ms)) continue;
+      if (!requests.take_wait(req, 200ms, &sender)) continue;
+      // The requester may have matched our writer before we know its reader (see Writer::matched_participant).
+      ans::dds::detail::wait_until([&] { return obs.matched_participant(sender); }, 2000ms);
       batch.worker(req.worker());
       batch.request_id(req.request_id());
       batch.seq(req.seq());
