@@ -7,6 +7,7 @@ add_executable(ans
   cmd_discovery.cpp)
 target_compile_options(ans PRIVATE ${ANS_WARNINGS})
 target_link_libraries(ans PRIVATE ans_common ans_scene CLI11::CLI11)
+target_link_libraries(ans PRIVATE ans_nav)
 target_link_libraries(ans PRIVATE ans_render)
 target_link_libraries(ans PRIVATE ans_dds)
 # build/ans, where the README says it is.

@@ -7,6 +7,7 @@
 
 #include "apps/ans/commands.h"
 #include "common/error.h"
+#include "server/nav/episode_generation.h"
 #include "server/scene/exporter.h"
 #include "server/scene/generator.h"
 #include "server/scene/loader.h"
@@ -37,6 +38,7 @@ struct GenerateArgs {
   size_t triangles = 50000;
   double furniture = 1.0;
   bool no_textures = false;
+  int episodes = 50;  // PointNav episodes per scene (server/nav), 0 = none
 };
 
 void run_generate(const GenerateArgs& a) {
@@ -61,6 +63,10 @@ void run_generate(const GenerateArgs& a) {
   manifest.generator = to_json(base);
   manifest.generator["size_class"] = a.size;
   std::map<std::string, int> per_class;
+  nav::EpisodeGenConfig episode_cfg;
+  episode_cfg.episodes = a.episodes;
+  episode_cfg.validate();
+  EpisodeDataset episodes;
   for (int i = 0; i < a.count; ++i) {
     const auto index = static_cast<uint32_t>(i);
     const uint64_t scene_seed = split_scene_seed(split, a.seed, index);
@@ -72,6 +78,14 @@ void run_generate(const GenerateArgs& a) {
     const std::string file = std::string(id) + ".glb";
     export_glb(s.mesh, dir / file);
     manifest.scenes.push_back(manifest_entry(s, file));
+    // Ground truth (server/nav): explorable area and PointNav episodes on the largest navigable region.
+    const nav::SceneMaps maps = nav::build_scene_maps(s.mesh);
+    manifest.scenes.back()["explorable_area_m2"] = nav::largest_component_area_m2(maps);
+    Rng episode_rng = make_rng(scene_seed, 0x45504953u);
+    for (auto& ep : nav::generate_pointnav_episodes(maps, file, episode_cfg, episode_rng)) {
+      ep.episode_id = std::to_string(episodes.episodes.size());
+      episodes.episodes.push_back(std::move(ep));
+    }
     ++per_class[to_string(cfg.size)];
     std::printf("%s  %-5s %-6s free %6.1f m2  floor %6.1f m2  rooms %2zu  doors %2zu  triangles %7zu  -> %s\n", id,
                 to_string(cfg.size), s.office ? "office" : "home", s.free_area_m2, s.floor_area_m2,
@@ -79,6 +93,7 @@ void run_generate(const GenerateArgs& a) {
     std::fflush(stdout);
   }
   write_manifest(dir / "manifest.json", manifest);
+  if (a.episodes > 0) write_episodes(dir / "episodes.json.gz", episodes);
   std::printf("wrote %d scenes (", a.count);
   bool first = true;
   for (const auto& [k, v] : per_class) std::printf("%s%d %s", first ? "" : ", ", v, k.c_str()), first = false;
@@ -136,6 +151,8 @@ void add_scenes_command(CLI::App& app) {
   gen->add_option("--triangles", args->triangles, "triangle budget per scene at detail 1")->capture_default_str();
   gen->add_option("--furniture", args->furniture, "furniture density, 0 = empty rooms")->capture_default_str();
   gen->add_flag("--no-textures", args->no_textures, "base colours only");
+  gen->add_option("--episodes", args->episodes, "PointNav episodes per scene into DIR/<split>/episodes.json.gz")
+      ->capture_default_str();
   gen->callback([args] { run_generate(*args); });
 
   auto file = std::make_shared<std::string>();

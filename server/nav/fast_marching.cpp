@@ -106,9 +106,8 @@ int32_t FastMarching::pop() {
 }
 
 // The upwind Eikonal update of a cell from its known neighbours.
-float FastMarching::solve(int32_t cell) const {
+float FastMarching::solve(int32_t cell, int ix, int iy) const {
   const int w = spec_.width, h = spec_.height;
-  const int ix = cell % w, iy = cell / w;
   const double step = spec_.cell_m;
   // Per axis: (alpha, beta) of the term alpha (T - beta)^2; alpha = 0 when the axis has no known neighbour.
   double alpha[2] = {0, 0}, beta[2] = {0, 0}, first[2] = {0, 0};
@@ -172,9 +171,11 @@ void FastMarching::run(int64_t stop_at) {
     if (c == stop_at) return;
     const int ix = c % w, iy = c / w;
     const int32_t nb[4] = {ix > 0 ? c - 1 : -1, ix + 1 < w ? c + 1 : -1, iy > 0 ? c - w : -1, iy + 1 < h ? c + w : -1};
-    for (int32_t n : nb) {
+    const int nx[4] = {ix - 1, ix + 1, ix, ix}, ny[4] = {iy, iy, iy - 1, iy + 1};
+    for (int k = 0; k < 4; ++k) {
+      const int32_t n = nb[k];
       if (n < 0 || known_[n] || !mask_[n]) continue;
-      push_or_decrease(n, solve(n));
+      push_or_decrease(n, solve(n, nx[k], ny[k]));
     }
   }
 }

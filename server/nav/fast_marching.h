@@ -42,7 +42,7 @@ class FastMarching {
  private:
   void push_or_decrease(int32_t cell, float value);
   int32_t pop();
-  float solve(int32_t cell) const;
+  float solve(int32_t cell, int ix, int iy) const;
   bool straight_line_free(const Eigen::Vector2d& a, const Eigen::Vector2d& b) const;
 
   GridSpec spec_;
