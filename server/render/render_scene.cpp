@@ -50,10 +50,16 @@ void validate_mesh(const scene::Mesh& m) {
           std::to_string(m.textures.size()));
     if (!mat.base_color.allFinite()) bad("material " + mat.name + " has a non-finite base colour");
   }
-  for (const auto& tex : m.textures)
+  size_t texels = 1;
+  for (const auto& tex : m.textures) {
+    texels += tex.rgb.size() / 3;
     if (tex.width < 1 || tex.height < 1 || tex.rgb.size() != static_cast<size_t>(tex.width) * tex.height * 3)
       bad("texture " + tex.name + " has " + std::to_string(tex.rgb.size()) + " bytes for " +
           std::to_string(tex.width) + "x" + std::to_string(tex.height) + " RGB8");
+  }
+  if (texels > static_cast<size_t>(INT32_MAX)) bad("textures hold more than 2^31 texels");
+  for (size_t i = 0; i < m.uvs.size(); ++i)
+    if (!m.uvs[i].allFinite()) bad("vertex " + std::to_string(i) + " has a non-finite UV");
 }
 
 }  // namespace
@@ -82,32 +88,40 @@ std::shared_ptr<const RenderScene> RenderScene::build(const scene::Mesh& mesh, c
   d.indices = mesh.indices;
 
   // Shading arrays. Texture lookups happen only for textured materials on meshes with UVs.
-  d.corner_rgba.resize(3 * nt);
-  d.tri_material.resize(nt);
+  d.tri.resize(nt);
   bool any_texture = false;
   for (size_t t = 0; t < nt; ++t) {
     const auto& mat = mesh.materials[mesh.triangle_material[t]];
-    d.tri_material[t] = static_cast<uint16_t>(mesh.triangle_material[t]);
+    d.tri[t].material = static_cast<uint16_t>(mesh.triangle_material[t]);
     any_texture |= mat.texture >= 0 && !mesh.uvs.empty();
     for (int k = 0; k < 3; ++k) {
       const uint32_t v = mesh.indices[3 * t + k];
       const Eigen::Vector3f vc = mesh.colors.empty() ? Eigen::Vector3f::Ones() : mesh.colors[v];
-      d.corner_rgba[3 * t + k] = pack_rgba8(mat.base_color.cwiseProduct(vc));
+      d.tri[t].rgba[k] = pack_rgba8(mat.base_color.cwiseProduct(vc));
     }
   }
   if (any_texture) {
-    d.tri_texture.resize(nt);
+    d.textured = true;
     d.corner_uv.resize(6 * nt);
     for (size_t t = 0; t < nt; ++t) {
-      d.tri_texture[t] = static_cast<int16_t>(mesh.materials[mesh.triangle_material[t]].texture);
+      d.tri[t].texture_slot = static_cast<uint16_t>(mesh.materials[mesh.triangle_material[t]].texture + 1);
       for (int k = 0; k < 3; ++k) {
         const Eigen::Vector2f& uv = mesh.uvs[mesh.indices[3 * t + k]];
         d.corner_uv[6 * t + 2 * k] = uv.x();
         d.corner_uv[6 * t + 2 * k + 1] = uv.y();
       }
     }
-    d.textures.reserve(mesh.textures.size());
-    for (const auto& tex : mesh.textures) d.textures.push_back({tex.width, tex.height, tex.rgb});
+    d.texels.push_back(0xFFFFFFFFu);  // slot 0: white
+    d.tex_offset.push_back(0);
+    d.tex_width.push_back(1);
+    d.tex_height.push_back(1);
+    for (const auto& tex : mesh.textures) {
+      d.tex_offset.push_back(static_cast<int32_t>(d.texels.size()));
+      d.tex_width.push_back(tex.width);
+      d.tex_height.push_back(tex.height);
+      for (size_t i = 0; i < tex.rgb.size(); i += 3)
+        d.texels.push_back(tex.rgb[i] | (tex.rgb[i + 1] << 8) | (tex.rgb[i + 2] << 16) | (255u << 24));
+    }
   }
 
   // Embree: one triangle geometry over our buffers, high-quality BVH (built once, queried for millions of rays).

@@ -13,10 +13,13 @@
 
 namespace ans::render {
 
-struct ShadeTexture {
-  int width = 0, height = 0;
-  std::vector<uint8_t> rgb;  // top row first
+// What the shader reads per hit triangle, in one 16-byte record (four per cache line) instead of several arrays.
+struct alignas(16) TriShade {
+  uint32_t rgba[3];        // corner k: material base colour x vertex colour, RGBA8
+  uint16_t texture_slot;   // 0 = untextured (see Data::texels), else Mesh texture index + 1
+  uint16_t material;       // material index
 };
+static_assert(sizeof(TriShade) == 16);
 
 struct RenderScene::Data {
   std::shared_ptr<RenderDevice> device;
@@ -31,11 +34,13 @@ struct RenderScene::Data {
   std::vector<uint32_t> indices;   // 3 per triangle
 
   // Shading, per triangle t:
-  std::vector<uint32_t> corner_rgba;   // [3t + k]: material base colour x vertex colour of corner k, RGBA8
-  std::vector<uint16_t> tri_material;  // material index
-  std::vector<int16_t> tri_texture;    // texture index or -1; empty when no triangle is textured
-  std::vector<float> corner_uv;        // [6t + 2k]: u, v of corner k; empty when no triangle is textured
-  std::vector<ShadeTexture> textures;
+  std::vector<TriShade> tri;           // per triangle
+  bool textured = false;               // some triangle is textured: the fields below are filled
+  // Textures. Slot 0 is a 1x1 white texture that untextured triangles use, so the sampler runs branch-free over
+  // all 16 lanes; slot i + 1 is Mesh::textures[i].
+  std::vector<float> corner_uv;        // [6t + 2k]: u, v of corner k
+  std::vector<uint32_t> texels;        // every slot's texels, RGBA8, row-major, top row first
+  std::vector<int32_t> tex_offset, tex_width, tex_height;  // per slot
 };
 
 }  // namespace ans::render

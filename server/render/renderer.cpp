@@ -196,7 +196,7 @@ void Renderer::Impl::render_tile(const Ray0& cam, const RenderScene::Data& scene
         for (int cx = 0; cx < ncols; ++cx) {
           const int k = kTile * ry + cx;
           mat[px + cx] = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID
-                             ? static_cast<uint16_t>(scene.tri_material[rh.hit.primID[k]] + 1)
+                             ? static_cast<uint16_t>(scene.tri[rh.hit.primID[k]].material + 1)
                              : uint16_t{0};
         }
     }
