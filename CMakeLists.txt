@@ -32,6 +32,15 @@ find_package(fastcdr REQUIRED)
 find_package(fastrtps REQUIRED)
 find_package(Threads REQUIRED)
 
+# LibTorch is optional: without it agent/networks and trainer/ are skipped. Another LibTorch (e.g. a CUDA build,
+# cxx11 ABI) is picked up through CMAKE_PREFIX_PATH.
+find_package(Torch QUIET)
+if(TORCH_FOUND)
+  message(STATUS "ans: LibTorch ${Torch_VERSION} found: building agent/networks and trainer/")
+else()
+  message(STATUS "ans: LibTorch not found: skipping agent/networks and trainer/ (install libtorch-dev or set CMAKE_PREFIX_PATH)")
+endif()
+
 if(ANS_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
@@ -44,6 +53,7 @@ add_subdirectory(idl)
 add_subdirectory(dds)
 add_subdirectory(server)
 add_subdirectory(agent)
+add_subdirectory(trainer)
 add_subdirectory(calib)
 add_subdirectory(apps)
 

@@ -1,0 +1,188 @@
+// ResNet trunk, mapper, pose estimator, Neural SLAM module, device and weight-file helpers.
+#include <torch/cuda.h>
+#include <torch/nn.h>
+#include <torch/serialize.h>
+
+#include <filesystem>
+
+#include "agent/networks/modules.h"
+#include "agent/networks/spatial.h"
+#include "common/error.h"
+
+namespace ans::networks {
+namespace nn = torch::nn;
+
+torch::Device default_device() { return torch::cuda::is_available() ? torch::Device(torch::kCUDA) : torch::kCPU; }
+
+torch::Tensor frames_to_tensor(const torch::Tensor& rgb_u8, const torch::Device& device, bool channels_last) {
+  require(rgb_u8.dim() == 4 && rgb_u8.scalar_type() == torch::kUInt8, "frames_to_tensor: expected uint8 [N, ., ., .]");
+  auto x = rgb_u8.to(device, /*non_blocking=*/true);
+  if (channels_last) x = x.permute({0, 3, 1, 2});
+  require(x.size(1) == 3, "frames_to_tensor: expected 3 colour channels");
+  return x.to(torch::kFloat32).div_(255.0f).contiguous();
+}
+
+namespace {
+
+class BasicBlockImpl : public nn::Module {
+ public:
+  BasicBlockImpl(int in, int out, int stride) {
+    conv1_ = register_module("conv1", nn::Conv2d(nn::Conv2dOptions(in, out, 3).stride(stride).padding(1).bias(false)));
+    bn1_ = register_module("bn1", nn::BatchNorm2d(out));
+    conv2_ = register_module("conv2", nn::Conv2d(nn::Conv2dOptions(out, out, 3).padding(1).bias(false)));
+    bn2_ = register_module("bn2", nn::BatchNorm2d(out));
+    if (stride != 1 || in != out) {
+      down_ = register_module("downsample",
+                              nn::Sequential(nn::Conv2d(nn::Conv2dOptions(in, out, 1).stride(stride).bias(false)),
+                                             nn::BatchNorm2d(out)));
+    }
+  }
+  torch::Tensor forward(const torch::Tensor& x) {
+    auto y = torch::relu(bn1_(conv1_(x)));
+    y = bn2_(conv2_(y));
+    return torch::relu(y + (down_ ? down_->forward(x) : x));
+  }
+
+ private:
+  nn::Conv2d conv1_{nullptr}, conv2_{nullptr};
+  nn::BatchNorm2d bn1_{nullptr}, bn2_{nullptr};
+  nn::Sequential down_{nullptr};
+};
+TORCH_MODULE(BasicBlock);
+
+// Output size of a module on a dummy input (as the reference sizes its FC layers).
+int64_t flat_size(const std::function<torch::Tensor(const torch::Tensor&)>& f, torch::IntArrayRef shape) {
+  torch::NoGradGuard no_grad;
+  return f(torch::zeros(shape)).numel();
+}
+
+}  // namespace
+
+ResNetTrunkImpl::ResNetTrunkImpl(const ResNetArch& a) {
+  const int w = a.width;
+  stem_ = register_module("stem", nn::Sequential(nn::Conv2d(nn::Conv2dOptions(3, w, 7).stride(2).padding(3).bias(false)),
+                                                 nn::BatchNorm2d(w), nn::ReLU(),
+                                                 nn::MaxPool2d(nn::MaxPool2dOptions(3).stride(2).padding(1))));
+  stages_ = register_module("stages", nn::Sequential());
+  int in = w;
+  for (int stage = 0; stage < 4; ++stage) {
+    const int out = w << stage;
+    for (int b = 0; b < a.blocks[stage]; ++b) {
+      stages_->push_back(BasicBlock(in, out, (b == 0 && stage > 0) ? 2 : 1));
+      in = out;
+    }
+  }
+  // torchvision's initialisation (no pretrained weights exist here: trained from scratch).
+  for (auto& m : modules(/*include_self=*/false)) {
+    if (auto* conv = m->as<nn::Conv2d>()) {
+      nn::init::kaiming_normal_(conv->weight, 0.0, torch::kFanOut, torch::kReLU);
+    } else if (auto* bn = m->as<nn::BatchNorm2d>()) {
+      nn::init::ones_(bn->weight);
+      nn::init::zeros_(bn->bias);
+    }
+  }
+}
+
+torch::Tensor ResNetTrunkImpl::forward(const torch::Tensor& x) { return stages_->forward(stem_->forward(x)); }
+
+MapperNetImpl::MapperNetImpl(const Arch& arch) : V_(arch.vision_range), side_(arch.vision_range / 8) {
+  arch.validate();
+  const auto& m = arch.mapper;
+  trunk_ = register_module("trunk", ResNetTrunk(m.trunk));
+  reduce_ = register_module("reduce", nn::Conv2d(nn::Conv2dOptions(m.trunk.out_channels(), m.reduce_channels, 1)));
+  const int S = arch.frame_size;
+  flat_ = static_cast<int>(flat_size([&](const torch::Tensor& x) { return reduce_(trunk_(x)); }, {1, 3, S, S}));
+  fc1_ = register_module("fc1", nn::Linear(flat_, m.hidden));
+  fc2_ = register_module("fc2", nn::Linear(m.hidden, 64 * side_ * side_));
+  dropout_ = register_module("dropout", nn::Dropout(m.dropout));
+  auto deconv = [](int in, int out) { return nn::ConvTranspose2d(nn::ConvTranspose2dOptions(in, out, 4).stride(2).padding(1)); };
+  deconv_ = register_module("deconv", nn::Sequential(deconv(64, 32), nn::ReLU(), deconv(32, 16), nn::ReLU(), deconv(16, 2)));
+}
+
+torch::Tensor MapperNetImpl::forward(const torch::Tensor& rgb) {
+  auto x = torch::relu(reduce_(trunk_(rgb))).flatten(1);
+  x = dropout_(torch::relu(fc1_(x)));
+  x = torch::relu(fc2_(x)).view({-1, 64, side_, side_});
+  return torch::sigmoid(deconv_->forward(x));
+}
+
+PoseEstimatorNetImpl::PoseEstimatorNetImpl(const Arch& arch) {
+  arch.validate();
+  const auto& p = arch.pose;
+  conv_ = register_module("conv", nn::Sequential(nn::Conv2d(nn::Conv2dOptions(4, p.channels[0], 4).stride(2)), nn::ReLU(),
+                                                 nn::Conv2d(nn::Conv2dOptions(p.channels[0], p.channels[1], 4).stride(2)),
+                                                 nn::ReLU(), nn::Conv2d(nn::Conv2dOptions(p.channels[1], p.channels[2], 3)),
+                                                 nn::ReLU()));
+  const int V = arch.vision_range;
+  flat_ = static_cast<int>(flat_size([&](const torch::Tensor& x) { return conv_->forward(x); }, {1, 4, V, V}));
+  fc_ = register_module("fc", nn::Linear(flat_, p.hidden));
+  dropout_ = register_module("dropout", nn::Dropout(p.dropout));
+  const char* names[3] = {"x", "y", "theta"};
+  for (int k = 0; k < 3; ++k) {
+    head_hidden_[k] = register_module(std::string("head_") + names[k], nn::Linear(p.hidden, p.head_hidden));
+    head_out_[k] = register_module(std::string("out_") + names[k], nn::Linear(p.head_hidden, 1));
+  }
+}
+
+torch::Tensor PoseEstimatorNetImpl::forward(const torch::Tensor& ego_curr, const torch::Tensor& ego_prev_in_curr) {
+  auto x = conv_->forward(torch::cat({ego_curr, ego_prev_in_curr}, 1)).flatten(1);
+  x = dropout_(torch::relu(fc_(x)));
+  std::vector<torch::Tensor> out;
+  for (int k = 0; k < 3; ++k) out.push_back(head_out_[k](torch::relu(head_hidden_[k](x))));
+  return torch::cat(out, 1);
+}
+
+NeuralSlamImpl::NeuralSlamImpl(const Arch& arch) : cell_m_(arch.cell_m), V_(arch.vision_range) {
+  mapper = register_module("mapper", MapperNet(arch));
+  pose = register_module("pose", PoseEstimatorNet(arch));
+}
+
+SlamOutput NeuralSlamImpl::forward(const torch::Tensor& rgb_prev, const torch::Tensor& rgb_curr,
+                                   const torch::Tensor& odometry) {
+  torch::Tensor ego_prev;
+  {
+    torch::NoGradGuard no_grad;
+    ego_prev = mapper(rgb_prev);
+  }
+  return forward_with_prev(ego_prev, rgb_curr, odometry);
+}
+
+SlamOutput NeuralSlamImpl::forward_with_prev(const torch::Tensor& ego_prev, const torch::Tensor& rgb_curr,
+                                             const torch::Tensor& odometry) {
+  require(odometry.dim() == 2 && odometry.size(1) == 3 && odometry.size(0) == rgb_curr.size(0),
+          "neural slam: odometry must be [N, 3] with the frames' batch size");
+  SlamOutput out;
+  out.ego = mapper(rgb_curr);
+  torch::Tensor prev_in_curr;
+  {
+    torch::NoGradGuard no_grad;
+    prev_in_curr = warp_ego_to_current(ego_prev.detach(), odometry, cell_m_);
+  }
+  out.pose_correction = pose(out.ego.detach(), prev_in_curr);
+  return out;
+}
+
+void save_weights(const torch::nn::Module& module, const std::string& path) {
+  try {
+    torch::serialize::OutputArchive archive;
+    module.save(archive);
+    const std::string tmp = path + ".tmp";
+    archive.save_to(tmp);
+    std::filesystem::rename(tmp, path);
+  } catch (const std::exception& e) {
+    throw Error("weights '" + path + "': cannot write: " + e.what());
+  }
+}
+
+void load_weights(torch::nn::Module& module, const std::string& path) {
+  require(std::filesystem::is_regular_file(path), "weights '" + path + "': no such file");
+  try {
+    torch::serialize::InputArchive archive;
+    archive.load_from(path);
+    module.load(archive);
+  } catch (const c10::Error& e) {
+    throw Error("weights '" + path + "': does not match this network: " + e.what_without_backtrace());
+  }
+}
+
+}  // namespace ans::networks
