@@ -10,6 +10,7 @@ PKGS=(
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools libssl-dev
   libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev
   zlib1g-dev iproute2
+  chromium
   libtorch-dev
 )
 

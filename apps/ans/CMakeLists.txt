@@ -4,11 +4,13 @@ add_executable(ans
   cmd_scenes.cpp
   cmd_bench.cpp
   cmd_bench_render.cpp
-  cmd_discovery.cpp)
+  cmd_discovery.cpp
+  cmd_calib.cpp)
 target_compile_options(ans PRIVATE ${ANS_WARNINGS})
 target_link_libraries(ans PRIVATE ans_common ans_scene CLI11::CLI11)
 target_link_libraries(ans PRIVATE ans_nav)
 target_link_libraries(ans PRIVATE ans_render)
 target_link_libraries(ans PRIVATE ans_dds)
+target_link_libraries(ans PRIVATE ans_calib)
 # build/ans, where the README says it is.
 set_target_properties(ans PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -10,5 +10,6 @@ void add_bench_render_command(CLI::App& app);
 
 void add_scenes_command(CLI::App& app);  // cmd_scenes.cpp: scenes generate|info
 void add_discovery_command(CLI::App& app);  // cmd_discovery.cpp: DDS discovery server
+void add_calib_command(CLI::App& app);  // cmd_calib.cpp: calib compare|diagnose|fit|simulate
 
 }  // namespace ans::cli

@@ -160,37 +160,69 @@ void BoundModel::set_values(size_t effect_index, std::span<const double> values)
   refresh_effect(effect_index);
 }
 
+bool BoundModel::locate(size_t i, const StepContext& ctx, int& block, double& x) const {
+  const Effect& e = model_.effects[i];
+  const BoundEffect& be = bound_[i];
+  if (!be.enabled || !e.applies_to(ctx.action)) return false;
+  block = 0;
+  x = 1.0;
+  switch (e.dependency) {
+    case DependencyType::None:
+    case DependencyType::Heading: break;
+    case DependencyType::Numeric: {
+      const double c = ctx.numeric[static_cast<size_t>(be.covariate)];
+      if (!std::isfinite(c)) return false;
+      x = c - e.center;
+      break;
+    }
+    case DependencyType::Time: x = ctx.time_s - e.center; break;
+    case DependencyType::Categorical: {
+      const int32_t code = ctx.categorical_codes[static_cast<size_t>(be.covariate)];
+      if (code < 0 || static_cast<size_t>(code) >= be.code_block.size()) return false;
+      block = be.code_block[static_cast<size_t>(code)];
+      break;
+    }
+    case DependencyType::PreviousAction:
+      block = be.prev_block[is_move(ctx.previous_action) ? index_of(ctx.previous_action) : 3];
+      break;
+    case DependencyType::Collided:
+      if (!ctx.collided) return false;
+      break;
+  }
+  return block >= 0;
+}
+
+int BoundModel::effect_block(size_t i, const StepContext& ctx) const {
+  int block;
+  double x;
+  return locate(i, ctx, block, x) ? block : -1;
+}
+
+BoundModel::Nominal BoundModel::nominal(const StepContext& ctx, const Pose2& true_increment,
+                                        const Pose2& odometry_increment) const {
+  Transforms t;
+  transforms(ctx, t);
+  Nominal n;
+  const Vec3 u = to_vec(true_increment), o = to_vec(odometry_increment);
+  for (int i = 0; i < 3; ++i) {
+    const double wheel = (u[i] - t.unseen_m[i]) / t.unseen_a;
+    n.actuation[i] = (wheel - t.seen_m[i]) / t.seen_a;
+    double r = o[i] - wheel;
+    if (i == 2) r = wrap_angle(r);
+    n.odometry[i] = r - t.odo_m[i] - t.odo_wheel_k * wheel;
+  }
+  n.actuation_scale = t.act_s;
+  n.odometry_scale = t.odo_s;
+  return n;
+}
+
 void BoundModel::transforms(const StepContext& ctx, Transforms& t) const {
   for (size_t i = 0; i < bound_.size(); ++i) {
     const Effect& e = model_.effects[i];
     const BoundEffect& be = bound_[i];
-    if (!be.enabled || !e.applies_to(ctx.action)) continue;
-    int block = 0;
-    double x = 1.0;
-    switch (e.dependency) {
-      case DependencyType::None:
-      case DependencyType::Heading: break;
-      case DependencyType::Numeric: {
-        const double c = ctx.numeric[static_cast<size_t>(be.covariate)];
-        if (!std::isfinite(c)) continue;
-        x = c - e.center;
-        break;
-      }
-      case DependencyType::Time: x = ctx.time_s - e.center; break;
-      case DependencyType::Categorical: {
-        const int32_t code = ctx.categorical_codes[static_cast<size_t>(be.covariate)];
-        if (code < 0 || static_cast<size_t>(code) >= be.code_block.size()) continue;
-        block = be.code_block[static_cast<size_t>(code)];
-        break;
-      }
-      case DependencyType::PreviousAction:
-        block = be.prev_block[is_move(ctx.previous_action) ? index_of(ctx.previous_action) : 3];
-        break;
-      case DependencyType::Collided:
-        if (!ctx.collided) continue;
-        break;
-    }
-    if (block < 0) continue;
+    int block;
+    double x;
+    if (!locate(i, ctx, block, x)) continue;
     const double* p = e.values.data() + block * params_per_block(e.kind);
     switch (e.kind) {
       case EffectKind::Slip:

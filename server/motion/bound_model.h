@@ -83,6 +83,16 @@ class BoundModel {
   bool has_drift() const { return drift_effect_ >= 0; }
   // For fitting: replaces effect i's values in place (same size); no re-bind, no allocation.
   void set_values(size_t effect_index, std::span<const double> values);
+  // Which block (level) of effect i applies at this step; -1 when the effect does not apply.
+  int effect_block(size_t effect_index, const StepContext& ctx) const;
+  // The step mapped back into the base mixtures' space under all effects but odometry drift (for EM).
+  struct Nominal {
+    Vec3 actuation{};
+    double actuation_scale = 1.0;
+    Vec3 odometry{};
+    double odometry_scale = 1.0;
+  };
+  Nominal nominal(const StepContext& ctx, const Pose2& true_increment, const Pose2& odometry_increment) const;
 
  private:
   friend class MotionModel;
@@ -95,6 +105,7 @@ class BoundModel {
   };
   struct Transforms;
   void transforms(const StepContext& ctx, Transforms& t) const;
+  bool locate(size_t i, const StepContext& ctx, int& block, double& x) const;
   void refresh_effect(size_t i);
 
   MotionModel model_;

@@ -1,1 +1,4 @@
-# Calibration tool tests (added with the calib library).
+ans_add_test(calib_test
+  SOURCES log_test.cpp diagnose_test.cpp fit_test.cpp report_test.cpp
+  DEPS ans_calib opencv_core opencv_imgcodecs
+  TIMEOUT 240)

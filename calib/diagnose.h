@@ -1,0 +1,57 @@
+#pragma once
+// `calib diagnose`: every candidate effect (kind x actions x target x covariate) fitted on train episodes and
+// scored on held-out episodes; a greedy ladder of the significant ones.
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "calib/effect_fit.h"
+
+namespace ans::calib {
+
+struct DiagnoseOptions {
+  double bic_threshold = -10.0;           // significant: delta BIC below this ...
+  double indistinguishable_bic = 10.0;    // ... and the runner-ups within this of the best are reported as ties
+  int max_effects = 3;                    // ladder length
+  int threads = 2;
+  void validate() const;
+};
+
+struct Candidate {
+  FittedEffect fit;
+  double delta_bic = 0.0;
+  double heldout_delta_nll_per_step = 0.0;  // negative = the held-out data are better explained
+  bool significant = false;
+  nlohmann::json to_json() const;
+};
+
+struct LadderRow {
+  std::string added;  // "" for the given model
+  double train_nll_per_step = 0.0, heldout_nll_per_step = 0.0, delta_bic = 0.0;
+  double drift50_m = 0.0;  // held-out open-loop translation error over 50 steps (RMS)
+};
+
+struct Diagnosis {
+  double baseline_train_nll_per_step = 0.0, baseline_heldout_nll_per_step = 0.0;
+  size_t train_steps = 0, heldout_steps = 0;
+  std::vector<Candidate> candidates;  // best first (delta BIC)
+  std::vector<std::string> indistinguishable_from;
+  std::string conclusion;
+  bool missing_effect_found = false;
+  std::vector<LadderRow> ladder;
+  motion::MotionModel fitted;  // the model with the ladder's effects
+  nlohmann::json to_json(size_t max_candidates = 40) const;
+};
+
+// The candidate templates for these data (values zero; levels and covariates from the log).
+std::vector<motion::Effect> candidate_effects(const StepSet& train);
+
+// Fits and scores each candidate (in parallel); sorted best first.
+std::vector<Candidate> score_candidates(const motion::MotionModel& model, const StepSet& train,
+                                        const StepSet& heldout, const DiagnoseOptions& opt);
+
+Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, const std::vector<bool>& heldout_episode,
+                   const DiagnoseOptions& opt);
+
+}  // namespace ans::calib
