@@ -12,13 +12,15 @@ void FrontierConfig::validate() const {
   require(explored_threshold > 0.0f && explored_threshold < 1.0f, "frontier: explored_threshold must be in (0, 1)");
   require(min_cluster_cells >= 1, "frontier: min_cluster_cells must be >= 1");
   require(min_goal_distance_m >= 0.0, "frontier: min_goal_distance_m must be >= 0");
+  require(reach_cells >= 0 && reach_cells <= 20, "frontier: reach_cells must be in [0, 20]");
 }
 
 FrontierFinder::FrontierFinder(FrontierConfig config) : config_(config) { config_.validate(); }
 
 const std::vector<FrontierCluster>& FrontierFinder::find(const nav::Grid<float>& obstacle,
                                                           const nav::Grid<float>& explored,
-                                                          std::span<const float> distance_m) {
+                                                          std::span<const float> distance_m,
+                                                          std::span<const uint8_t> excluded) {
   const nav::GridSpec& s = obstacle.spec;
   require(explored.width() == s.width && explored.height() == s.height,
           "frontier: the explored map is " + std::to_string(explored.width()) + "x" +
@@ -26,6 +28,8 @@ const std::vector<FrontierCluster>& FrontierFinder::find(const nav::Grid<float>&
               std::to_string(s.height));
   require(distance_m.empty() || distance_m.size() == static_cast<size_t>(s.size()),
           "frontier: the distance field does not match the map size");
+  require(excluded.empty() || excluded.size() == static_cast<size_t>(s.size()),
+          "frontier: the excluded mask does not match the map size");
   const int w = s.width, h = s.height;
   const size_t n = static_cast<size_t>(s.size());
   frontier_.assign(n, 0);
@@ -40,6 +44,7 @@ const std::vector<FrontierCluster>& FrontierFinder::find(const nav::Grid<float>&
     for (int ix = 0; ix < w; ++ix) {
       const int i = iy * w + ix;
       if (!is_explored(i) || obstacle.data[static_cast<size_t>(i)] > ot) continue;
+      if (!excluded.empty() && excluded[static_cast<size_t>(i)]) continue;
       // Cells on the map border have no unexplored side we could go and look at.
       const bool next_to_unknown = (ix > 0 && !is_explored(i - 1)) || (ix + 1 < w && !is_explored(i + 1)) ||
                                    (iy > 0 && !is_explored(i - w)) || (iy + 1 < h && !is_explored(i + w));
@@ -62,14 +67,24 @@ const std::vector<FrontierCluster>& FrontierFinder::find(const nav::Grid<float>&
       sx += ix;
       sy += iy;
       if (!distance_m.empty()) {
-        const float d = distance_m[static_cast<size_t>(i)];
+        // The frontier cell itself when reachable, else the reachable cell next to it nearest to the agent.
+        float d = distance_m[static_cast<size_t>(i)];
+        Eigen::Vector2i at(ix, iy);
+        const int r = d < std::numeric_limits<float>::infinity() ? 0 : config_.reach_cells;
+        for (int dy = -r; dy <= r; ++dy)
+          for (int dx = -r; dx <= r; ++dx) {
+            const int jx = ix + dx, jy = iy + dy;
+            if (jx < 0 || jy < 0 || jx >= w || jy >= h || dx * dx + dy * dy > r * r) continue;
+            const float dj = distance_m[static_cast<size_t>(jy * w + jx)];
+            if (dj < d) d = dj, at = {jx, jy};
+          }
         if (d < c.distance_m) {
           c.distance_m = d;
-          c.closest = {ix, iy};
+          c.closest = at;
         }
         if (d >= min_goal && d < c.distance_far_m) {
           c.distance_far_m = d;
-          c.closest_far = {ix, iy};
+          c.closest_far = at;
         }
       }
       for (int dy = -1; dy <= 1; ++dy)

@@ -18,14 +18,17 @@ struct FrontierConfig {
   float explored_threshold = 0.5f;  // predicted explored probability above this = explored
   int min_cluster_cells = 6;        // 6 cells = 30 cm of frontier at 5 cm cells
   double min_goal_distance_m = 0.5; // prefer frontiers at least this far (a nearer one is about to be seen anyway)
+  // Frontier cells often lie in the planner's obstacle dilation (next to walls, in door jambs): such a cell counts
+  // as reachable through the nearest reachable cell within reach_cells, which then is the goal.
+  int reach_cells = 3;
   void validate() const;
 };
 
 struct FrontierCluster {
   int cells = 0;
-  Eigen::Vector2i closest{-1, -1};                            // the cluster's cell nearest the agent
+  Eigen::Vector2i closest{-1, -1};                            // the reachable cell nearest the agent
   float distance_m = std::numeric_limits<float>::infinity();   // its geodesic distance, inf = unreachable
-  Eigen::Vector2i closest_far{-1, -1};                        // nearest cell at >= min_goal_distance_m
+  Eigen::Vector2i closest_far{-1, -1};                        // same, among those >= min_goal_distance_m
   float distance_far_m = std::numeric_limits<float>::infinity();
   Eigen::Vector2d centroid{0.0, 0.0};                      // mean cell index (for pictures and tests)
 };
@@ -38,8 +41,10 @@ class FrontierFinder {
   // Labels frontier cells and builds clusters. distance_m: geodesic distance from the agent per cell (inf where
   // unreachable; e.g. nav::FastMarching::distances()), one value per map cell; empty = no distances (clusters keep
   // distance inf).
+  // excluded: optional, one value per cell; nonzero cells are never frontiers (e.g. goals that proved useless).
   const std::vector<FrontierCluster>& find(const nav::Grid<float>& obstacle, const nav::Grid<float>& explored,
-                                           std::span<const float> distance_m = {});
+                                           std::span<const float> distance_m = {},
+                                           std::span<const uint8_t> excluded = {});
 
   // The closest reachable frontier cell of the last find() (clusters with >= min_cluster_cells), preferring
   // those at least min_goal_distance_m away; false when no reachable frontier is left.

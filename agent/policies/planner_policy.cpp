@@ -27,6 +27,8 @@ std::span<const float> cells(const nav::Grid<float>& g) { return g.data; }
 void FbeConfig::validate() const {
   require(goal_interval_steps >= 1, "fbe: goal_interval_steps must be >= 1");
   require(visited_radius_m >= 0.0, "fbe: visited_radius_m must be >= 0");
+  require(exclusion_radius_m >= 0.0, "fbe: exclusion_radius_m must be >= 0");
+  require(max_goal_tries >= 1, "fbe: max_goal_tries must be >= 1");
   frontier.validate();
   planner.validate();
 }
@@ -41,7 +43,7 @@ FbePolicy::FbePolicy(size_t num_envs, const FbeConfig& config)
 void FbePolicy::reset(size_t env, const nav::GridSpec& map, uint64_t) {
   Env& e = envs_.at(env);
   planner_.reset(e.planner, map);
-  for (auto* g : {&e.visited}) {
+  for (auto* g : {&e.visited, &e.excluded}) {
     if (g->data.size() != static_cast<size_t>(map.size())) *g = nav::Grid<uint8_t>(map, 0);
     g->spec = map;
     std::fill(g->data.begin(), g->data.end(), uint8_t{0});
@@ -59,6 +61,7 @@ void FbePolicy::reset(size_t env, const nav::GridSpec& map, uint64_t) {
   }
   e.has_goal = false;
   e.steps_since_goal = 0;
+  e.goal_tries = 0;
   e.history.clear();
   e.history.reserve(256);  // a goal every 25 steps of a 1000-step episode is 40; re-choices add some
 }
@@ -76,6 +79,16 @@ void FbePolicy::mark_visited(Env& e, const Pose2& T_map_agent) const {
   }
 }
 
+void FbePolicy::exclude_around(Env& e, const Eigen::Vector2d& goal) const {
+  const nav::GridSpec& g = e.excluded.spec;
+  const Eigen::Vector2i c = g.cell_of(goal.x(), goal.y());
+  const int k = static_cast<int>(std::ceil(config_.exclusion_radius_m / g.cell_m));
+  for (int dy = -k; dy <= k; ++dy)
+    for (int dx = -k; dx <= k; ++dx)
+      if (g.contains(c.x() + dx, c.y() + dy) && std::hypot(dx, dy) * g.cell_m <= config_.exclusion_radius_m)
+        e.excluded.at(c.x() + dx, c.y() + dy) = 1;
+}
+
 bool FbePolicy::choose_goal(Env& e, const PolicyInput& in) const {
   const mapping::MapState& map = *in.map;
   const Eigen::Vector2d agent(in.T_map_agent.x, in.T_map_agent.y);
@@ -87,22 +100,31 @@ bool FbePolicy::choose_goal(Env& e, const PolicyInput& in) const {
   e.from_agent.run();
   for (size_t k = 0; k < e.known.data.size(); ++k)
     e.known.data[k] = e.visited.data[k] ? 1.0f : map.explored.data[k];
-  e.finder.find(map.obstacle, e.known, e.from_agent.distances());
+  e.finder.find(map.obstacle, e.known, e.from_agent.distances(), e.excluded.data);
   Eigen::Vector2i cell;
   float distance_m = 0.0f;
   e.steps_since_goal = 0;
   bool found = e.finder.closest(cell, distance_m);
   if (!found) {
     // Only the blind spots along the way are left: go and look at them (approaching one reveals it).
-    e.finder.find(map.obstacle, map.explored, e.from_agent.distances());
+    e.finder.find(map.obstacle, map.explored, e.from_agent.distances(), e.excluded.data);
     found = e.finder.closest(cell, distance_m);
   }
   if (!found) {
     e.has_goal = false;
     return false;
   }
-  e.goal = map.obstacle.spec.center_of(cell.x(), cell.y());
+  const Eigen::Vector2d goal = map.obstacle.spec.center_of(cell.x(), cell.y());
+  // The same goal again (the robot has not got there in goal_interval_steps): give up on it after a few tries.
+  e.goal_tries = e.has_goal && (goal - e.goal).norm() <= config_.exclusion_radius_m ? e.goal_tries + 1 : 1;
+  e.goal = goal;
   e.has_goal = true;
+  if (e.goal_tries > config_.max_goal_tries) {
+    exclude_around(e, goal);
+    e.goal_tries = 0;
+    e.has_goal = false;
+    return false;
+  }
   if (e.history.size() < e.history.capacity()) e.history.push_back(e.goal);
   return true;
 }
@@ -117,6 +139,8 @@ motion::Action FbePolicy::act(size_t env, const PolicyInput& in) {
   if (!need_goal) {
     plan = planner_.plan(e.planner, obstacle, in.T_map_agent, e.goal);
     need_goal = plan.goal_reached || !plan.goal_reachable || plan.stuck;
+    // Reached, unreachable or stuck: if it is still a frontier next time, it cannot be observed from here.
+    if (need_goal) exclude_around(e, e.goal);
   }
   if (need_goal) {
     if (!choose_goal(e, in)) {

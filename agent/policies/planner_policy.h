@@ -21,6 +21,12 @@ struct FbeConfig {
   // places the robot has been count as known for the frontier search (the map itself is unchanged). When no such
   // frontier is left, the search falls back to the plain explored map, so those blind spots are visited last.
   double visited_radius_m = 1.0;
+  // A frontier that was reached (or proved unreachable) and is still a frontier cannot be seen from where the robot
+  // can go (under furniture, behind a gap the robot does not fit through): frontier cells within this radius of
+  // such a goal are excluded for the rest of the episode. Also applied after max_goal_tries re-choices of the
+  // same goal (the robot keeps failing to get there).
+  double exclusion_radius_m = 0.5;
+  int max_goal_tries = 3;
   FrontierConfig frontier;
   planning::PlannerConfig planner;
   void validate() const;
@@ -44,6 +50,8 @@ class FbePolicy final : public Policy {
     FrontierFinder finder;
     nav::Grid<uint8_t> visited;  // within visited_radius_m of a past pose estimate
     nav::Grid<float> known;      // max(explored, visited), rebuilt at each goal choice
+    nav::Grid<uint8_t> excluded; // frontier cells ruled out (see exclusion_radius_m)
+    int goal_tries = 0;          // consecutive choices of (nearly) the same goal
     Eigen::Vector2d goal{0, 0};
     bool has_goal = false;
     int steps_since_goal = 0;
@@ -52,6 +60,7 @@ class FbePolicy final : public Policy {
   };
   bool choose_goal(Env& e, const PolicyInput& in) const;
   void mark_visited(Env& e, const Pose2& T_map_agent) const;
+  void exclude_around(Env& e, const Eigen::Vector2d& goal) const;
 
   FbeConfig config_;
   planning::Planner planner_;

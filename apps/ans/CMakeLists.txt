@@ -5,11 +5,14 @@ add_executable(ans
   cmd_bench.cpp
   cmd_bench_render.cpp
   cmd_discovery.cpp
+  cmd_explore.cpp
+  cmd_bench_sim.cpp
   cmd_calib.cpp)
 target_compile_options(ans PRIVATE ${ANS_WARNINGS})
 target_link_libraries(ans PRIVATE ans_common ans_scene CLI11::CLI11)
 target_link_libraries(ans PRIVATE ans_nav)
 target_link_libraries(ans PRIVATE ans_render)
+target_link_libraries(ans PRIVATE ans_sim ans_policies ans_viz)
 target_link_libraries(ans PRIVATE ans_dds)
 target_link_libraries(ans PRIVATE ans_calib)
 # build/ans, where the README says it is.

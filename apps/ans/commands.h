@@ -12,4 +12,7 @@ void add_scenes_command(CLI::App& app);  // cmd_scenes.cpp: scenes generate|info
 void add_discovery_command(CLI::App& app);  // cmd_discovery.cpp: DDS discovery server
 void add_calib_command(CLI::App& app);  // cmd_calib.cpp: calib compare|diagnose|fit|simulate
 
+void add_explore_command(CLI::App& app);     // cmd_explore.cpp: explore (FBE / random / PointGoal episodes)
+void add_bench_sim_command(CLI::App& app);   // cmd_bench_sim.cpp: bench sim (env steps/s vs render-only)
+
 }  // namespace ans::cli

@@ -27,6 +27,8 @@ int main(int argc, char** argv) {
   ans::cli::add_scenes_command(app);
   ans::cli::add_bench_render_command(app);
   ans::cli::add_discovery_command(app);
+  ans::cli::add_explore_command(app);
+  ans::cli::add_bench_sim_command(app);
   ans::cli::add_calib_command(app);
 
   try {

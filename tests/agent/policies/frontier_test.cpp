@@ -78,11 +78,21 @@ TEST(FrontierFinder, PicksTheGeodesicallyClosestFrontierCell) {
   ASSERT_TRUE(f.closest(cell, d));
   EXPECT_EQ(cell, Eigen::Vector2i(30, 19));
   EXPECT_NEAR(d, 14 * 0.05, 1e-5);
-  // Unreachable cells (inf) are never chosen: block the east part.
+  // Unreachable cells (inf) are never chosen: block the east part. Frontier cells just inside it are reached
+  // through a reachable neighbour (reach_cells), which becomes the goal.
   for (int y = 0; y < 40; ++y)
     for (int x = 25; x < 40; ++x) dist.at(x, y) = std::numeric_limits<float>::infinity();
   f.find(obstacle, explored, dist.data);
   ASSERT_TRUE(f.closest(cell, d));
+  EXPECT_LT(cell.x(), 25);
+  EXPECT_GE(cell.x(), 25 - f.config().reach_cells);
+  EXPECT_NEAR(d, dist.at(cell.x(), cell.y()), 1e-6);
+  // Without the reach, the nearest reachable frontier cell is on the row itself.
+  FrontierConfig strict;
+  strict.reach_cells = 0;
+  FrontierFinder g(strict);
+  g.find(obstacle, explored, dist.data);
+  ASSERT_TRUE(g.closest(cell, d));
   EXPECT_EQ(cell, Eigen::Vector2i(24, 19));
 }
 

@@ -1,0 +1,227 @@
+// `ans explore`: runs exploration (FBE / random) or PointGoal episodes in-process and writes metrics and pictures:
+//   OUT/summary.json        Cov (m2) and %Cov overall and per size class, per-episode rows, the command
+//   OUT/coverage_curve.csv  episode, scene, size class, step, Cov m2, %Cov (every 25 steps)
+//   OUT/maps/<episode>.png  Figure-4-style maps; OUT/video/<episode>.avi with --video (RGB + map side by side)
+#include <algorithm>
+#include <cctype>
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "agent/policies/explorer.h"
+#include "agent/policies/planner_policy.h"
+#include "agent/viz/figure.h"
+#include "agent/viz/image.h"
+#include "apps/ans/commands.h"
+#include "common/error.h"
+#include "common/files.h"
+#include "common/log.h"
+#include "server/sim/scene_set.h"
+
+namespace ans::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct ExploreArgs {
+  std::string scenes, scene, out, policy = "fbe", motion_model = "locobot";
+  int episodes = 1, steps = 1000, threads = 0, envs = 0, map_size = 480;
+  uint64_t seed = 1;
+  double noise_multiplier = 1.0;
+  bool video = false;
+  std::string command_line;
+};
+
+std::string safe_name(std::string s) {
+  for (char& c : s)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.')) c = '_';
+  return s;
+}
+
+viz::Image episode_figure(const policies::Explorer& ex, size_t env, const policies::EpisodeRecord& r) {
+  const sim::EnvState& s = ex.simulator().state(env);
+  viz::FigureInputs in;
+  in.gt_obstacle = &s.episode.scene->maps().obstacle;
+  in.predicted = {&ex.map(env).obstacle, &ex.map(env).explored, r.T_world_map, 0.5f};
+  in.true_trajectory = r.true_trajectory;
+  in.estimated_trajectory = r.estimated_trajectory;
+  in.goals = r.goals;
+  const int cells = std::max(in.gt_obstacle->width(), in.gt_obstacle->height());
+  in.pixels_per_cell = std::clamp(600 / std::max(1, cells), 1, 4);
+  return viz::render_figure(in);
+}
+
+struct Totals {
+  double cov_m2 = 0.0, ratio = 0.0, explorable_m2 = 0.0;
+  int n = 0;
+  void add(const policies::EpisodeRecord& r) {
+    cov_m2 += r.covered_m2(), ratio += r.coverage_ratio(), explorable_m2 += r.explorable_m2, ++n;
+  }
+  nlohmann::json json() const {
+    return {{"episodes", n},
+            {"cov_m2", n ? cov_m2 / n : 0.0},
+            {"pct_cov", n ? ratio / n : 0.0},
+            {"explorable_m2", n ? explorable_m2 / n : 0.0}};
+  }
+};
+
+void run_explore(const ExploreArgs& a) {
+  require(a.scenes.empty() != a.scene.empty(), "explore: give exactly one of --scenes DIR or --scene FILE");
+  require(a.episodes >= 1, "explore: --episodes must be >= 1");
+  require(a.steps >= 1, "explore: --steps must be >= 1");
+  require(a.threads >= 0 && a.envs >= 0, "explore: --threads and --envs must be >= 0");
+  const auto t0 = std::chrono::steady_clock::now();
+  const motion::MotionModel model = motion::MotionModel::resolve(a.motion_model);
+
+  sim::SceneModelOptions scene_options;
+  const std::vector<sim::SceneEntry> scenes =
+      a.scenes.empty() ? sim::load_scene_file(a.scene, scene_options) : sim::load_scene_folder(a.scenes, scene_options);
+  std::map<const sim::SceneModel*, std::string> size_class;
+  for (const auto& s : scenes) size_class[s.model.get()] = s.size_class;
+  const bool pointgoal = a.policy == "pointgoal";
+  const fs::path episodes_file = a.scenes.empty() ? fs::path() : fs::path(a.scenes) / "episodes.json.gz";
+  const std::vector<sim::EpisodeSpec> episodes = sim::make_episodes(scenes, a.episodes, a.seed, episodes_file, pointgoal);
+
+  policies::ExploreConfig config;
+  config.sim.max_steps = a.steps;
+  config.sim.noise_multiplier = a.noise_multiplier;
+  config.sim.render_threads = a.threads;
+  config.threads = a.threads;
+  config.mapper.map_size = a.map_size;
+  const size_t envs = std::min(episodes.size(), static_cast<size_t>(a.envs > 0 ? a.envs : 4));
+  const std::unique_ptr<policies::Policy> policy = policies::make_policy(a.policy, envs);
+  policies::Explorer explorer(config, model, *policy);
+
+  const fs::path out(a.out);
+  fs::create_directories(out / "maps");
+  std::vector<std::unique_ptr<viz::VideoWriter>> videos(envs);
+  size_t finished = 0;
+  long long total_steps = 0;
+  auto last_print = std::chrono::steady_clock::now();
+  explorer.on_step([&](const policies::Explorer& ex, size_t env) {
+    ++total_steps;
+    if (a.video) {
+      if (!videos[env]) {
+        const std::string name = safe_name(ex.record(env).episode_id) + ".avi";
+        videos[env] = std::make_unique<viz::VideoWriter>(out / "video" / name, 10.0);
+      }
+      const render::FrameBatch& f = ex.simulator().frames();
+      viz::Image rgb(f.width(), f.height());
+      std::copy(f.rgb(env).begin(), f.rgb(env).end(), rgb.rgb.begin());
+      const viz::Image map = episode_figure(ex, env, ex.record(env));
+      videos[env]->write(viz::hconcat(viz::resize_to_height(rgb, map.height), map));
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (env == 0 && now - last_print > std::chrono::milliseconds(500)) {
+      last_print = now;
+      const double s = std::chrono::duration<double>(now - t0).count();
+      std::fprintf(stderr, "\r[explore] episodes %zu/%zu  step %4d/%d  %%Cov %.3f  %.0f env steps/s   ", finished,
+                   episodes.size(), ex.simulator().state(0).step, a.steps, ex.simulator().result(0).coverage_ratio,
+                   total_steps / s);
+      std::fflush(stderr);
+    }
+  });
+  explorer.on_episode_end([&](const policies::Explorer& ex, size_t env, const policies::EpisodeRecord& r) {
+    ++finished;
+    viz::write_png(out / "maps" / (safe_name(r.episode_id) + ".png"), episode_figure(ex, env, r));
+    videos[env].reset();  // closes the file; the env's next episode opens a new one
+  });
+  const std::vector<policies::EpisodeRecord> records = explorer.run(episodes);
+  std::fprintf(stderr, "\n");
+
+  // Metrics: per episode, overall and per size class (means over episodes, as the paper reports).
+  Totals overall;
+  std::map<std::string, Totals> per_class;
+  nlohmann::json rows = nlohmann::json::array();
+  std::string csv = "episode_id,scene_id,size_class,step,cov_m2,pct_cov\n";
+  for (size_t k = 0; k < records.size(); ++k) {
+    const policies::EpisodeRecord& r = records[k];
+    const std::string& cls = size_class[episodes[k].scene.get()];
+    overall.add(r);
+    per_class[cls].add(r);
+    nlohmann::json row = {{"episode_id", r.episode_id}, {"scene_id", r.scene_id}, {"size_class", cls},
+                          {"explorable_m2", r.explorable_m2}, {"cov_m2", r.covered_m2()},
+                          {"pct_cov", r.coverage_ratio()}, {"steps", r.steps}, {"collisions", r.collisions},
+                          {"goals", r.goals.size()}};
+    if (pointgoal) row["success"] = r.stopped && r.goal_distance_m >= 0.0 && r.goal_distance_m <= 0.2;
+    if (pointgoal) row["final_goal_distance_m"] = r.goal_distance_m;
+    rows.push_back(row);
+    for (size_t i = 0; i < r.curve_steps.size(); ++i) {
+      char line[256];
+      std::snprintf(line, sizeof(line), "%s,%s,%s,%d,%.4f,%.5f\n", r.episode_id.c_str(), r.scene_id.c_str(),
+                    cls.c_str(), r.curve_steps[i], r.curve_m2[i], r.curve_ratio[i]);
+      csv += line;
+    }
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  char date[32];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(date, sizeof(date), "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  nlohmann::json summary = {{"command", a.command_line},
+                            {"date", date},
+                            {"policy", a.policy},
+                            {"motion_model", model.name},
+                            {"noise_multiplier", a.noise_multiplier},
+                            {"steps", a.steps},
+                            {"seed", a.seed},
+                            {"scenes", scenes.size()},
+                            {"overall", overall.json()},
+                            {"per_size_class", nlohmann::json::object()},
+                            {"episodes", rows},
+                            {"wall_seconds", seconds},
+                            {"env_steps_per_s", total_steps / seconds}};
+  for (const auto& [cls, t] : per_class) summary["per_size_class"][cls] = t.json();
+  write_json_file(out / "summary.json", summary, 1);
+  write_text_file(out / "coverage_curve.csv", csv);
+  std::printf("%s: %zu episodes, %%Cov %.3f, Cov %.2f m2", a.policy.c_str(), records.size(),
+              overall.json()["pct_cov"].get<double>(), overall.json()["cov_m2"].get<double>());
+  for (const auto& [cls, t] : per_class)
+    std::printf("; %s %%Cov %.3f Cov %.2f m2 (%d)", cls.c_str(), t.json()["pct_cov"].get<double>(),
+                t.json()["cov_m2"].get<double>(), t.n);
+  std::printf("\nwrote %s, %s, %s/\n", (out / "summary.json").c_str(), (out / "coverage_curve.csv").c_str(),
+              (out / "maps").c_str());
+}
+
+}  // namespace
+
+void add_explore_command(CLI::App& app) {
+  auto args = std::make_shared<ExploreArgs>();
+  auto* cmd = app.add_subcommand("explore", "Run exploration (fbe|random) or PointGoal episodes; write metrics, maps");
+  cmd->add_option("--scenes", args->scenes, "a generated split folder with manifest.json (e.g. data/scenes/val)");
+  cmd->add_option("--scene", args->scene, "one scene file (.glb, .obj, ...; y-up like habitat)");
+  cmd->add_option("--policy", args->policy, "fbe|random|pointgoal")
+      ->check(CLI::IsMember({"fbe", "random", "pointgoal"}))
+      ->capture_default_str();
+  cmd->add_option("--episodes", args->episodes, "episodes per scene")->capture_default_str();
+  cmd->add_option("--steps", args->steps, "steps per episode")->capture_default_str();
+  cmd->add_option("--out", args->out, "output folder")->required();
+  cmd->add_option("--seed", args->seed, "seed of starts and noise")->capture_default_str();
+  cmd->add_option("--noise-multiplier", args->noise_multiplier, "scales actuation and odometry noise; 0 = none")
+      ->capture_default_str();
+  cmd->add_option("--motion-model", args->motion_model, "motion model JSON file, or a built-in: locobot|ideal")
+      ->capture_default_str();
+  cmd->add_flag("--video", args->video, "also write OUT/video/<episode>.avi (RGB + map, MJPG)");
+  cmd->add_option("--threads", args->threads, "render and agent threads, 0 = all cores")->capture_default_str();
+  cmd->add_option("--envs", args->envs, "environments stepped together, 0 = min(episodes, 4)")->capture_default_str();
+  cmd->add_option("--map-size", args->map_size, "agent map cells per side (5 cm; 480 = 24 m)")->capture_default_str();
+  cmd->callback([args] {
+    // The run's own description, recorded in summary.json (docs quote it).
+    ExploreArgs& a = *args;
+    a.command_line = "ans explore " + (a.scenes.empty() ? "--scene " + a.scene : "--scenes " + a.scenes) +
+                     " --policy " + a.policy + " --episodes " + std::to_string(a.episodes) + " --steps " +
+                     std::to_string(a.steps) + " --out " + a.out + " --seed " + std::to_string(a.seed) +
+                     " --noise-multiplier " + std::to_string(a.noise_multiplier) + " --motion-model " +
+                     a.motion_model + (a.video ? " --video" : "");
+    run_explore(a);
+  });
+}
+
+}  // namespace ans::cli
