@@ -1,7 +1,7 @@
 # DDS plumbing shared by every ans process: participant, QoS profiles, typed endpoints, discovery server,
 # signal handling. Depends only on common/ and the generated idl/ code.
 ans_add_library(ans_dds
-  SOURCES config.cpp qos.cpp participant.cpp endpoint.cpp discovery_server.cpp shutdown.cpp
+  SOURCES config.cpp qos.cpp participant.cpp endpoint.cpp discovery_server.cpp shutdown.cpp worker_filter.cpp
   DEPS ans_common ans_idl fastrtps fastcdr)
 
 # The QoS profiles travel next to the binaries (build/ans_profiles.xml); dds/qos.cpp finds them there.

@@ -14,6 +14,9 @@ struct TransportConfig {
   std::uint32_t shm_segment_bytes = 16u << 20; // default 512 KB throttles 115 KB frames to ~1k msg/s
   bool udp = true;                             // UDPv4, needed across hosts and for discovery servers
   std::uint32_t udp_buffer_bytes = 4u << 20;   // socket buffers; UDP-only streaming loses samples below ~4 MB
+  // Data-sharing (writer and reader map one pool in /dev/shm) where the QoS profile allows it (AUTOMATIC).
+  // false: every endpoint OFF, so samples go through the transports above (hosts that only look alike, tests).
+  bool data_sharing = true;
   void validate() const;                       // throws ans::Error
 };
 

@@ -53,8 +53,13 @@ class Writer {
   Writer(Participant& participant, const std::string& topic, const std::string& profile, Wakeup* wakeup = nullptr)
       : participant_(participant), listener_(wakeup) {
     auto* t = participant.topic(topic, new PubSub());
-    writer_ = participant.publisher()->create_datawriter_with_profile(
-        t, profile, &listener_, eprosima::fastdds::dds::StatusMask::publication_matched());
+    eprosima::fastdds::dds::DataWriterQos qos;
+    require(participant.publisher()->get_datawriter_qos_from_profile(profile, qos) ==
+                eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK,
+            "dds: QoS profile " + profile + " is missing from the profiles file");
+    if (!participant.config().transport.data_sharing) qos.data_sharing().off();
+    writer_ = participant.publisher()->create_datawriter(t, qos, &listener_,
+                                                         eprosima::fastdds::dds::StatusMask::publication_matched());
     require(writer_ != nullptr, "dds: cannot create writer on topic " + topic + " with QoS profile " + profile);
     participant_.endpoint_created();
   }
@@ -118,13 +123,21 @@ class Reader {
 
   // `wakeup` (optional) is notified on every arriving sample; `on_peer` (optional) on remote writers' matching
   // and liveliness changes. Both must outlive the reader.
+  // `only_worker` (optional): read only samples addressed to that worker (Participant::topic_for_worker).
   Reader(Participant& participant, const std::string& topic, const std::string& profile, Wakeup* wakeup = nullptr,
-         PeerCallback on_peer = {})
+         PeerCallback on_peer = {}, const std::string& only_worker = "")
       : participant_(participant), listener_(wakeup != nullptr ? wakeup : &own_wakeup_, std::move(on_peer)) {
-    auto* t = participant.topic(topic, new PubSub());
+    eprosima::fastdds::dds::TopicDescription* t =
+        only_worker.empty() ? participant.topic(topic, new PubSub())
+                            : participant.topic_for_worker(topic, new PubSub(), only_worker);
     using eprosima::fastdds::dds::StatusMask;
-    reader_ = participant.subscriber()->create_datareader_with_profile(
-        t, profile, &listener_,
+    eprosima::fastdds::dds::DataReaderQos qos;
+    require(participant.subscriber()->get_datareader_qos_from_profile(profile, qos) ==
+                eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK,
+            "dds: QoS profile " + profile + " is missing from the profiles file");
+    if (!participant.config().transport.data_sharing) qos.data_sharing().off();
+    reader_ = participant.subscriber()->create_datareader(
+        t, qos, &listener_,
         StatusMask::data_available() << StatusMask::subscription_matched() << StatusMask::liveliness_changed());
     require(reader_ != nullptr, "dds: cannot create reader on topic " + topic + " with QoS profile " + profile);
     participant_.endpoint_created();

@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <cstdio>
+#include <filesystem>
 #include <map>
 #include <mutex>
 
@@ -9,6 +10,7 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/rtps/attributes/ServerAttributes.h>
@@ -21,6 +23,7 @@
 #include "dds/participant_qos.h"
 #include "dds/qos.h"
 #include "dds/topics.h"
+#include "dds/worker_filter.h"
 
 namespace ans::dds {
 namespace fdds = eprosima::fastdds::dds;
@@ -71,10 +74,17 @@ fdds::DomainParticipantQos participant_qos(const DdsConfig& config) {
     locator.port = hp.port;
     server.metatrafficUnicastLocatorList.push_back(locator);
     disc.m_DiscoveryServers.push_back(server);
+    // An explicit unicast metatraffic locator (any address, well-known port filled in by Fast DDS) keeps the
+    // default multicast listener (239.255.0.1, port 7400 + 250 * domain) off: clients talk to the server only.
+    frtps::Locator_t any;
+    any.kind = LOCATOR_KIND_UDPv4;
+    qos.wire_protocol().builtin.metatrafficUnicastLocatorList.push_back(any);
+    qos.wire_protocol().builtin.metatrafficMulticastLocatorList.clear();
   }
 
   if (config.security.enabled()) {
-    const std::string dir = "file:" + config.security.dir + "/";
+    // PKI-DH and Access-Permissions take only "file://" URIs with an absolute path.
+    const std::string dir = "file://" + std::filesystem::absolute(config.security.dir).lexically_normal().string() + "/";
     const std::string id = dir + config.security.identity + "/";
     auto& p = qos.properties().properties();
     p.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
@@ -99,6 +109,7 @@ struct Participant::Impl {
   fdds::Subscriber* subscriber = nullptr;
   std::mutex topics_mutex;
   std::map<std::string, fdds::Topic*> topics;
+  std::map<std::string, fdds::ContentFilteredTopic*> filtered;
   std::string guid_prefix;
   std::atomic<int> endpoints{0};
 };
@@ -115,6 +126,11 @@ Participant::Participant(const DdsConfig& config) : impl_(std::make_unique<Impl>
           "dds: cannot create participant '" + config.participant_name + "' on domain " +
               std::to_string(config.domain_id) +
               (config.security.enabled() ? " (check the certificates in " + config.security.dir + ")" : ""));
+  // On every participant: readers need it to filter, writers to filter on their side for remote readers.
+  require(impl_->participant->register_content_filter_factory(detail::kWorkerFilterClass,
+                                                              &detail::WorkerFilterFactory::instance()) ==
+              ReturnCode_t::RETCODE_OK,
+          "dds: cannot register the worker content filter");
   impl_->publisher = impl_->participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   impl_->subscriber = impl_->participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (impl_->publisher == nullptr || impl_->subscriber == nullptr) {
@@ -139,6 +155,7 @@ Participant::~Participant() {
   }
   // Contained entities first (readers, writers, publisher, subscriber, topics), then the participant.
   impl_->participant->delete_contained_entities();
+  impl_->participant->unregister_content_filter_factory(detail::kWorkerFilterClass);
   fdds::DomainParticipantFactory::get_instance()->delete_participant(impl_->participant);
 }
 
@@ -162,6 +179,23 @@ fdds::Topic* Participant::topic(const std::string& name, fdds::TopicDataType* ty
   fdds::Topic* t = impl_->participant->create_topic(name, type_name, fdds::TOPIC_QOS_DEFAULT);
   require(t != nullptr, "dds: cannot create topic " + name + " (type " + type_name + ")");
   impl_->topics.emplace(name, t);
+  return t;
+}
+
+}  // namespace ans::dds
+
+namespace ans::dds {
+
+fdds::TopicDescription* Participant::topic_for_worker(const std::string& name, fdds::TopicDataType* type,
+                                                      const std::string& worker) {
+  fdds::Topic* base = topic(name, type);
+  const std::string cft_name = name + "/" + worker;
+  std::lock_guard lock(impl_->topics_mutex);
+  if (auto it = impl_->filtered.find(cft_name); it != impl_->filtered.end()) return it->second;
+  fdds::ContentFilteredTopic* t =
+      impl_->participant->create_contentfilteredtopic(cft_name, base, worker, {}, detail::kWorkerFilterClass);
+  require(t != nullptr, "dds: cannot create the content-filtered topic " + cft_name);
+  impl_->filtered.emplace(cft_name, t);
   return t;
 }
 

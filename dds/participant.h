@@ -14,6 +14,7 @@ class Publisher;
 class Subscriber;
 class Topic;
 class TopicDataType;
+class TopicDescription;
 }  // namespace eprosima::fastdds::dds
 
 namespace ans::dds {
@@ -31,6 +32,12 @@ class Participant {
 
   // The topic `name`, created on first use; registers `type` (taking ownership) if it is not yet registered.
   eprosima::fastdds::dds::Topic* topic(const std::string& name, eprosima::fastdds::dds::TopicDataType* type);
+
+  // `name` restricted to samples addressed to `worker` (a ContentFilteredTopic with the ANS_WORKER filter, see
+  // dds/worker_filter.h); for readers of ObservationBatch, ErrorReply and EpisodeControl.
+  eprosima::fastdds::dds::TopicDescription* topic_for_worker(const std::string& name,
+                                                             eprosima::fastdds::dds::TopicDataType* type,
+                                                             const std::string& worker);
 
   // This participant's GUID prefix, 24 hex digits: the worker id peers see in SampleInfo.
   const std::string& guid_prefix() const;

@@ -18,9 +18,13 @@ struct WorkerClient::Impl {
       : participant(config),
         requests(participant, dds::topics::kStepRequest, dds::profiles::kRequestWriter),
         controls(participant, dds::topics::kControl, dds::profiles::kControlWriter),
-        observations(participant, dds::topics::kObservation, dds::profiles::kObservationReader, &wakeup),
-        assignments(participant, dds::topics::kAssignment, dds::profiles::kControlReader, &wakeup),
-        errors(participant, dds::topics::kError, dds::profiles::kErrorReader, &wakeup) {}
+        // Only samples addressed to this worker (content filter on the leading `worker` member): another
+        // worker's batches are filtered out at the writer, or at least before they reach this reader's history.
+        observations(participant, dds::topics::kObservation, dds::profiles::kObservationReader, &wakeup, {},
+                     participant.guid_prefix()),
+        assignments(participant, dds::topics::kAssignment, dds::profiles::kControlReader, &wakeup, {},
+                    participant.guid_prefix()),
+        errors(participant, dds::topics::kError, dds::profiles::kErrorReader, &wakeup, {}, participant.guid_prefix()) {}
 
   // Waits for the answer to `rid`: an observation batch (into out), an assignment (into assignment) or an error.
   // Returns the rejection for errors; throws ans::Error on timeout.

@@ -1,9 +1,10 @@
 // Helper process for the DDS tests and the transport benchmark. Usage:
-//   dds_peer MODE domain=D [discovery=HOST:PORT] [security=DIR identity=NAME] [shm=0] [timeout_ms=T]
+//   dds_peer MODE domain=D [discovery=HOST:PORT] [security=DIR identity=NAME] [shm=0] [datasharing=0]
+//          [timeout_ms=T]
 // MODE: echo       answer each StepRequest with an ObservationBatch of as many envs (until SIGTERM)
 //       idle       create endpoints (observation writer + reader, data-sharing), wait for SIGTERM
 //       publish    write an ObservationBatch every 20 ms (until SIGTERM)
-//       subscribe  print "received N" after the first batch, or "received 0" after timeout_ms
+//       subscribe  print "received 1" after the first batch, or "received 0" after timeout_ms or on SIGTERM
 //       inject     write StepRequests every 20 ms (until SIGTERM)
 //       discovery  run a discovery server on address=A port=P (until SIGTERM)
 // Prints "ready" once its endpoints exist; exits 0 on SIGTERM after deleting every DDS entity.
@@ -51,7 +52,9 @@ int run(const std::string& mode, std::map<std::string, std::string>& opt) {
   c.security.dir = opt["security"];
   c.security.identity = opt["identity"];
   if (opt["shm"] == "0") c.transport.shm = false;
+  if (opt["datasharing"] == "0") c.transport.data_sharing = false;
   ans::dds::Participant p(c);
+  if (opt["verbose"] == "1") std::fprintf(stderr, "dds_peer %s: participant %s\n", mode.c_str(), p.guid_prefix().c_str());
   msg::ObservationBatch batch;
   if (mode == "echo") {
     ans::dds::Reader<msg::StepRequestPubSubType> requests(p, ans::dds::topics::kStepRequest, ans::dds::profiles::kRequestReader);
@@ -104,7 +107,11 @@ int run(const std::string& mode, std::map<std::string, std::string>& opt) {
     ans::dds::Reader<msg::ObservationBatchPubSubType> r(p, ans::dds::topics::kObservation, ans::dds::profiles::kObservationReader);
     ready();
     const int timeout_ms = opt.count("timeout_ms") ? std::atoi(opt["timeout_ms"].c_str()) : 5000;
-    const bool got = r.take_wait(batch, std::chrono::milliseconds(timeout_ms));
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+    bool got = false;
+    while (!got && !ans::dds::ShutdownSignal::requested() && std::chrono::steady_clock::now() < deadline) {
+      got = r.take_wait(batch, 100ms);
+    }
     std::printf("received %d\n", got ? 1 : 0);
     std::fflush(stdout);
   } else {
