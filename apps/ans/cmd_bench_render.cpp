@@ -102,7 +102,16 @@ std::vector<render::View> make_views(const std::vector<const RenderScene*>& scen
   return views;
 }
 
-nlohmann::json rates(const std::vector<double>& seconds, size_t agents, size_t pixels) {
+double process_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+nlohmann::json rates(const std::vector<double>& seconds, const std::vector<double>& cpu_seconds, size_t agents,
+                     size_t pixels) {
+  double cpu = 0.0;
+  for (double s : cpu_seconds) cpu += s;
   double total = 0.0;
   for (double s : seconds) total += s;
   std::vector<double> sorted = seconds;
@@ -112,7 +121,8 @@ nlohmann::json rates(const std::vector<double>& seconds, size_t agents, size_t p
           {"mrays_per_s", frames * pixels / total / 1e6},
           {"ms_per_batch", 1e3 * total / seconds.size()},
           {"ms_per_batch_median", 1e3 * sorted[sorted.size() / 2]},
-          {"ms_per_batch_min", 1e3 * sorted.front()}};
+          {"ms_per_batch_min", 1e3 * sorted.front()},
+          {"cpu_ms_per_batch", 1e3 * cpu / seconds.size()}};
 }
 
 nlohmann::json run_one(const render::Renderer& renderer, const std::vector<render::View>& views, int frames) {
@@ -121,21 +131,24 @@ nlohmann::json run_one(const render::Renderer& renderer, const std::vector<rende
     renderer.render(views, out);
     renderer.render_depth_only(views, out);
   }
-  std::vector<double> shaded(frames), raw(frames);
+  // Wall time per batch, and the process's CPU time (all pool threads), which machine load disturbs less.
+  std::vector<double> shaded(frames), raw(frames), shaded_cpu(frames), raw_cpu(frames);
   using clock = std::chrono::steady_clock;
-  auto time = [&](bool shade) {
+  auto time = [&](bool shade, double& wall, double& cpu) {
+    const double c0 = process_cpu_seconds();
     const auto t0 = clock::now();
     if (shade) renderer.render(views, out);
     else renderer.render_depth_only(views, out);
-    return std::chrono::duration<double>(clock::now() - t0).count();
+    wall = std::chrono::duration<double>(clock::now() - t0).count();
+    cpu = process_cpu_seconds() - c0;
   };
   for (int f = 0; f < frames; ++f) {  // interleaved, alternating order: load and turbo hit both modes alike
     if (f % 2 == 0) {
-      shaded[f] = time(true);
-      raw[f] = time(false);
+      time(true, shaded[f], shaded_cpu[f]);
+      time(false, raw[f], raw_cpu[f]);
     } else {
-      raw[f] = time(false);
-      shaded[f] = time(true);
+      time(false, raw[f], raw_cpu[f]);
+      time(true, shaded[f], shaded_cpu[f]);
     }
   }
   double tris = 0.0;
@@ -144,11 +157,13 @@ nlohmann::json run_one(const render::Renderer& renderer, const std::vector<rende
   nlohmann::json j;
   j["agents"] = views.size();
   j["triangles_mean"] = std::lround(tris / views.size());
-  j["renderer"] = rates(shaded, views.size(), pixels);
-  j["raw_embree"] = rates(raw, views.size(), pixels);
+  j["renderer"] = rates(shaded, shaded_cpu, views.size(), pixels);
+  j["raw_embree"] = rates(raw, raw_cpu, views.size(), pixels);
   j["ratio"] = j["renderer"]["frames_per_s"].get<double>() / j["raw_embree"]["frames_per_s"].get<double>();
   j["ratio_median"] =
       j["raw_embree"]["ms_per_batch_median"].get<double>() / j["renderer"]["ms_per_batch_median"].get<double>();
+  j["ratio_cpu"] =
+      j["raw_embree"]["cpu_ms_per_batch"].get<double>() / j["renderer"]["cpu_ms_per_batch"].get<double>();
   return j;
 }
 

@@ -4,5 +4,6 @@ ans_add_library(ans_render
   SOURCES bench_scene.cpp camera.cpp frame_batch.cpp render_device.cpp render_scene.cpp renderer.cpp
   DEPS ans_common ans_scene Eigen3::Eigen
   PRIVATE_DEPS embree TBB::tbb)
-# sqrt without errno handling lets GCC vectorise the per-packet shading loops (no NaN-producing inputs reach it).
-target_compile_options(ans_render PRIVATE -fno-math-errno)
+# No errno from sqrt and no FP-trap semantics let GCC if-convert and vectorise the per-packet shading loops (the
+# renderer never reads errno or FP exception flags).
+target_compile_options(ans_render PRIVATE -fno-math-errno -fno-trapping-math)

@@ -102,13 +102,17 @@ std::shared_ptr<const RenderScene> RenderScene::build(const scene::Mesh& mesh, c
   }
   if (any_texture) {
     d.textured = true;
-    d.corner_uv.resize(6 * nt);
+    d.tri_tex.resize(nt);
     for (size_t t = 0; t < nt; ++t) {
-      d.tri[t].texture_slot = static_cast<uint16_t>(mesh.materials[mesh.triangle_material[t]].texture + 1);
+      TriShadeTex& r = d.tri_tex[t];
+      std::copy_n(d.tri[t].rgba, 3, r.rgba);
+      r.material = d.tri[t].material;
+      r.texture_slot = static_cast<uint16_t>(mesh.materials[mesh.triangle_material[t]].texture + 1);
+      d.tri[t].texture_slot = r.texture_slot;
       for (int k = 0; k < 3; ++k) {
         const Eigen::Vector2f& uv = mesh.uvs[mesh.indices[3 * t + k]];
-        d.corner_uv[6 * t + 2 * k] = uv.x();
-        d.corner_uv[6 * t + 2 * k + 1] = uv.y();
+        r.uv[2 * k] = uv.x();
+        r.uv[2 * k + 1] = uv.y();
       }
     }
     d.texels.push_back(0xFFFFFFFFu);  // slot 0: white

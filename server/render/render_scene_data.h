@@ -21,6 +21,16 @@ struct alignas(16) TriShade {
 };
 static_assert(sizeof(TriShade) == 16);
 
+// The same plus the corner UVs, for textured scenes: one 64-byte record per triangle, so shading a hit costs one
+// cache miss instead of two (measured: the misses, not the maths, dominate shading on 50k-triangle scenes).
+struct alignas(64) TriShadeTex {
+  uint32_t rgba[3];
+  uint16_t texture_slot;
+  uint16_t material;
+  float uv[6];  // u, v of corner k at [2k], [2k + 1]
+};
+static_assert(sizeof(TriShadeTex) == 64);
+
 struct RenderScene::Data {
   std::shared_ptr<RenderDevice> device;
   RTCScene scene = nullptr;
@@ -38,7 +48,7 @@ struct RenderScene::Data {
   bool textured = false;               // some triangle is textured: the fields below are filled
   // Textures. Slot 0 is a 1x1 white texture that untextured triangles use, so the sampler runs branch-free over
   // all 16 lanes; slot i + 1 is Mesh::textures[i].
-  std::vector<float> corner_uv;        // [6t + 2k]: u, v of corner k
+  std::vector<TriShadeTex> tri_tex;    // per triangle
   std::vector<uint32_t> texels;        // every slot's texels, RGBA8, row-major, top row first
   std::vector<int32_t> tex_offset, tex_width, tex_height;  // per slot
 };

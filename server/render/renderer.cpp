@@ -73,11 +73,21 @@ struct Renderer::Impl {
   tbb::task_arena arena;
   std::unique_ptr<FtzDazObserver> observer;
 
+  // One traced, not yet written 4x4 tile.
+  struct Packet {
+    RTCRayHit16 rh;
+    alignas(64) int valid[16];
+    const RenderScene::Data* scene;
+    size_t view_index;
+    int x0, y0, ncols, nrows;
+  };
+
   template <bool kShade>
   void run(std::span<const View> views, FrameBatch& out) const;
+  void trace(const Ray0& cam, const RenderScene::Data& scene, int tile, size_t view_index, bool prefetch,
+             Packet& p) const;
   template <bool kShade>
-  void render_tile(const Ray0& cam, const RenderScene::Data& scene, int tile, size_t view_index,
-                   FrameBatch& out) const;
+  void finish(const Packet& p, FrameBatch& out) const;
 };
 
 Renderer::Renderer(const CameraConfig& camera, int threads) : impl_(std::make_unique<Impl>()) {
@@ -126,6 +136,10 @@ void Renderer::Impl::run(std::span<const View> views, FrameBatch& out) const {
       size_t view_index = std::numeric_limits<size_t>::max();
       Ray0 cam{};
       const RenderScene::Data* scene = nullptr;
+      // Software pipeline, one tile deep: shade tile i while the prefetches of its hit triangles' shading records
+      // were overlapped with tracing tile i + 1 (the record misses otherwise dominate shading time).
+      Packet packets[2];
+      int pending = -1;
       for (size_t item = range.begin(); item != range.end(); ++item) {
         const size_t vi = item / tiles;
         if (vi != view_index) {  // ranges are contiguous, so this resolves each view about once per task
@@ -133,29 +147,35 @@ void Renderer::Impl::run(std::span<const View> views, FrameBatch& out) const {
           cam = resolve(views[vi], camera);
           scene = &views[vi].scene->data();
         }
-        render_tile<kShade>(cam, *scene, static_cast<int>(item % tiles), vi, out);
+        const int cur = pending == 0 ? 1 : 0;
+        trace(cam, *scene, static_cast<int>(item % tiles), vi, kShade, packets[cur]);
+        if (pending >= 0) finish<kShade>(packets[pending], out);
+        pending = cur;
       }
+      if (pending >= 0) finish<kShade>(packets[pending], out);
     });
     _mm_setcsr(caller_csr);
   });
 }
 
-template <bool kShade>
-void Renderer::Impl::render_tile(const Ray0& cam, const RenderScene::Data& scene, int tile, size_t view_index,
-                                 FrameBatch& out) const {
+void Renderer::Impl::trace(const Ray0& cam, const RenderScene::Data& scene, int tile, size_t view_index,
+                           bool prefetch, Packet& p) const {
   const int x0 = (tile % tiles_x) * kTile, y0 = (tile / tiles_x) * kTile;
-  const int W = camera.width, H = camera.height;
-  const int ncols = std::min(kTile, W - x0), nrows = std::min(kTile, H - y0);
+  p.scene = &scene;
+  p.view_index = view_index;
+  p.x0 = x0;
+  p.y0 = y0;
+  p.ncols = std::min(kTile, camera.width - x0);
+  p.nrows = std::min(kTile, camera.height - y0);
   // Branch-free lane loops over contiguous arrays, so the compiler vectorises the packet set-up.
   const float* ca = &col_a[x0];  // padded to whole tiles
   const float* rb = &row_b[y0];
-  alignas(64) RTCRayHit16 rh;
-  alignas(64) int valid[16];
+  RTCRayHit16& rh = p.rh;
   alignas(64) float a[16], b[16];
   for (int k = 0; k < 16; ++k) {
     a[k] = ca[k & 3];
     b[k] = rb[k >> 2];
-    valid[k] = ((k & 3) < ncols && (k >> 2) < nrows) ? -1 : 0;
+    p.valid[k] = ((k & 3) < p.ncols && (k >> 2) < p.nrows) ? -1 : 0;
   }
   for (int k = 0; k < 16; ++k) {
     rh.ray.org_x[k] = cam.o[0];
@@ -176,24 +196,31 @@ void Renderer::Impl::render_tile(const Ray0& cam, const RenderScene::Data& scene
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-  rtcIntersect16(valid, scene.scene, &ctx, &rh);
+  rtcIntersect16(p.valid, scene.scene, &ctx, &rh);
+  if (prefetch) prefetch_shading(scene, rh);
+}
 
+template <bool kShade>
+void Renderer::Impl::finish(const Packet& p, FrameBatch& out) const {
+  const RTCRayHit16& rh = p.rh;
+  const RenderScene::Data& scene = *p.scene;
   const float max_depth = static_cast<float>(camera.max_depth_m);
   alignas(64) float z[16];
   for (int k = 0; k < 16; ++k)
     z[k] = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID && rh.ray.tfar[k] <= max_depth ? rh.ray.tfar[k] : 0.0f;
   alignas(64) uint8_t shaded[48];
   if constexpr (kShade) shade_packet(scene, rh, shaded);
-  float* depth = out.depth(view_index).data();
-  uint8_t* rgb = kShade ? out.rgb(view_index).data() : nullptr;
-  uint16_t* mat = kShade && camera.material_ids ? out.material_id(view_index).data() : nullptr;
-  for (int ry = 0; ry < nrows; ++ry) {  // one contiguous run of ncols pixels per tile row
-    const size_t px = static_cast<size_t>(y0 + ry) * W + x0;
-    std::copy_n(z + kTile * ry, ncols, depth + px);
+  float* depth = out.depth(p.view_index).data();
+  uint8_t* rgb = kShade ? out.rgb(p.view_index).data() : nullptr;
+  uint16_t* mat = kShade && camera.material_ids ? out.material_id(p.view_index).data() : nullptr;
+  const int W = camera.width;
+  for (int ry = 0; ry < p.nrows; ++ry) {  // one contiguous run of ncols pixels per tile row
+    const size_t px = static_cast<size_t>(p.y0 + ry) * W + p.x0;
+    std::copy_n(z + kTile * ry, p.ncols, depth + px);
     if constexpr (kShade) {
-      std::copy_n(shaded + 3 * kTile * ry, 3 * ncols, rgb + 3 * px);
+      std::copy_n(shaded + 3 * kTile * ry, 3 * p.ncols, rgb + 3 * px);
       if (mat)
-        for (int cx = 0; cx < ncols; ++cx) {
+        for (int cx = 0; cx < p.ncols; ++cx) {
           const int k = kTile * ry + cx;
           mat[px + cx] = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID
                              ? static_cast<uint16_t>(scene.tri[rh.hit.primID[k]].material + 1)

@@ -10,21 +10,46 @@
 
 namespace ans::render {
 
+// floor() for |x| < 2^31 that GCC vectorises (truncate, then step down for negatives); std::floor stays scalar.
+inline float floor_lane(float x) {
+  const float t = static_cast<float>(static_cast<int32_t>(x));
+  return t - static_cast<float>(t > x);
+}
+
+// Starts loading the shading records of a packet's hit triangles, to be shaded one tile later.
+inline void prefetch_shading(const RenderScene::Data& s, const RTCRayHit16& rh) {
+  const char* base = s.textured ? reinterpret_cast<const char*>(s.tri_tex.data()) : reinterpret_cast<const char*>(s.tri.data());
+  const size_t stride = s.textured ? sizeof(TriShadeTex) : sizeof(TriShade);
+  for (int k = 0; k < 16; ++k) {
+    const size_t prim = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID ? rh.hit.primID[k] : 0;  // no branch
+    // GCC 12 drops __builtin_prefetch / _mm_prefetch here (checked in the object code), so say it in asm.
+    asm volatile("prefetcht0 %0" : : "m"(base[prim * stride]));
+  }
+}
+
 // Shades the 16 lanes of a packet into rgb[3k + c]; lanes that missed (or are invalid) come out black. Written as
 // gather -> branch-free lane loops (vectorised by the compiler) -> rare texture path, because per-lane branches and
 // scalar maths cost as much as the ray traversal itself.
 __attribute__((target_clones("arch=x86-64-v3", "default"))) inline void shade_packet(const RenderScene::Data& s, const RTCRayHit16& rh, uint8_t rgb[48]) {
   alignas(64) uint32_t c0[16], c1[16], c2[16];
   alignas(64) int32_t slot[16];
-  alignas(64) float nx[16], ny[16], nz[16], hitf[16];
+  alignas(64) float nx[16], ny[16], nz[16], hitf[16], uv[6][16];
   for (int k = 0; k < 16; ++k) {
     const bool hit = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
     const size_t prim = hit ? rh.hit.primID[k] : 0;
-    const TriShade& tri = s.tri[prim];
-    c0[k] = hit ? tri.rgba[0] : 0u;
-    c1[k] = hit ? tri.rgba[1] : 0u;
-    c2[k] = hit ? tri.rgba[2] : 0u;
-    slot[k] = hit ? tri.texture_slot : 0;
+    if (s.textured) {  // loop-invariant: one record (one cache line) per hit
+      const TriShadeTex& tri = s.tri_tex[prim];
+      c0[k] = hit ? tri.rgba[0] : 0u;
+      c1[k] = hit ? tri.rgba[1] : 0u;
+      c2[k] = hit ? tri.rgba[2] : 0u;
+      slot[k] = hit ? tri.texture_slot : 0;
+      for (int j = 0; j < 6; ++j) uv[j][k] = tri.uv[j];
+    } else {
+      const TriShade& tri = s.tri[prim];
+      c0[k] = hit ? tri.rgba[0] : 0u;
+      c1[k] = hit ? tri.rgba[1] : 0u;
+      c2[k] = hit ? tri.rgba[2] : 0u;
+    }
     nx[k] = hit ? rh.hit.Ng_x[k] : 0.0f;  // misses carry no normal; keep NaNs out of the lane maths
     ny[k] = hit ? rh.hit.Ng_y[k] : 0.0f;
     nz[k] = hit ? rh.hit.Ng_z[k] : 1.0f;
@@ -50,28 +75,29 @@ __attribute__((target_clones("arch=x86-64-v3", "default"))) inline void shade_pa
     alignas(64) int32_t off[16], tw[16], th[16];
     alignas(64) float tu[16], tv[16];
     for (int k = 0; k < 16; ++k) {
-      const size_t prim = hitf[k] != 0.0f ? rh.hit.primID[k] : 0;
       off[k] = s.tex_offset[slot[k]];
       tw[k] = s.tex_width[slot[k]];
       th[k] = s.tex_height[slot[k]];
-      const float* uv = &s.corner_uv[6 * prim];
+    }
+    for (int k = 0; k < 16; ++k) {
       const float bu = hitf[k] * rh.hit.u[k], bv = hitf[k] * rh.hit.v[k], bw = hitf[k] - bu - bv;
-      tu[k] = bw * uv[0] + bu * uv[2] + bv * uv[4];
-      tv[k] = bw * uv[1] + bu * uv[3] + bv * uv[5];
+      // Wrap repeat makes only the fraction matter; the clamp keeps floor_lane's int conversion in range.
+      tu[k] = std::clamp(bw * uv[0][k] + bu * uv[2][k] + bv * uv[4][k], -1e6f, 1e6f);
+      tv[k] = std::clamp(bw * uv[1][k] + bu * uv[3][k] + bv * uv[5][k], -1e6f, 1e6f);
     }
     alignas(64) int32_t i00[16], i01[16], i10[16], i11[16];
     alignas(64) float fx[16], fy[16];
     for (int k = 0; k < 16; ++k) {
-      const float u = tu[k] - std::floor(tu[k]), v = tv[k] - std::floor(tv[k]);
+      const float u = tu[k] - floor_lane(tu[k]), v = tv[k] - floor_lane(tv[k]);
       const float x = u * static_cast<float>(tw[k]) - 0.5f;
       const float y = (1.0f - v) * static_cast<float>(th[k]) - 0.5f;  // rows are stored top first
-      const float xf = std::floor(x), yf = std::floor(y);
+      const float xf = floor_lane(x), yf = floor_lane(y);
       fx[k] = x - xf;
       fy[k] = y - yf;
       int x0 = static_cast<int>(xf), y0 = static_cast<int>(yf);  // in [-1, size - 1]
-      x0 = x0 < 0 ? x0 + tw[k] : x0;
-      y0 = y0 < 0 ? y0 + th[k] : y0;
-      const int x1 = x0 + 1 >= tw[k] ? 0 : x0 + 1, y1 = y0 + 1 >= th[k] ? 0 : y0 + 1;
+      x0 += tw[k] * static_cast<int>(x0 < 0);  // arithmetic, not ?:, so the loop stays branch-free
+      y0 += th[k] * static_cast<int>(y0 < 0);
+      const int x1 = (x0 + 1) * static_cast<int>(x0 + 1 < tw[k]), y1 = (y0 + 1) * static_cast<int>(y0 + 1 < th[k]);
       i00[k] = off[k] + y0 * tw[k] + x0;
       i01[k] = off[k] + y0 * tw[k] + x1;
       i10[k] = off[k] + y1 * tw[k] + x0;
