@@ -130,7 +130,7 @@ bool FbePolicy::choose_goal(Env& e, const PolicyInput& in) const {
 }
 
 motion::Action FbePolicy::act(size_t env, const PolicyInput& in) {
-  require(in.map != nullptr, "fbe: no map");
+  if (in.map == nullptr) throw Error("fbe: no map");
   Env& e = envs_.at(env);
   const std::span<const float> obstacle = cells(in.map->obstacle);
   mark_visited(e, in.T_map_agent);
@@ -185,8 +185,8 @@ void PointGoalPolicy::observe(size_t env, const Pose2& before, const Pose2& afte
 }
 
 motion::Action PointGoalPolicy::act(size_t env, const PolicyInput& in) {
-  require(in.map != nullptr, "pointgoal: no map");
-  require(in.goal.has_value(), "pointgoal: env " + std::to_string(env) + " has no goal");
+  if (in.map == nullptr) throw Error("pointgoal: no map");
+  if (!in.goal) throw Error("pointgoal: env " + std::to_string(env) + " has no goal");
   goals_.at(env) = in.goal;
   const planning::PlanResult plan = planner_.plan(states_.at(env), cells(in.map->obstacle), in.T_map_agent, *in.goal);
   return to_action(planning::deterministic_action(plan, planner_.config()));

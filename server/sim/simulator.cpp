@@ -167,26 +167,31 @@ void Simulator::apply_action(EnvState& env, motion::Action action) {
   r.done = env.done;
 }
 
+// The step path checks with `if` so that no message string is built (allocated) unless something is wrong.
 void Simulator::step_codes(std::span<const int> action_codes) {
-  require(action_codes.size() == envs_.size(), "simulator: got " + std::to_string(action_codes.size()) +
-                                                   " actions for " + std::to_string(envs_.size()) + " envs");
+  if (action_codes.size() != envs_.size())
+    throw Error("simulator: got " + std::to_string(action_codes.size()) + " actions for " +
+                std::to_string(envs_.size()) + " envs");
   for (size_t i = 0; i < action_codes.size(); ++i) {
-    require(action_codes[i] >= 0 && action_codes[i] <= static_cast<int>(motion::Action::Stop),
-            "simulator: env " + std::to_string(i) + ": action " + std::to_string(action_codes[i]) +
-                " is not one of 0 forward, 1 turn_left, 2 turn_right, 3 stop");
+    if (action_codes[i] < 0 || action_codes[i] > static_cast<int>(motion::Action::Stop))
+      throw Error("simulator: env " + std::to_string(i) + ": action " + std::to_string(action_codes[i]) +
+                  " is not one of 0 forward, 1 turn_left, 2 turn_right, 3 stop");
     codes_[i] = static_cast<motion::Action>(action_codes[i]);
   }
   step(codes_);
 }
 
 void Simulator::step(std::span<const motion::Action> actions) {
-  require(actions.size() == envs_.size(), "simulator: got " + std::to_string(actions.size()) + " actions for " +
-                                              std::to_string(envs_.size()) + " envs");
+  if (actions.size() != envs_.size())
+    throw Error("simulator: got " + std::to_string(actions.size()) + " actions for " + std::to_string(envs_.size()) +
+                " envs");
   for (size_t i = 0; i < actions.size(); ++i) {
     const int code = static_cast<int>(actions[i]);
-    require(code >= 0 && code <= static_cast<int>(motion::Action::Stop),
-            "simulator: env " + std::to_string(i) + ": action code " + std::to_string(code) + " is outside the set");
-    require(envs_[i]->episode.scene != nullptr, "simulator: env " + std::to_string(i) + " was never reset");
+    if (code < 0 || code > static_cast<int>(motion::Action::Stop))
+      throw Error("simulator: env " + std::to_string(i) + ": action code " + std::to_string(code) +
+                  " is outside the set");
+    if (envs_[i]->episode.scene == nullptr)
+      throw Error("simulator: env " + std::to_string(i) + " was never reset");
   }
   const auto t0 = Clock::now();
   for (size_t i = 0; i < actions.size(); ++i)
