@@ -92,7 +92,8 @@ struct Renderer::Impl {
 
 Renderer::Renderer(const CameraConfig& camera, int threads) : impl_(std::make_unique<Impl>()) {
   camera.validate();
-  if (threads < 0 || threads > 1024) throw Error("renderer: thread count must be in [0, 1024], got " + std::to_string(threads));
+  if (threads < 0 || threads > 1024)
+    throw Error("renderer: thread count must be in [0, 1024], got " + std::to_string(threads));
   Impl& m = *impl_;
   m.camera = camera;
   m.threads = threads == 0 ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) : threads;
@@ -103,8 +104,10 @@ Renderer::Renderer(const CameraConfig& camera, int threads) : impl_(std::make_un
   // Padded to whole tiles: lanes past the image edge read the padding and are masked invalid.
   m.col_a.resize(m.tiles_x * kTile);
   m.row_b.resize(m.tiles_y * kTile);
-  for (int c = 0; c < static_cast<int>(m.col_a.size()); ++c) m.col_a[c] = static_cast<float>(((c + 0.5) / camera.width * 2.0 - 1.0) * tan_h);
-  for (int r = 0; r < static_cast<int>(m.row_b.size()); ++r) m.row_b[r] = static_cast<float>((1.0 - (r + 0.5) / camera.height * 2.0) * tan_v);
+  for (size_t c = 0; c < m.col_a.size(); ++c)
+    m.col_a[c] = static_cast<float>(((c + 0.5) / camera.width * 2.0 - 1.0) * tan_h);
+  for (size_t r = 0; r < m.row_b.size(); ++r)
+    m.row_b[r] = static_cast<float>((1.0 - (r + 0.5) / camera.height * 2.0) * tan_v);
   // One slot for the calling thread, threads - 1 pool workers; created here, once.
   m.arena.initialize(m.threads, 1);
   m.observer = std::make_unique<FtzDazObserver>(m.arena);

@@ -18,7 +18,8 @@ inline float floor_lane(float x) {
 
 // Starts loading the shading records of a packet's hit triangles, to be shaded one tile later.
 inline void prefetch_shading(const RenderScene::Data& s, const RTCRayHit16& rh) {
-  const char* base = s.textured ? reinterpret_cast<const char*>(s.tri_tex.data()) : reinterpret_cast<const char*>(s.tri.data());
+  const char* base = s.textured ? reinterpret_cast<const char*>(s.tri_tex.data())
+                                : reinterpret_cast<const char*>(s.tri.data());
   const size_t stride = s.textured ? sizeof(TriShadeTex) : sizeof(TriShade);
   for (int k = 0; k < 16; ++k) {
     const size_t prim = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID ? rh.hit.primID[k] : 0;  // no branch
@@ -28,9 +29,10 @@ inline void prefetch_shading(const RenderScene::Data& s, const RTCRayHit16& rh) 
 }
 
 // Shades the 16 lanes of a packet into rgb[3k + c]; lanes that missed (or are invalid) come out black. Written as
-// gather -> branch-free lane loops (vectorised by the compiler) -> rare texture path, because per-lane branches and
-// scalar maths cost as much as the ray traversal itself.
-__attribute__((target_clones("arch=x86-64-v3", "default"))) inline void shade_packet(const RenderScene::Data& s, const RTCRayHit16& rh, uint8_t rgb[48]) {
+// a gather of per-lane inputs followed by branch-free lane loops (vectorised by the compiler), because per-lane
+// branches and scalar maths cost about as much as the ray traversal itself.
+__attribute__((target_clones("arch=x86-64-v3", "default")))  // AVX2 clone picked at load time, SSE2 fallback
+inline void shade_packet(const RenderScene::Data& s, const RTCRayHit16& rh, uint8_t rgb[48]) {
   alignas(64) uint32_t c0[16], c1[16], c2[16];
   alignas(64) int32_t slot[16];
   alignas(64) float nx[16], ny[16], nz[16], hitf[16], uv[6][16];
