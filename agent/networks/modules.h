@@ -74,12 +74,12 @@ class NeuralSlamImpl : public torch::nn::Module {
   // With the previous prediction already known (the worker keeps it from the last step): one mapper pass.
   SlamOutput forward_with_prev(const torch::Tensor& ego_prev, const torch::Tensor& rgb_curr,
                                const torch::Tensor& odometry);
+  const Arch& arch() const { return arch_; }
   MapperNet mapper{nullptr};
   PoseEstimatorNet pose{nullptr};
 
  private:
-  double cell_m_;
-  int V_;
+  Arch arch_;
 };
 TORCH_MODULE(NeuralSlam);
 

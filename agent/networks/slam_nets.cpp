@@ -132,7 +132,7 @@ torch::Tensor PoseEstimatorNetImpl::forward(const torch::Tensor& ego_curr, const
   return torch::cat(out, 1);
 }
 
-NeuralSlamImpl::NeuralSlamImpl(const Arch& arch) : cell_m_(arch.cell_m), V_(arch.vision_range) {
+NeuralSlamImpl::NeuralSlamImpl(const Arch& arch) : arch_(arch) {
   mapper = register_module("mapper", MapperNet(arch));
   pose = register_module("pose", PoseEstimatorNet(arch));
 }
@@ -156,7 +156,7 @@ SlamOutput NeuralSlamImpl::forward_with_prev(const torch::Tensor& ego_prev, cons
   torch::Tensor prev_in_curr;
   {
     torch::NoGradGuard no_grad;
-    prev_in_curr = warp_ego_to_current(ego_prev.detach(), odometry, cell_m_);
+    prev_in_curr = warp_ego_to_current(ego_prev.detach(), odometry, arch_.cell_m);
   }
   out.pose_correction = pose(out.ego.detach(), prev_in_curr);
   return out;
@@ -177,11 +177,13 @@ void save_weights(const torch::nn::Module& module, const std::string& path) {
 void load_weights(torch::nn::Module& module, const std::string& path) {
   require(std::filesystem::is_regular_file(path), "weights '" + path + "': no such file");
   try {
+    const auto params = module.parameters();
     torch::serialize::InputArchive archive;
-    archive.load_from(path);
+    archive.load_from(path, params.empty() ? torch::Device(torch::kCPU) : params.front().device());
     module.load(archive);
   } catch (const c10::Error& e) {
-    throw Error("weights '" + path + "': does not match this network: " + e.what_without_backtrace());
+    const std::string msg = e.what_without_backtrace();
+    throw Error("weights '" + path + "': does not match this network: " + msg.substr(0, msg.find('\n')));
   }
 }
 
