@@ -6,3 +6,8 @@ target_link_libraries(ans_render_bench PRIVATE ans_render benchmark::benchmark e
 add_executable(ans_nav_bench nav_bench.cpp)
 target_compile_options(ans_nav_bench PRIVATE ${ANS_WARNINGS})
 target_link_libraries(ans_nav_bench PRIVATE ans_mapping ans_planning benchmark::benchmark)
+if(TARGET torch)
+  add_executable(ans_networks_bench networks_bench.cpp)
+  target_compile_options(ans_networks_bench PRIVATE ${ANS_WARNINGS})
+  target_link_libraries(ans_networks_bench PRIVATE ans_trainer benchmark::benchmark)
+endif()
