@@ -33,8 +33,9 @@ inline void add_box(scene::Mesh& m, Eigen::Vector3f lo, Eigen::Vector3f hi, int 
   add_quad(m, lo + X, Y, Z, material);   // +x
 }
 
-// A closed rectangular room: inner floor [0, w] x [0, d], walls 0.1 m thick and 2.5 m high around it. The floor's
-// west half is `floor_a`, the east half `floor_b` (for the floor_material covariate).
+// A closed rectangular room: inner floor [0, w] x [0, d], walls 0.1 m thick and 2.5 m high around it, a ceiling (so
+// every camera ray hits something, as in real scans). The floor's west half is `floor_a`, the east half `floor_b`
+// (for the floor_material covariate).
 inline scene::Mesh box_room(float w, float d, const std::string& floor_a = "floor_wood",
                             const std::string& floor_b = "floor_wood") {
   scene::Mesh m;
@@ -45,6 +46,8 @@ inline scene::Mesh box_room(float w, float d, const std::string& floor_a = "floo
   add_quad(m, {-0.1f, -0.1f, 0.0f}, {w / 2 + 0.1f, 0, 0}, {0, d + 0.2f, 0}, fa);
   add_quad(m, {w / 2, -0.1f, 0.0f}, {w / 2 + 0.1f, 0, 0}, {0, d + 0.2f, 0}, fb);
   const float t = 0.1f, h = 2.5f;
+  const int ceiling = add_material(m, "ceiling_paint", {0.95f, 0.95f, 0.95f});
+  add_quad(m, {-t, -t, h}, {0, d + 2 * t, 0}, {w + 2 * t, 0, 0}, ceiling);  // faces down
   add_box(m, {-t, -t, 0}, {w + t, 0, h}, wall);
   add_box(m, {-t, d, 0}, {w + t, d + t, h}, wall);
   add_box(m, {-t, 0, 0}, {0, d, h}, wall);
