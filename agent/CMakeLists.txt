@@ -2,5 +2,6 @@
 add_subdirectory(mapping)
 add_subdirectory(planning)
 add_subdirectory(policies)
+add_subdirectory(worker)
 add_subdirectory(viz)
 add_subdirectory(networks)

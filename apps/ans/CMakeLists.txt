@@ -7,7 +7,10 @@ add_executable(ans
   cmd_discovery.cpp
   cmd_explore.cpp
   cmd_bench_sim.cpp
-  cmd_calib.cpp)
+  cmd_calib.cpp
+  cmd_server.cpp
+  cmd_agent.cpp
+  cmd_eval.cpp)
 target_compile_options(ans PRIVATE ${ANS_WARNINGS})
 target_link_libraries(ans PRIVATE ans_common ans_scene CLI11::CLI11)
 target_link_libraries(ans PRIVATE ans_nav)
@@ -15,5 +18,6 @@ target_link_libraries(ans PRIVATE ans_render)
 target_link_libraries(ans PRIVATE ans_sim ans_policies ans_viz)
 target_link_libraries(ans PRIVATE ans_dds)
 target_link_libraries(ans PRIVATE ans_calib)
+target_link_libraries(ans PRIVATE ans_sim_host ans_worker ans_eval)
 # build/ans, where the README says it is.
 set_target_properties(ans PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

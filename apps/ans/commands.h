@@ -15,4 +15,8 @@ void add_calib_command(CLI::App& app);  // cmd_calib.cpp: calib compare|diagnose
 void add_explore_command(CLI::App& app);     // cmd_explore.cpp: explore (FBE / random / PointGoal episodes)
 void add_bench_sim_command(CLI::App& app);   // cmd_bench_sim.cpp: bench sim (env steps/s vs render-only)
 
+void add_server_command(CLI::App& app);  // cmd_server.cpp: host environments over DDS
+void add_agent_command(CLI::App& app);   // cmd_agent.cpp: a worker running the policy stack over DDS
+void add_eval_command(CLI::App& app);    // cmd_eval.cpp: evaluate named episodes through a server, HTML report
+
 }  // namespace ans::cli

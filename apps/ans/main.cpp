@@ -30,6 +30,9 @@ int main(int argc, char** argv) {
   ans::cli::add_explore_command(app);
   ans::cli::add_bench_sim_command(app);
   ans::cli::add_calib_command(app);
+  ans::cli::add_server_command(app);
+  ans::cli::add_agent_command(app);
+  ans::cli::add_eval_command(app);
 
   try {
     app.parse(argc, argv);

@@ -197,13 +197,17 @@ struct DdsService::Impl {
     }
     if (sim == nullptr) return reject(sender, rid, {RejectCode::kNotServing, who + ": no simulator connected"});
     const std::vector<EnvId> envs(c.env_ids().begin(), c.env_ids().end());
-    for (EnvId env : envs) {
-      pool.start_episode(env, scene, c.episode_id());
-      sim->reset(env, pool.slot(env).scene, c.episode_id());
-    }
     begin_batch(rid, 0);
     const auto t0 = Clock::now();
-    sim->observe(envs, false, *batch);
+    try {
+      for (EnvId env : envs) {
+        sim->reset(env, scene.empty() ? pool.slot(env).scene : scene, c.episode_id());
+        pool.start_episode(env, scene, c.episode_id());
+      }
+      sim->observe(envs, false, *batch);
+    } catch (const Error& e) {  // e.g. a start pose off the navigable area: this request fails, serving goes on
+      return reject(sender, rid, {RejectCode::kNotServing, who + ": " + e.what()});
+    }
     finish_batch(t0);
   }
 
@@ -225,11 +229,17 @@ struct DdsService::Impl {
     }
     Session* s = sessions.find(sender);
     s->last_seq = r.seq();
-    s->steps += r.env_ids().size();
-    steps += r.env_ids().size();
     begin_batch(r.request_id(), r.seq());
     const auto t0 = Clock::now();
-    sim->step(r.env_ids(), r.actions(), r.want_supervision(), *batch);
+    try {
+      sim->step(r.env_ids(), r.actions(), r.want_supervision(), *batch);
+    } catch (const Error& e) {
+      return reject(sender, r.request_id(),
+                    {RejectCode::kNotServing,
+                     "step request " + std::to_string(r.request_id()) + " from " + sender + ": " + e.what()});
+    }
+    s->steps += r.env_ids().size();
+    steps += r.env_ids().size();
     finish_batch(t0);
   }
 

@@ -24,7 +24,8 @@ struct WorkerClient::Impl {
                      participant.guid_prefix()),
         assignments(participant, dds::topics::kAssignment, dds::profiles::kControlReader, &wakeup, {},
                     participant.guid_prefix()),
-        errors(participant, dds::topics::kError, dds::profiles::kErrorReader, &wakeup, {}, participant.guid_prefix()) {}
+        errors(participant, dds::topics::kError, dds::profiles::kErrorReader, &wakeup, {}, participant.guid_prefix()),
+        status(participant, dds::topics::kStatus, dds::profiles::kStatusReader) {}
 
   // Waits for the answer to `rid`: an observation batch (into out), an assignment (into assignment) or an error.
   // Returns the rejection for errors; throws ans::Error on timeout.
@@ -66,6 +67,7 @@ struct WorkerClient::Impl {
   dds::Reader<msg::ObservationBatchPubSubType> observations;
   dds::Reader<msg::EpisodeControlPubSubType> assignments;
   dds::Reader<msg::ErrorReplyPubSubType> errors;
+  dds::Reader<msg::ServerStatusPubSubType> status;
 };
 
 WorkerClient::WorkerClient(const dds::DdsConfig& config) : impl_(std::make_unique<Impl>(config)) {}
@@ -122,13 +124,15 @@ std::optional<Rejection> WorkerClient::reset(std::span<const EnvId> envs, const 
 }
 
 std::optional<Rejection> WorkerClient::step(std::span<const EnvId> envs, std::span<const std::uint8_t> actions,
-                                            msg::ObservationBatch& out, std::chrono::milliseconds timeout) {
+                                            msg::ObservationBatch& out, std::chrono::milliseconds timeout,
+                                            bool want_supervision) {
   msg::StepRequest r;
   r.worker(id());
   r.request_id(next_request_id());
   r.seq(++last_seq_);
   r.env_ids(std::vector<std::uint32_t>(envs.begin(), envs.end()));
   r.actions(std::vector<std::uint8_t>(actions.begin(), actions.end()));
+  r.want_supervision(want_supervision);
   return send_step(r, out, timeout);
 }
 
@@ -137,6 +141,25 @@ std::optional<Rejection> WorkerClient::send_step(const msg::StepRequest& request
   require(impl_->requests.write(request),
           "worker " + id() + ": step request " + std::to_string(request.request_id()) + " could not be sent");
   return impl_->await(request.request_id(), &out, nullptr, timeout);
+}
+
+std::optional<ServerInfo> WorkerClient::status(std::chrono::milliseconds timeout) {
+  msg::ServerStatus st;
+  bool got = false;
+  while (impl_->status.take(st)) got = true;  // the latest one
+  if (!got && !impl_->status.take_wait(st, std::chrono::duration_cast<std::chrono::microseconds>(timeout))) {
+    return std::nullopt;
+  }
+  ServerInfo info;
+  info.name = st.server().to_string();
+  info.envs_total = st.envs_total();
+  info.envs_free = st.envs_free();
+  info.envs_assigned = st.envs_assigned();
+  info.workers = st.workers();
+  for (const auto& s : st.scenes()) info.scenes.push_back(s.to_string());
+  info.load = st.load();
+  info.steps_total = st.steps_total();
+  return info;
 }
 
 void WorkerClient::release(std::span<const EnvId> envs) {

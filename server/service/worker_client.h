@@ -20,6 +20,15 @@ class StepRequest;
 
 namespace ans::service {
 
+// The latest ServerStatus, as a worker sees it.
+struct ServerInfo {
+  std::string name;
+  std::size_t envs_total = 0, envs_free = 0, envs_assigned = 0, workers = 0;
+  std::vector<std::string> scenes;
+  float load = 0.0f;
+  std::uint64_t steps_total = 0;
+};
+
 class WorkerClient {
  public:
   explicit WorkerClient(const dds::DdsConfig& config);  // throws ans::Error
@@ -37,12 +46,16 @@ class WorkerClient {
   std::optional<Rejection> reset(std::span<const EnvId> envs, const std::string& scene, std::uint64_t episode_id,
                                  msg::ObservationBatch& out, std::chrono::milliseconds timeout);
   // One well-formed step of `envs` with `actions`; waits for the observation batch or the rejection.
+  // want_supervision: also the ground-truth projection and true pose change (trainer rollouts).
   std::optional<Rejection> step(std::span<const EnvId> envs, std::span<const std::uint8_t> actions,
-                                msg::ObservationBatch& out, std::chrono::milliseconds timeout);
+                                msg::ObservationBatch& out, std::chrono::milliseconds timeout,
+                                bool want_supervision = false);
   // Sends `request` as given (request_id / seq / worker untouched) and waits for its answer. For tests of the
   // server's validation and for callers that build requests themselves.
   std::optional<Rejection> send_step(const msg::StepRequest& request, msg::ObservationBatch& out,
                                      std::chrono::milliseconds timeout);
+  // The server's latest status (TRANSIENT_LOCAL: a newcomer gets the last one); nullopt when none arrives in time.
+  std::optional<ServerInfo> status(std::chrono::milliseconds timeout);
   void release(std::span<const EnvId> envs);
   void goodbye();
 

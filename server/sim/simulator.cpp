@@ -62,6 +62,9 @@ Simulator::Simulator(const SimConfig& config, const motion::MotionModel& model, 
   single_.resize(1, config_.camera);
   views_.resize(num_envs);
   codes_.resize(num_envs);
+  subset_frames_.resize(num_envs);
+  subset_views_.reserve(num_envs);
+  in_subset_.assign(num_envs, 0);
 }
 
 Simulator::~Simulator() = default;
@@ -200,6 +203,60 @@ void Simulator::step(std::span<const motion::Action> actions) {
   observe();
 }
 
+void Simulator::step(std::span<const size_t> envs, std::span<const motion::Action> actions) {
+  if (envs.size() != actions.size())
+    throw Error("simulator: got " + std::to_string(actions.size()) + " actions for " + std::to_string(envs.size()) +
+                " listed envs");
+  if (envs.empty()) return;
+  for (size_t k = 0; k < envs.size(); ++k) {
+    const size_t i = envs[k];
+    if (i >= envs_.size() || in_subset_[i]) {
+      for (size_t j = 0; j < k; ++j) in_subset_[envs[j]] = 0;
+      throw Error("simulator: env " + std::to_string(i) +
+                  (i >= envs_.size() ? " out of range" : " listed twice in one step"));
+    }
+    in_subset_[i] = 1;
+  }
+  for (size_t i : envs) in_subset_[i] = 0;
+  for (size_t k = 0; k < envs.size(); ++k) {
+    const int code = static_cast<int>(actions[k]);
+    if (code < 0 || code > static_cast<int>(motion::Action::Stop))
+      throw Error("simulator: env " + std::to_string(envs[k]) + ": action code " + std::to_string(code) +
+                  " is outside the set");
+    if (envs_[envs[k]]->episode.scene == nullptr)
+      throw Error("simulator: env " + std::to_string(envs[k]) + " was never reset");
+  }
+  const auto t0 = Clock::now();
+  for (size_t k = 0; k < envs.size(); ++k)
+    if (!envs_[envs[k]]->done) apply_action(*envs_[envs[k]], actions[k]);
+  timing_.motion_ms = ms_since(t0);
+  observe(envs);
+}
+
+void Simulator::observe(std::span<const size_t> envs) {
+  auto t0 = Clock::now();
+  const size_t n = envs.size();
+  if (!subset_frames_[n - 1]) {
+    subset_frames_[n - 1] = std::make_unique<render::FrameBatch>();
+    subset_frames_[n - 1]->resize(n, config_.camera);
+  }
+  render::FrameBatch& scratch = *subset_frames_[n - 1];
+  subset_views_.clear();
+  for (size_t i : envs) {
+    const EnvState& env = *envs_[i];
+    subset_views_.emplace_back(&env.episode.scene->render_scene(), env.T_world_agent, env.episode.scene->floor_z());
+  }
+  renderer_->render(subset_views_, scratch);
+  for (size_t k = 0; k < n; ++k) {
+    std::memcpy(frames_.rgb(envs[k]).data(), scratch.rgb(k).data(), scratch.rgb(k).size_bytes());
+    std::memcpy(frames_.depth(envs[k]).data(), scratch.depth(k).data(), scratch.depth(k).size_bytes());
+  }
+  timing_.render_ms = ms_since(t0);
+  t0 = Clock::now();
+  ground_truth(envs);
+  timing_.ground_truth_ms = ms_since(t0);
+}
+
 void Simulator::observe() {
   auto t0 = Clock::now();
   for (size_t k = 0; k < envs_.size(); ++k) {
@@ -209,11 +266,18 @@ void Simulator::observe() {
   renderer_->render(views_, frames_);
   timing_.render_ms = ms_since(t0);
   t0 = Clock::now();
+  ground_truth({});
+  timing_.ground_truth_ms = ms_since(t0);
+}
+
+void Simulator::ground_truth(std::span<const size_t> envs) {
   if (config_.ground_truth) {
     const int v = config_.projection.vision_range;
     const size_t vv = static_cast<size_t>(v) * v;
+    const size_t n = envs.empty() ? envs_.size() : envs.size();
     pool_->arena.execute([&] {
-      tbb::parallel_for(size_t{0}, envs_.size(), [&](size_t k) {
+      tbb::parallel_for(size_t{0}, n, [&](size_t j) {
+        const size_t k = envs.empty() ? j : envs[j];
         EnvState& env = *envs_[k];
         projector_->project(frames_.depth(k), env.gt_patch);
         env.last.new_covered_m2 = nav::update_coverage(env.coverage, env.episode.scene->maps(),
@@ -224,7 +288,6 @@ void Simulator::observe() {
       });
     });
   }
-  timing_.ground_truth_ms = ms_since(t0);
 }
 
 }  // namespace ans::sim

@@ -96,6 +96,10 @@ class Simulator {
   void step(std::span<const motion::Action> actions);
   // Same, for actions that come from outside as integers (0 forward, 1 left, 2 right, 3 stop).
   void step_codes(std::span<const int> action_codes);
+  // Steps only envs[k] with actions[k] (distinct indices, any order) and renders just those views in one batched
+  // call; every other env is untouched (state, RNG, frames, results). For those envs the results equal step()'s.
+  // Used by the DDS server, which steps one worker's environments when its batch arrives. last_timing() covers it.
+  void step(std::span<const size_t> envs, std::span<const motion::Action> actions);
 
   const EnvState& state(size_t i) const { return *envs_[i]; }
   const StepResult& result(size_t i) const { return envs_[i]->last; }
@@ -113,6 +117,8 @@ class Simulator {
   const motion::BoundModel* bound_for(const std::shared_ptr<const SceneModel>& scene);
   void apply_action(EnvState& env, motion::Action action);
   void observe();  // render all envs in one call, then GT + coverage per env
+  void observe(std::span<const size_t> envs);  // the same for a subset (rendered into a scratch batch)
+  void ground_truth(std::span<const size_t> envs);  // GT projection + coverage of envs (empty = all)
 
   struct Pool;  // TBB arena for the per-env ground truth (kept out of this header)
   std::unique_ptr<Pool> pool_;
@@ -127,6 +133,10 @@ class Simulator {
   render::FrameBatch single_;  // reset renders one view
   std::vector<render::View> views_;
   std::vector<motion::Action> codes_;  // step_codes() conversion buffer
+  // Subset steps render into subset_frames_[n - 1] (made at the first subset of n envs), then copy into frames_.
+  std::vector<std::unique_ptr<render::FrameBatch>> subset_frames_;
+  std::vector<render::View> subset_views_;
+  std::vector<uint8_t> in_subset_;  // duplicate check, one flag per env
   Timing timing_;
 };
 

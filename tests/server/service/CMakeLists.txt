@@ -9,3 +9,8 @@ ans_add_test(service_test
   TIMEOUT 60)
 target_compile_definitions(service_test PRIVATE ANS_SERVICE_WORKER_PEER="$<TARGET_FILE:service_worker_peer>")
 add_dependencies(service_test service_worker_peer)
+
+# SimHost on the real simulator, the Simulator's subset step, the episode catalog, the observation codec.
+ans_add_test(sim_host_test
+  SOURCES sim_host_test.cpp
+  DEPS ans_sim_host)

@@ -1,0 +1,176 @@
+#include "agent/policies/agent_stack.h"
+
+#include <limits>
+#include <string>
+
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "common/error.h"
+
+namespace ans::policies {
+
+namespace {
+constexpr std::size_t kIdle = std::numeric_limits<std::size_t>::max();
+}
+
+struct AgentStack::Pool {
+  explicit Pool(int threads) : arena(threads > 0 ? threads : tbb::task_arena::automatic) {}
+  tbb::task_arena arena;
+};
+
+void AgentStackConfig::validate() const {
+  mapper.validate();
+  require(log_every >= 1, "agent stack: log_every must be >= 1");
+  require(max_steps >= 1, "agent stack: max_steps must be >= 1");
+  require(threads >= 0, "agent stack: threads must be >= 0");
+}
+
+void AgentStackConfig::set_camera(int width, int height, double hfov_deg, double height_m) {
+  mapper.projection.width = width;
+  mapper.projection.height = height;
+  mapper.projection.hfov_deg = hfov_deg;
+  mapper.projection.camera_height_m = height_m;
+}
+
+AgentStack::AgentStack(const AgentStackConfig& config, Policy& policy)
+    : config_(config), policy_(policy), mapper_((config.validate(), config.mapper)) {
+  require(policy.size() >= 1, "agent stack: the policy has no environments");
+  pool_ = std::make_unique<Pool>(config_.threads);
+  const std::size_t n = policy.size();
+  maps_.resize(n);
+  records_.resize(n);
+  actions_.assign(n, motion::Action::TurnLeft);
+  T_map_agent_.resize(n);
+  goal_map_.resize(n);
+}
+
+AgentStack::~AgentStack() = default;
+
+void AgentStack::start(std::size_t env, const EpisodeStart& episode) {
+  require(env < size(), "agent stack: env " + std::to_string(env) + " out of range");
+  mapper_.reset(maps_[env]);
+  policy_.reset(env, mapper_.map_spec(), episode.seed);
+  T_map_agent_[env] = Pose2{};
+  actions_[env] = motion::Action::TurnLeft;
+  goal_map_[env].reset();
+  if (episode.goal) {
+    const Pose2 g = episode.T_world_map.inverse() * Pose2{episode.goal->x(), episode.goal->y(), 0.0};
+    goal_map_[env] = Eigen::Vector2d(g.x, g.y);
+  }
+  EpisodeRecord& r = records_[env];
+  r = EpisodeRecord{};
+  r.episode_id = episode.episode_id;
+  r.scene_id = episode.scene_id;
+  r.explorable_m2 = episode.explorable_m2;
+  r.T_world_map = episode.T_world_map;
+  r.goal = episode.goal;
+  const std::size_t points = static_cast<std::size_t>(config_.max_steps) + 1;
+  const std::size_t curve = points / static_cast<std::size_t>(config_.log_every) + 2;
+  r.true_trajectory.reserve(points);
+  r.estimated_trajectory.reserve(points);
+  r.curve_steps.reserve(curve);
+  r.curve_m2.reserve(curve);
+  r.curve_ratio.reserve(curve);
+  r.goals.reserve(256);
+}
+
+void AgentStack::observe(std::size_t env, const AgentObservation& obs) {
+  EpisodeRecord& r = records_[env];
+  const Pose2 T_before = T_map_agent_[env];
+  if (obs.step > 0) {
+    T_map_agent_[env] = T_before * obs.odometry;
+    policy_.observe(env, T_before, T_map_agent_[env], actions_[env]);
+  }
+  const Pose2& T_map = T_map_agent_[env];
+  mapper_.update(maps_[env], obs.depth_m, T_map);
+  if (!r.true_trajectory.empty()) {
+    const Pose2& p = r.true_trajectory.back();
+    r.path_length_m += std::hypot(obs.T_world_agent.x - p.x, obs.T_world_agent.y - p.y);
+  }
+  r.true_trajectory.push_back(obs.T_world_agent);
+  r.estimated_trajectory.push_back(r.T_world_map * T_map);
+  r.steps = obs.step;
+  r.collisions += obs.collided ? 1 : 0;
+  if (obs.step % config_.log_every == 0 || obs.done) {
+    if (r.curve_steps.empty() || r.curve_steps.back() != obs.step) {
+      r.curve_steps.push_back(obs.step);
+      r.curve_m2.push_back(obs.covered_m2);
+      r.curve_ratio.push_back(obs.coverage_ratio);
+    }
+  }
+  if (obs.done) {
+    r.stopped = obs.step > 0 && actions_[env] == motion::Action::Stop;
+    if (r.goal) r.goal_distance_m = (Eigen::Vector2d(obs.T_world_agent.x, obs.T_world_agent.y) - *r.goal).norm();
+    return;
+  }
+  PolicyInput in;
+  in.map = &maps_[env];
+  in.T_map_agent = T_map;
+  in.goal = goal_map_[env];
+  actions_[env] = policy_.act(env, in);
+  if (const auto goal = policy_.long_term_goal(env)) {
+    const Pose2 w = r.T_world_map * Pose2{goal->x(), goal->y(), 0.0};
+    const Eigen::Vector2d gw(w.x, w.y);
+    if ((r.goals.empty() || (r.goals.back() - gw).norm() > 1e-9) && r.goals.size() < r.goals.capacity())
+      r.goals.push_back(gw);
+  }
+}
+
+void AgentStack::observe_all(std::span<const std::size_t> envs,
+                             const std::function<AgentObservation(std::size_t)>& observation) {
+  pool_->arena.execute([&] {
+    tbb::parallel_for(std::size_t{0}, envs.size(), [&](std::size_t k) { observe(envs[k], observation(envs[k])); });
+  });
+}
+
+std::vector<EpisodeRecord> run_episodes(AgentStack& stack, EnvBackend& backend, const EpisodeHooks& hooks) {
+  const std::size_t n = stack.size();
+  const std::size_t total = backend.num_episodes();
+  require(backend.size() == n, "episodes: the backend has " + std::to_string(backend.size()) +
+                                   " environments for an agent stack of " + std::to_string(n));
+  require(total >= n, "explore: " + std::to_string(total) + " episodes for " + std::to_string(n) +
+                          " environments (use at most one env per episode)");
+  std::vector<EpisodeRecord> out(hooks.keep_records ? total : 0);
+  std::vector<std::size_t> episode_of(n, kIdle);
+  std::vector<std::size_t> active;
+  std::vector<motion::Action> actions;
+  active.reserve(n);
+  actions.reserve(n);
+  auto observation = [&](std::size_t env) { return backend.observation(env); };
+  std::size_t next = 0;
+  for (std::size_t env = 0; env < n && next < total; ++env, ++next) {
+    stack.start(env, backend.start(env, next));
+    episode_of[env] = next;
+    active.push_back(env);
+  }
+  stack.observe_all(active, observation);
+  while (true) {
+    // Finished episodes hand their env to the next one (a reset renders one view).
+    active.clear();
+    for (std::size_t env = 0; env < n; ++env) {
+      if (episode_of[env] == kIdle) continue;
+      if (backend.observation(env).done) {
+        if (hooks.on_episode_end) hooks.on_episode_end(env, stack.record(env));
+        if (hooks.keep_records) out[episode_of[env]] = stack.take_record(env);
+        episode_of[env] = kIdle;
+        if (next < total) {
+          stack.start(env, backend.start(env, next));
+          episode_of[env] = next++;
+          stack.observe(env, backend.observation(env));
+        }
+      }
+      if (episode_of[env] != kIdle) active.push_back(env);
+    }
+    if (active.empty() || (hooks.stop && hooks.stop())) break;
+    actions.clear();
+    for (std::size_t env : active) actions.push_back(stack.action(env));
+    backend.step(active, actions);
+    stack.observe_all(active, observation);
+    if (hooks.on_step)
+      for (std::size_t env : active) hooks.on_step(env);
+  }
+  return out;
+}
+
+}  // namespace ans::policies

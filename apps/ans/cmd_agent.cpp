@@ -1,0 +1,112 @@
+// `ans agent`: a worker hosting the policy stack (mapper + FBE / random policy) for M environments of a running
+// `ans server`: joins, runs episodes over DDS until stopped (SIGINT/SIGTERM or --episodes), logs progress.
+// Episodes start at random navigable poses of random scenes of the server's pool (named by a seeded index).
+#include <chrono>
+#include <cstdio>
+#include <limits>
+#include <memory>
+#include <string>
+
+#include "agent/policies/agent_stack.h"
+#include "agent/policies/planner_policy.h"
+#include "agent/worker/dds_envs.h"
+#include "apps/ans/agent_setup.h"
+#include "apps/ans/commands.h"
+#include "apps/ans/dds_options.h"
+#include "common/error.h"
+#include "common/log.h"
+#include "common/rng.h"
+#include "dds/shutdown.h"
+
+namespace ans::cli {
+namespace {
+
+struct AgentArgs {
+  std::string policy = "fbe";
+  int envs = 4, steps = 1000, map_size = 480, threads = 0, wait_s = 30;
+  std::size_t episodes = 0;  // 0 = until stopped
+  std::uint64_t seed = 1;
+  DdsOptions dds;
+};
+
+// Episode indices past any split file's: random starts (service/episode_catalog.h).
+constexpr std::uint64_t kRandomEpisodeBase = 1ull << 32;
+
+void run_agent(const AgentArgs& a) {
+  require(a.envs >= 1, "agent: --envs must be >= 1");
+  require(a.steps >= 1, "agent: --steps must be >= 1");
+  dds::ShutdownSignal signals;
+  service::WorkerClient client(a.dds.config("ans-agent", "worker"));
+  service::ServerInfo server;
+  const std::vector<service::EnvId> envs =
+      join_server(client, a.dds.domain, static_cast<std::size_t>(a.envs), server, std::chrono::seconds(a.wait_s));
+  std::printf("agent %s joined %s: %zu envs [", client.id().c_str(), server.name.c_str(), envs.size());
+  for (std::size_t k = 0; k < envs.size(); ++k) std::printf("%s%u", k ? " " : "", envs[k]);
+  std::printf("]\n");
+  std::fflush(stdout);
+  require(!server.scenes.empty(), "agent: the server lists no scenes");
+
+  const std::unique_ptr<policies::Policy> policy = policies::make_policy(a.policy, envs.size());
+  policies::AgentStack stack(agent_stack_config(a.map_size, a.steps, a.threads), *policy);
+  Rng rng = make_rng(a.seed, 0xA6E47);
+  auto episode = [&](std::size_t index) {
+    worker::DdsEpisode e;
+    e.scene = server.scenes[rng() % server.scenes.size()];
+    e.episode_id = kRandomEpisodeBase + (rng() >> 24);
+    e.start.episode_id = e.scene + ":" + std::to_string(e.episode_id);
+    e.start.scene_id = e.scene;
+    e.start.seed = a.seed + index;
+    return e;
+  };
+  worker::DdsEnvsConfig dc;
+  dc.max_steps = a.steps;
+  const std::size_t total = a.episodes > 0 ? std::max<std::size_t>(a.episodes, envs.size())
+                                           : std::numeric_limits<std::size_t>::max();
+  worker::DdsEnvs backend(client, envs, episode, total, dc);
+
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  auto last = t0;
+  std::size_t finished = 0;
+  double sum_ratio = 0.0;
+  policies::EpisodeHooks hooks;
+  hooks.keep_records = false;
+  hooks.stop = [] { return dds::ShutdownSignal::requested(); };
+  hooks.on_episode_end = [&](std::size_t, const policies::EpisodeRecord& r) {
+    ++finished;
+    sum_ratio += r.coverage_ratio();
+    log::info("agent", "episode ", r.episode_id, ": ", r.steps, " steps, Cov ", r.covered_m2(), " m2, %Cov ",
+              r.coverage_ratio(), " (", finished, " done)");
+  };
+  hooks.on_step = [&](std::size_t env) {
+    const auto now = Clock::now();
+    if (env != 0 || now - last < std::chrono::seconds(5)) return;
+    last = now;
+    const double s = std::chrono::duration<double>(now - t0).count();
+    log::info("agent", backend.steps(), " env steps (", static_cast<long long>(backend.steps() / s), "/s), ",
+              finished, " episodes, last round trip ", static_cast<long long>(backend.last_round_trip_us()), " us");
+  };
+  policies::run_episodes(stack, backend, hooks);
+  std::printf("agent %s: %zu episodes, mean %%Cov %.3f, %llu env steps; leaving\n", client.id().c_str(), finished,
+              finished ? sum_ratio / finished : 0.0, static_cast<unsigned long long>(backend.steps()));
+}
+
+}  // namespace
+
+void add_agent_command(CLI::App& app) {
+  auto args = std::make_shared<AgentArgs>();
+  auto* cmd = app.add_subcommand("agent", "Run a worker: the policy stack for M environments of an `ans server`");
+  cmd->add_option("--policy", args->policy, "fbe|random")->check(CLI::IsMember({"fbe", "random"}))->capture_default_str();
+  cmd->add_option("--envs", args->envs, "environments to ask for (M, at most 16)")->capture_default_str();
+  cmd->add_option("--steps", args->steps, "steps per episode (at most the server's --max-steps)")->capture_default_str();
+  cmd->add_option("--episodes", args->episodes, "stop after this many episodes; 0 = until SIGINT/SIGTERM")
+      ->capture_default_str();
+  cmd->add_option("--seed", args->seed, "seed of episode choice and policy randomness")->capture_default_str();
+  cmd->add_option("--map-size", args->map_size, "agent map cells per side (5 cm)")->capture_default_str();
+  cmd->add_option("--threads", args->threads, "agent threads, 0 = all cores")->capture_default_str();
+  cmd->add_option("--wait", args->wait_s, "seconds to wait for a server")->capture_default_str();
+  args->dds.add_to(*cmd);
+  cmd->callback([args] { run_agent(*args); });
+}
+
+}  // namespace ans::cli

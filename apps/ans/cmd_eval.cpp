@@ -1,0 +1,197 @@
+// `ans eval`: attaches to a running `ans server` as a worker of its own, runs named episodes of a split (the scene /
+// episode index of DIR/episodes.json.gz, as the server's catalog names them) with the shared agent stack, and
+// writes REPORT/metrics.json (Cov, %Cov, Succ, SPL, per episode and per size class), REPORT/episodes.csv,
+// REPORT/maps/<episode>.png (Figure-4-style) and REPORT/index.html (self-contained). Several can run at once.
+#include <algorithm>
+#include <cctype>
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "agent/policies/agent_stack.h"
+#include "agent/policies/planner_policy.h"
+#include "agent/viz/figure.h"
+#include "agent/worker/dds_envs.h"
+#include "apps/ans/agent_setup.h"
+#include "apps/ans/commands.h"
+#include "apps/ans/dds_options.h"
+#include "common/error.h"
+#include "common/files.h"
+#include "common/log.h"
+#include "dds/shutdown.h"
+#include "eval/report.h"
+#include "server/service/episode_catalog.h"
+
+namespace ans::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct EvalArgs {
+  std::string split = "val", scenes, report, policy = "fbe";
+  int episodes = 0, envs = 4, steps = 1000, map_size = 480, threads = 0, wait_s = 30;
+  std::uint64_t seed = 1;
+  DdsOptions dds;
+};
+
+std::string file_name(std::string s) {
+  for (char& c : s)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.')) c = '_';
+  return s;
+}
+
+void run_eval(const EvalArgs& a) {
+  require(a.envs >= 1 && a.steps >= 1, "eval: --envs and --steps must be >= 1");
+  require(!a.report.empty(), "eval: --report DIR is required");
+  const fs::path scenes_dir = a.scenes.empty() ? fs::path("data/scenes") / a.split : fs::path(a.scenes);
+  dds::ShutdownSignal signals;
+  const auto t0 = std::chrono::steady_clock::now();
+  const service::EpisodeCatalog catalog = service::EpisodeCatalog::load(scenes_dir, a.seed);
+  const bool pointgoal = a.policy == "pointgoal";
+
+  // Named episodes: the k-th of every scene in turn (k = 0, 1, ...), as many as asked.
+  std::vector<service::NamedEpisode> named;
+  std::vector<std::pair<std::string, std::uint64_t>> names;
+  const std::size_t wanted = a.episodes > 0 ? static_cast<std::size_t>(a.episodes) : catalog.scenes().size();
+  for (std::size_t k = 0; named.size() < wanted; ++k) {
+    const std::size_t before = named.size();
+    for (const auto& s : catalog.scenes()) {
+      if (named.size() >= wanted) break;
+      if (pointgoal && k >= catalog.num_file_episodes(s.id)) continue;  // PointGoal needs the file's goals
+      named.push_back(catalog.episode(s.id, k));
+      names.emplace_back(s.id, k);
+    }
+    require(named.size() > before, "eval: " + scenes_dir.string() + "/episodes.json.gz has only " +
+                                       std::to_string(named.size()) + " PointGoal episodes, " +
+                                       std::to_string(wanted) + " asked");
+  }
+
+  service::WorkerClient client(a.dds.config("ans-eval", "eval"));
+  service::ServerInfo server;
+  const std::size_t want_envs = std::min<std::size_t>(static_cast<std::size_t>(a.envs), named.size());
+  const std::vector<service::EnvId> envs =
+      join_server(client, a.dds.domain, want_envs, server, std::chrono::seconds(a.wait_s));
+  for (const auto& s : catalog.scenes())
+    require(std::find(server.scenes.begin(), server.scenes.end(), s.id) != server.scenes.end(),
+            "eval: scene " + s.id + " of " + scenes_dir.string() + " is not served by " + server.name);
+  std::printf("eval %s on %s: %zu episodes of %s on %zu envs, policy %s\n", client.id().c_str(), server.name.c_str(),
+              named.size(), scenes_dir.c_str(), envs.size(), a.policy.c_str());
+  std::fflush(stdout);
+
+  const std::unique_ptr<policies::Policy> policy = policies::make_policy(a.policy, envs.size());
+  policies::AgentStack stack(agent_stack_config(a.map_size, a.steps, a.threads), *policy);
+  auto episode = [&](std::size_t i) {
+    const service::NamedEpisode& n = named[i];
+    worker::DdsEpisode e;
+    e.scene = names[i].first;
+    e.episode_id = names[i].second;
+    e.start.episode_id = n.spec.id;
+    e.start.scene_id = n.spec.scene->id();
+    e.start.explorable_m2 = n.spec.scene->explorable({n.spec.T_world_start.x, n.spec.T_world_start.y}).area_m2;
+    if (pointgoal) e.start.goal = n.spec.goal;
+    e.start.seed = n.spec.seed;
+    return e;
+  };
+  worker::DdsEnvsConfig dc;
+  dc.max_steps = a.steps;
+  worker::DdsEnvs backend(client, envs, episode, named.size(), dc);
+
+  const fs::path out(a.report);
+  fs::create_directories(out / "maps");
+  std::map<std::string, std::size_t> index_of;
+  for (std::size_t i = 0; i < named.size(); ++i) index_of[named[i].spec.id] = i;
+  std::vector<std::string> pictures(named.size());
+  std::size_t finished = 0;
+  policies::EpisodeHooks hooks;
+  hooks.stop = [] { return dds::ShutdownSignal::requested(); };
+  hooks.on_episode_end = [&](std::size_t env, const policies::EpisodeRecord& r) {
+    const std::size_t i = index_of.at(r.episode_id);
+    const sim::SceneModel& scene = *named[i].spec.scene;
+    viz::FigureInputs in;
+    in.gt_obstacle = &scene.maps().obstacle;
+    in.predicted = {&stack.map(env).obstacle, &stack.map(env).explored, r.T_world_map, 0.5f};
+    in.true_trajectory = r.true_trajectory;
+    in.estimated_trajectory = r.estimated_trajectory;
+    in.goals = r.goals;
+    const int cells = std::max(in.gt_obstacle->width(), in.gt_obstacle->height());
+    in.pixels_per_cell = std::clamp(600 / std::max(1, cells), 1, 4);
+    pictures[i] = file_name(r.episode_id) + ".png";
+    viz::write_png(out / "maps" / pictures[i], viz::render_figure(in));
+    ++finished;
+    std::printf("[eval] %zu/%zu %s: %d steps, Cov %.2f m2, %%Cov %.3f\n", finished, named.size(), r.episode_id.c_str(),
+                r.steps, r.covered_m2(), r.coverage_ratio());
+    std::fflush(stdout);
+  };
+  const std::vector<policies::EpisodeRecord> records = policies::run_episodes(stack, backend, hooks);
+  require(!dds::ShutdownSignal::requested(), "eval: interrupted after " + std::to_string(finished) + " episodes");
+
+  std::vector<eval::EpisodeMetrics> metrics;
+  std::string csv = "episode_id,scene_id,size_class,steps,collisions,explorable_m2,cov_m2,pct_cov,success,spl\n";
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    const sim::SceneEntry& entry = catalog.scene(names[i].first);
+    eval::EpisodeMetrics m = eval::episode_metrics(records[i], *entry.model, entry.size_class, pointgoal,
+                                                   named[i].geodesic_distance);
+    m.picture = pictures[i];
+    char line[512];
+    std::snprintf(line, sizeof line, "%s,%s,%s,%d,%d,%.4f,%.4f,%.5f,%s,%.4f\n", m.episode_id.c_str(),
+                  m.scene_id.c_str(), m.size_class.c_str(), m.steps, m.collisions, m.explorable_m2, m.cov_m2,
+                  m.pct_cov, m.pointgoal ? (m.success ? "1" : "0") : "", m.spl);
+    csv += line;
+    metrics.push_back(std::move(m));
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  char date[32];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  nlohmann::json summary = eval::summarize(metrics);
+  nlohmann::json run = {{"server", server.name},       {"policy", a.policy}, {"scenes", scenes_dir.string()},
+                        {"episodes", metrics.size()},  {"steps", a.steps},   {"envs", envs.size()},
+                        {"seed", a.seed},              {"date", date},       {"wall_seconds", seconds},
+                        {"env_steps", backend.steps()}};
+  nlohmann::json j = {{"run", run}, {"overall", summary["overall"]}, {"per_size_class", summary["per_size_class"]},
+                      {"episodes", nlohmann::json::array()}};
+  for (const auto& m : metrics) j["episodes"].push_back(eval::to_json(m));
+  write_json_file(out / "metrics.json", j, 1);
+  write_text_file(out / "episodes.csv", csv);
+  eval::ReportInfo info;
+  info.title = "ans eval: " + a.policy + " on " + scenes_dir.string();
+  info.run = run;
+  eval::write_html_report(out, info, summary, metrics);
+  const nlohmann::json& o = summary["overall"];
+  std::printf("eval: %zu episodes, Cov %.2f m2, %%Cov %.3f", metrics.size(), o["cov_m2"].get<double>(),
+              o["pct_cov"].get<double>());
+  if (o.contains("succ")) std::printf(", Succ %.3f, SPL %.3f", o["succ"].get<double>(), o["spl"].get<double>());
+  std::printf(" (%.1f s)\nwrote %s\n", seconds, (out / "index.html").c_str());
+}
+
+}  // namespace
+
+void add_eval_command(CLI::App& app) {
+  auto args = std::make_shared<EvalArgs>();
+  auto* cmd = app.add_subcommand("eval", "Evaluate a policy on named episodes of a split through a running server");
+  cmd->add_option("--split", args->split, "split name; scenes are data/scenes/<split> unless --scenes")
+      ->capture_default_str();
+  cmd->add_option("--scenes", args->scenes, "the split folder the server was started with");
+  cmd->add_option("--episodes", args->episodes, "episodes to run (k-th of every scene in turn); 0 = one per scene")
+      ->capture_default_str();
+  cmd->add_option("--policy", args->policy, "fbe|random|pointgoal")
+      ->check(CLI::IsMember({"fbe", "random", "pointgoal"}))
+      ->capture_default_str();
+  cmd->add_option("--report", args->report, "output folder (metrics.json, episodes.csv, maps/, index.html)")
+      ->required();
+  cmd->add_option("--envs", args->envs, "environments to ask the server for (at most 16)")->capture_default_str();
+  cmd->add_option("--steps", args->steps, "steps per episode (at most the server's --max-steps)")->capture_default_str();
+  cmd->add_option("--seed", args->seed, "the server's --seed (policy randomness follows the episode seeds)")
+      ->capture_default_str();
+  cmd->add_option("--map-size", args->map_size, "agent map cells per side (5 cm)")->capture_default_str();
+  cmd->add_option("--threads", args->threads, "agent threads, 0 = all cores")->capture_default_str();
+  cmd->add_option("--wait", args->wait_s, "seconds to wait for a server")->capture_default_str();
+  args->dds.add_to(*cmd);
+  cmd->callback([args] { run_eval(*args); });
+}
+
+}  // namespace ans::cli

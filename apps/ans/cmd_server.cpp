@@ -1,0 +1,90 @@
+// `ans server`: hosts K environments over a scene pool and serves agent workers and eval clients over DDS
+// (docs/DDS.md): assigns environments as workers join, steps a worker's environments when its batch arrives,
+// publishes status every second, takes a dead worker's environments back within 2 s. SIGINT/SIGTERM end it cleanly.
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "apps/ans/commands.h"
+#include "apps/ans/dds_options.h"
+#include "common/error.h"
+#include "common/log.h"
+#include "dds/shutdown.h"
+#include "server/service/dds_service.h"
+#include "server/service/sim_host.h"
+
+namespace ans::cli {
+namespace {
+
+struct ServerArgs {
+  std::string scenes, name = "ans-server", motion_model = "locobot";
+  int envs = 8, max_steps = 1000, threads = 0;
+  std::uint64_t seed = 1;
+  double noise_multiplier = 1.0;
+  DdsOptions dds;
+};
+
+void run_server(const ServerArgs& a) {
+  require(a.envs >= 1, "server: --envs must be >= 1");
+  require(a.max_steps >= 1, "server: --max-steps must be >= 1");
+  require(a.threads >= 0, "server: --threads must be >= 0");
+  dds::ShutdownSignal signals;
+  const motion::MotionModel model = motion::MotionModel::resolve(a.motion_model);
+  const service::EpisodeCatalog catalog = service::EpisodeCatalog::load(a.scenes, a.seed);
+  sim::SimConfig sim_config;
+  sim_config.max_steps = a.max_steps;
+  sim_config.noise_multiplier = a.noise_multiplier;
+  sim_config.render_threads = a.threads;
+  service::SimHost host(sim_config, model, catalog, static_cast<std::size_t>(a.envs));
+
+  service::ServiceConfig config;
+  config.name = a.name;
+  config.dds = a.dds.config(a.name, "server");
+  config.pool.num_envs = static_cast<std::size_t>(a.envs);
+  config.pool.scenes = catalog.scene_ids();
+  service::DdsService service(config, &host);
+  service.start();
+  std::printf("server %s ready: %d envs over %zu scenes, domain %d, participant %s\n", a.name.c_str(), a.envs,
+              catalog.scenes().size(), a.dds.domain, service.participant_id().c_str());
+  std::fflush(stdout);
+
+  // Progress every 5 s on stderr; the service thread does the work.
+  using Clock = std::chrono::steady_clock;
+  auto last = Clock::now();
+  std::uint64_t last_steps = 0;
+  while (!dds::ShutdownSignal::wait_for(std::chrono::milliseconds(5000))) {
+    const service::ServiceStats st = service.stats();
+    const auto now = Clock::now();
+    const double dt = std::chrono::duration<double>(now - last).count();
+    log::info("server", st.workers, " workers, ", st.envs_assigned, "/", st.envs_total, " envs assigned, ", st.steps,
+              " env steps (", static_cast<long long>((st.steps - last_steps) / dt), "/s), ", st.rejections,
+              " rejected");
+    last = now;
+    last_steps = st.steps;
+  }
+  log::info("server", "signal ", dds::ShutdownSignal::signal_number(), ": leaving");
+  service.stop();
+}
+
+}  // namespace
+
+void add_server_command(CLI::App& app) {
+  auto args = std::make_shared<ServerArgs>();
+  auto* cmd = app.add_subcommand("server", "Host environments and serve agent workers / eval clients over DDS");
+  cmd->add_option("--scenes", args->scenes, "a generated split folder with manifest.json (e.g. data/scenes/val)")
+      ->required();
+  cmd->add_option("--envs", args->envs, "environments hosted (K)")->capture_default_str();
+  cmd->add_option("--seed", args->seed, "seed of random starts and motion noise")->capture_default_str();
+  cmd->add_option("--max-steps", args->max_steps, "steps per episode before done")->capture_default_str();
+  cmd->add_option("--noise-multiplier", args->noise_multiplier, "scales actuation and odometry noise; 0 = none")
+      ->capture_default_str();
+  cmd->add_option("--motion-model", args->motion_model, "motion model JSON file, or a built-in: locobot|ideal")
+      ->capture_default_str();
+  cmd->add_option("--threads", args->threads, "render threads, 0 = all cores")->capture_default_str();
+  cmd->add_option("--name", args->name, "server name (status, participant)")->capture_default_str();
+  args->dds.add_to(*cmd);
+  cmd->callback([args] { run_server(*args); });
+}
+
+}  // namespace ans::cli

@@ -1,0 +1,44 @@
+#pragma once
+// The DDS options every networked subcommand shares (server, agent, eval, bench dds): domain, discovery server,
+// security. Header-only, included by the cmd_*.cpp that need it.
+#include <memory>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "dds/config.h"
+
+namespace ans::cli {
+
+struct DdsOptions {
+  int domain = 0;
+  std::string discovery_server;  // HOST:PORT
+  std::string security_dir;
+  bool no_shm = false;
+
+  void add_to(CLI::App& cmd) {
+    cmd.add_option("--domain", domain, "DDS domain id (0-232); every process of one deployment uses the same")
+        ->capture_default_str();
+    cmd.add_option("--discovery-server", discovery_server,
+                   "HOST:PORT of a discovery server (`ans discovery`), for networks without multicast");
+    cmd.add_option("--security", security_dir, "DDS Security folder made by scripts/make-certs.sh");
+    cmd.add_flag("--no-shm", no_shm, "UDP only: no shared memory, no data-sharing (containers without shared /dev/shm)");
+  }
+  // identity: the role folder under the security dir (server, worker, eval, trainer).
+  dds::DdsConfig config(const std::string& participant_name, const std::string& identity) const {
+    dds::DdsConfig c;
+    c.domain_id = domain;
+    c.participant_name = participant_name;
+    c.discovery_server = discovery_server;
+    c.security.dir = security_dir;
+    if (!security_dir.empty()) c.security.identity = identity;
+    if (no_shm) {
+      c.transport.shm = false;
+      c.transport.data_sharing = false;
+    }
+    c.validate();
+    return c;
+  }
+};
+
+}  // namespace ans::cli

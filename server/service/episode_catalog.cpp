@@ -1,0 +1,83 @@
+#include "server/service/episode_catalog.h"
+
+#include <utility>
+
+#include "common/error.h"
+
+namespace ans::service {
+
+namespace fs = std::filesystem;
+
+EpisodeCatalog::EpisodeCatalog(std::vector<sim::SceneEntry> scenes, const fs::path& episodes_file,
+                               std::uint64_t seed)
+    : scenes_(std::move(scenes)), file_episodes_(scenes_.size()), seed_(seed) {
+  require(!scenes_.empty(), "episodes: the scene pool is empty");
+  for (std::size_t i = 0; i < scenes_.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      require(scenes_[i].id != scenes_[j].id, "episodes: scene id '" + scenes_[i].id + "' appears twice");
+  if (episodes_file.empty() || !fs::exists(episodes_file)) return;
+  scene::EpisodeDataset dataset = scene::read_episodes(episodes_file);
+  // Episodes name their scene by path (habitat keeps dataset-relative paths): match on the file name.
+  for (scene::PointNavEpisode& e : dataset.episodes) {
+    const std::string file = fs::path(e.scene_id).filename().string();
+    for (std::size_t i = 0; i < scenes_.size(); ++i) {
+      if (scenes_[i].file.filename().string() == file) {
+        file_episodes_[i].push_back(std::move(e));
+        break;
+      }
+    }
+  }
+}
+
+EpisodeCatalog EpisodeCatalog::load(const fs::path& dir, std::uint64_t seed, const sim::SceneModelOptions& options) {
+  return EpisodeCatalog(sim::load_scene_folder(dir, options), dir / "episodes.json.gz", seed);
+}
+
+std::vector<std::string> EpisodeCatalog::scene_ids() const {
+  std::vector<std::string> ids;
+  ids.reserve(scenes_.size());
+  for (const auto& s : scenes_) ids.push_back(s.id);
+  return ids;
+}
+
+std::size_t EpisodeCatalog::scene_index(const std::string& scene_id) const {
+  for (std::size_t i = 0; i < scenes_.size(); ++i)
+    if (scenes_[i].id == scene_id) return i;
+  throw Error("episodes: scene '" + scene_id + "' is not in the pool");
+}
+
+const sim::SceneEntry& EpisodeCatalog::scene(const std::string& scene_id) const {
+  return scenes_[scene_index(scene_id)];
+}
+
+std::size_t EpisodeCatalog::num_file_episodes(const std::string& scene_id) const {
+  return file_episodes_[scene_index(scene_id)].size();
+}
+
+NamedEpisode EpisodeCatalog::episode(const std::string& scene_id, std::uint64_t k) const {
+  const std::size_t si = scene_index(scene_id);
+  const sim::SceneEntry& s = scenes_[si];
+  NamedEpisode out;
+  sim::EpisodeSpec& e = out.spec;
+  e.scene = s.model;
+  e.id = s.id + ":" + std::to_string(k);
+  e.seed = seed_;
+  e.stream = (static_cast<std::uint64_t>(si) << 40) ^ k;  // distinct per (scene, k) for 2^40 episodes a scene
+  if (k < file_episodes_[si].size()) {
+    const scene::PointNavEpisode& p = file_episodes_[si][static_cast<std::size_t>(k)];
+    const Eigen::Vector3d w = scene::habitat_to_world(p.start_position);
+    e.T_world_start = {w.x(), w.y(), scene::habitat_rotation_to_heading(p.start_rotation)};
+    if (!p.goals.empty()) {
+      const Eigen::Vector3d g = scene::habitat_to_world(p.goals.front().position);
+      e.goal = Eigen::Vector2d(g.x(), g.y());
+    }
+    out.geodesic_distance = p.geodesic_distance;
+    out.from_file = true;
+  } else {
+    Rng rng = make_rng(seed_ ^ 0x5354415254ull, e.stream);  // "START": its own stream, apart from the noise
+    e.T_world_start = sim::random_start(*s.model, rng);
+  }
+  return out;
+}
+
+}  // namespace ans::service

@@ -1,0 +1,159 @@
+// SimHost on the real simulator (tiny inline scenes) and the Simulator's subset step it relies on.
+#include "server/service/sim_host.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <vector>
+
+#include "common/error.h"
+#include "idl/step.h"
+#include "server/service/observation_codec.h"
+#include "tests/server/sim/test_scenes.h"
+
+namespace ans::service {
+namespace {
+
+using motion::Action;
+
+sim::SceneEntry room(const std::string& id, float w, float d) {
+  sim::SceneEntry e;
+  e.id = id;
+  e.file = id + ".glb";
+  e.size_class = "small";
+  e.model = sim::SceneModel::build(sim::testing::box_room(w, d));
+  return e;
+}
+
+EpisodeCatalog catalog(std::uint64_t seed = 7) { return EpisodeCatalog({room("a", 5, 4), room("b", 4, 4)}, {}, seed); }
+
+sim::SimConfig config(int max_steps = 50) {
+  sim::SimConfig c;
+  c.max_steps = max_steps;
+  c.render_threads = 1;
+  return c;
+}
+
+TEST(SimulatorSubsetStep, EqualsTheFullStepForThoseEnvsAndLeavesTheOthersAlone) {
+  const EpisodeCatalog cat = catalog();
+  const motion::MotionModel model = motion::MotionModel::builtin("locobot");
+  sim::Simulator full(config(), model, 3), subset(config(), model, 3);
+  for (std::size_t i = 0; i < 3; ++i) {
+    full.reset(i, cat.episode(i == 1 ? "b" : "a", i).spec);
+    subset.reset(i, cat.episode(i == 1 ? "b" : "a", i).spec);
+  }
+  const std::vector<float> env1_depth(subset.frames().depth(1).begin(), subset.frames().depth(1).end());
+  const Action pattern[] = {Action::Forward, Action::TurnLeft, Action::Forward, Action::TurnRight, Action::Forward};
+  const std::vector<std::size_t> envs{2, 0};  // out of order on purpose
+  for (int k = 0; k < 20; ++k) {
+    const Action a0 = pattern[k % 5], a2 = pattern[(k + 2) % 5];
+    full.step(std::vector<Action>{a0, Action::Forward, a2});
+    subset.step(envs, std::vector<Action>{a2, a0});
+    for (std::size_t i : {std::size_t{0}, std::size_t{2}}) {
+      const sim::EnvState &f = full.state(i), &s = subset.state(i);
+      ASSERT_EQ(f.step, s.step);
+      EXPECT_EQ(f.T_world_agent.x, s.T_world_agent.x) << "env " << i << " step " << k;
+      EXPECT_EQ(f.T_world_agent.y, s.T_world_agent.y);
+      EXPECT_EQ(f.T_world_agent.theta, s.T_world_agent.theta);
+      EXPECT_EQ(f.last.odometry.x, s.last.odometry.x);
+      EXPECT_EQ(f.last.collided, s.last.collided);
+      EXPECT_EQ(f.last.covered_m2, s.last.covered_m2);
+      ASSERT_EQ(std::memcmp(full.frames().depth(i).data(), subset.frames().depth(i).data(),
+                            full.frames().depth(i).size_bytes()), 0) << "env " << i << " step " << k;
+      ASSERT_EQ(std::memcmp(full.frames().rgb(i).data(), subset.frames().rgb(i).data(),
+                            full.frames().rgb(i).size_bytes()), 0);
+    }
+  }
+  EXPECT_EQ(subset.state(1).step, 0);
+  EXPECT_EQ(full.state(1).step, 20);
+  EXPECT_TRUE(std::equal(env1_depth.begin(), env1_depth.end(), subset.frames().depth(1).begin()));
+}
+
+TEST(SimulatorSubsetStep, RejectsDuplicatesUnknownEnvsAndMismatchedLists) {
+  const EpisodeCatalog cat = catalog();
+  sim::Simulator s(config(), motion::MotionModel::builtin("locobot"), 2);
+  s.reset(0, cat.episode("a", 0).spec);
+  EXPECT_THROW(s.step(std::vector<std::size_t>{0, 0}, std::vector<Action>{Action::Forward, Action::Forward}), Error);
+  EXPECT_THROW(s.step(std::vector<std::size_t>{5}, std::vector<Action>{Action::Forward}), Error);
+  EXPECT_THROW(s.step(std::vector<std::size_t>{0}, std::vector<Action>{}), Error);
+  EXPECT_THROW(s.step(std::vector<std::size_t>{1}, std::vector<Action>{Action::Forward}), Error);  // never reset
+  s.step(std::vector<std::size_t>{0}, std::vector<Action>{Action::Forward});  // still usable
+  EXPECT_EQ(s.state(0).step, 1);
+}
+
+TEST(EpisodeCatalog, NamesEpisodesReproduciblyAndRejectsUnknownScenes) {
+  const EpisodeCatalog a = catalog(7), b = catalog(7);
+  const NamedEpisode e = a.episode("a", 3), f = b.episode("a", 3), g = a.episode("a", 4);
+  EXPECT_EQ(e.spec.id, "a:3");
+  EXPECT_EQ(e.spec.T_world_start.x, f.spec.T_world_start.x);
+  EXPECT_EQ(e.spec.stream, f.spec.stream);
+  EXPECT_NE(e.spec.stream, g.spec.stream);
+  EXPECT_NE(e.spec.stream, a.episode("b", 3).spec.stream);
+  EXPECT_FALSE(e.from_file);
+  EXPECT_FALSE(e.spec.goal.has_value());
+  EXPECT_THROW(a.episode("nope", 0), Error);
+  EXPECT_THROW(EpisodeCatalog({room("a", 4, 4), room("a", 4, 4)}, {}, 1), Error);
+}
+
+TEST(SimHost, StepsOnlyTheListedEnvsAndFillsWireObservations) {
+  const EpisodeCatalog cat = catalog();
+  SimHost host(config(3), motion::MotionModel::builtin("locobot"), cat, 3);
+  host.reset(1, "b", 2);
+  msg::ObservationBatch batch;
+  host.observe(std::vector<EnvId>{1}, false, batch);
+  ASSERT_EQ(batch.envs().size(), 1u);
+  const msg::EnvObservation& first = batch.envs()[0];
+  EXPECT_TRUE(first.reset());
+  EXPECT_EQ(first.episode_id(), 2u);
+  EXPECT_EQ(first.step(), 0u);
+  EXPECT_GT(first.covered_m2(), 0.0);
+  EXPECT_EQ(first.world_x_m(), host.simulator().state(1).T_world_agent.x);
+
+  batch.envs().clear();
+  host.step(std::vector<EnvId>{2, 1}, std::vector<std::uint8_t>{0, 1}, true, batch);
+  ASSERT_EQ(batch.envs().size(), 2u);
+  EXPECT_EQ(batch.envs()[0].env_id(), 2u);
+  EXPECT_EQ(batch.envs()[1].env_id(), 1u);
+  EXPECT_EQ(host.simulator().state(0).step, 0);  // not listed: untouched
+  const msg::EnvObservation& o = batch.envs()[1];
+  EXPECT_FALSE(o.reset());
+  EXPECT_EQ(o.step(), 1u);
+  EXPECT_TRUE(o.has_supervision());
+  const sim::StepResult& r = host.simulator().result(1);
+  EXPECT_EQ(o.odom_dtheta_rad(), static_cast<float>(r.odometry.theta));
+  EXPECT_EQ(o.true_dtheta_rad(), static_cast<float>(r.true_delta.theta));
+  const std::span<const float> depth = host.simulator().frames().depth(1);
+  for (std::size_t p = 0; p < depth.size(); p += 97) EXPECT_EQ(o.depth_mm()[p], codec::depth_to_mm(depth[p]));
+  // The projection bits are the ground-truth patch.
+  std::vector<float> cells(host.simulator().gt_projection(1).size());
+  codec::unpack_bits(o.proj_bits(), cells);
+  for (std::size_t c = 0; c < cells.size(); ++c) ASSERT_EQ(cells[c], host.simulator().gt_projection(1)[c] > 0.5f ? 1.0f : 0.0f);
+
+  for (int k = 0; k < 2; ++k) {
+    batch.envs().clear();
+    host.step(std::vector<EnvId>{1}, std::vector<std::uint8_t>{0}, false, batch);
+  }
+  EXPECT_TRUE(batch.envs()[0].done());  // max_steps = 3
+  EXPECT_FALSE(batch.envs()[0].has_supervision());
+  EXPECT_THROW(host.reset(1, "nope", 0), Error);
+}
+
+TEST(ObservationCodec, DepthAndBitsRoundTrip) {
+  EXPECT_EQ(codec::depth_to_mm(0.0f), 0);
+  EXPECT_EQ(codec::depth_to_mm(-1.0f), 0);
+  EXPECT_EQ(codec::depth_to_mm(1.2346f), 1235);  // nearest millimetre
+  EXPECT_EQ(codec::depth_to_mm(1.2344f), 1234);
+  EXPECT_EQ(codec::depth_to_mm(100.0f), 65535);
+  EXPECT_FLOAT_EQ(codec::mm_to_depth(1500), 1.5f);
+  std::vector<float> cells{1, 0, 0, 1, 1, 0, 0, 0, 1};
+  std::vector<std::uint8_t> bits(2);
+  codec::pack_bits(cells, bits);
+  EXPECT_EQ(bits[0], 0b00011001);
+  EXPECT_EQ(bits[1], 0b1);
+  std::vector<float> back(cells.size());
+  codec::unpack_bits(bits, back);
+  EXPECT_EQ(back, cells);
+}
+
+}  // namespace
+}  // namespace ans::service
