@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -24,6 +25,7 @@
 #include "common/error.h"
 #include "common/files.h"
 #include "common/log.h"
+#include "server/nav/fast_marching.h"
 #include "server/sim/scene_set.h"
 
 namespace ans::cli {
@@ -84,8 +86,8 @@ void run_explore(const ExploreArgs& a) {
   sim::SceneModelOptions scene_options;
   const std::vector<sim::SceneEntry> scenes =
       a.scenes.empty() ? sim::load_scene_file(a.scene, scene_options) : sim::load_scene_folder(a.scenes, scene_options);
-  std::map<const sim::SceneModel*, std::string> size_class;
-  for (const auto& s : scenes) size_class[s.model.get()] = s.size_class;
+  std::map<const sim::SceneModel*, std::string> size_class, scene_id;
+  for (const auto& s : scenes) size_class[s.model.get()] = s.size_class, scene_id[s.model.get()] = s.id;
   const bool pointgoal = a.policy == "pointgoal";
   const fs::path episodes_file = a.scenes.empty() ? fs::path() : fs::path(a.scenes) / "episodes.json.gz";
   const std::vector<sim::EpisodeSpec> episodes = sim::make_episodes(scenes, a.episodes, a.seed, episodes_file, pointgoal);
@@ -140,23 +142,44 @@ void run_explore(const ExploreArgs& a) {
   // Metrics: per episode, overall and per size class (means over episodes, as the paper reports).
   Totals overall;
   std::map<std::string, Totals> per_class;
+  nav::FastMarching fmm;  // geodesic start-goal distances for SPL
+  double successes = 0.0, spl_sum = 0.0;
   nlohmann::json rows = nlohmann::json::array();
   std::string csv = "episode_id,scene_id,size_class,step,cov_m2,pct_cov\n";
   for (size_t k = 0; k < records.size(); ++k) {
     const policies::EpisodeRecord& r = records[k];
     const std::string& cls = size_class[episodes[k].scene.get()];
+    const std::string& sid = scene_id[episodes[k].scene.get()];
     overall.add(r);
     per_class[cls].add(r);
-    nlohmann::json row = {{"episode_id", r.episode_id}, {"scene_id", r.scene_id}, {"size_class", cls},
+    nlohmann::json row = {{"episode_id", r.episode_id}, {"scene_id", sid}, {"size_class", cls},
                           {"explorable_m2", r.explorable_m2}, {"cov_m2", r.covered_m2()},
                           {"pct_cov", r.coverage_ratio()}, {"steps", r.steps}, {"collisions", r.collisions},
                           {"goals", r.goals.size()}};
-    if (pointgoal) row["success"] = r.stopped && r.goal_distance_m >= 0.0 && r.goal_distance_m <= 0.2;
-    if (pointgoal) row["final_goal_distance_m"] = r.goal_distance_m;
+    if (pointgoal && episodes[k].goal) {
+      // Success: stopped within 0.2 m of the goal. SPL = success x geodesic / max(geodesic, path length).
+      const nav::SceneMaps& maps = episodes[k].scene->maps();
+      const Pose2& start = episodes[k].T_world_start;
+      const double geodesic = nav::geodesic_distance(fmm, maps.spec, maps.navigable.data, {start.x, start.y},
+                                                     *episodes[k].goal);
+      double path = 0.0;
+      for (size_t i = 1; i < r.true_trajectory.size(); ++i)
+        path += std::hypot(r.true_trajectory[i].x - r.true_trajectory[i - 1].x,
+                           r.true_trajectory[i].y - r.true_trajectory[i - 1].y);
+      const bool success = r.stopped && r.goal_distance_m >= 0.0 && r.goal_distance_m <= 0.2;
+      const double spl = success && std::isfinite(geodesic) ? geodesic / std::max(geodesic, path) : 0.0;
+      successes += success;
+      spl_sum += spl;
+      row["success"] = success;
+      row["spl"] = spl;
+      row["geodesic_m"] = std::isfinite(geodesic) ? geodesic : -1.0;
+      row["path_m"] = path;
+      row["final_goal_distance_m"] = r.goal_distance_m;
+    }
     rows.push_back(row);
     for (size_t i = 0; i < r.curve_steps.size(); ++i) {
       char line[256];
-      std::snprintf(line, sizeof(line), "%s,%s,%s,%d,%.4f,%.5f\n", r.episode_id.c_str(), r.scene_id.c_str(),
+      std::snprintf(line, sizeof(line), "%s,%s,%s,%d,%.4f,%.5f\n", r.episode_id.c_str(), sid.c_str(),
                     cls.c_str(), r.curve_steps[i], r.curve_m2[i], r.curve_ratio[i]);
       csv += line;
     }
@@ -179,6 +202,8 @@ void run_explore(const ExploreArgs& a) {
                             {"wall_seconds", seconds},
                             {"env_steps_per_s", total_steps / seconds}};
   for (const auto& [cls, t] : per_class) summary["per_size_class"][cls] = t.json();
+  if (pointgoal)
+    summary["pointgoal"] = {{"success", successes / records.size()}, {"spl", spl_sum / records.size()}};
   write_json_file(out / "summary.json", summary, 1);
   write_text_file(out / "coverage_curve.csv", csv);
   std::printf("%s: %zu episodes, %%Cov %.3f, Cov %.2f m2", a.policy.c_str(), records.size(),
@@ -186,6 +211,7 @@ void run_explore(const ExploreArgs& a) {
   for (const auto& [cls, t] : per_class)
     std::printf("; %s %%Cov %.3f Cov %.2f m2 (%d)", cls.c_str(), t.json()["pct_cov"].get<double>(),
                 t.json()["cov_m2"].get<double>(), t.n);
+  if (pointgoal) std::printf("; success %.3f SPL %.3f", successes / records.size(), spl_sum / records.size());
   std::printf("\nwrote %s, %s, %s/\n", (out / "summary.json").c_str(), (out / "coverage_curve.csv").c_str(),
               (out / "maps").c_str());
 }
