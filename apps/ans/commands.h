@@ -18,5 +18,6 @@ void add_bench_sim_command(CLI::App& app);   // cmd_bench_sim.cpp: bench sim (en
 void add_server_command(CLI::App& app);  // cmd_server.cpp: host environments over DDS
 void add_agent_command(CLI::App& app);   // cmd_agent.cpp: a worker running the policy stack over DDS
 void add_eval_command(CLI::App& app);    // cmd_eval.cpp: evaluate named episodes through a server, HTML report
+void add_bench_dds_command(CLI::App& app);  // cmd_bench_dds.cpp: bench dds (steps/s through DDS, round trip)
 
 }  // namespace ans::cli

@@ -33,6 +33,7 @@ int main(int argc, char** argv) {
   ans::cli::add_server_command(app);
   ans::cli::add_agent_command(app);
   ans::cli::add_eval_command(app);
+  ans::cli::add_bench_dds_command(app);
 
   try {
     app.parse(argc, argv);

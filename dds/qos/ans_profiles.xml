@@ -8,9 +8,11 @@
       <rtps>
         <builtin>
           <discovery_config>
-            <!-- Backstop for liveliness: a silent participant is dropped after 3 s. -->
-            <leaseDuration><sec>3</sec></leaseDuration>
-            <leaseAnnouncement><nanosec>500000000</nanosec></leaseAnnouncement>
+            <!-- A silent participant is dropped after 1.5 s (announcements every 250 ms). Not only a backstop:
+                 Fast DDS 2.9 misses writer liveliness loss when several remote participants write to one reader
+                 (eProsima/Fast-DDS#4373), so with two or more workers this lease is what releases a killed one. -->
+            <leaseDuration><sec>1</sec><nanosec>500000000</nanosec></leaseDuration>
+            <leaseAnnouncement><nanosec>250000000</nanosec></leaseAnnouncement>
           </discovery_config>
         </builtin>
       </rtps>

@@ -61,8 +61,8 @@ NamedEpisode EpisodeCatalog::episode(const std::string& scene_id, std::uint64_t 
   sim::EpisodeSpec& e = out.spec;
   e.scene = s.model;
   e.id = s.id + ":" + std::to_string(k);
-  e.seed = seed_;
   e.stream = (static_cast<std::uint64_t>(si) << 40) ^ k;  // distinct per (scene, k) for 2^40 episodes a scene
+  e.seed = seed_ + e.stream;  // per episode: the policy's randomness differs between episodes too
   if (k < file_episodes_[si].size()) {
     const scene::PointNavEpisode& p = file_episodes_[si][static_cast<std::size_t>(k)];
     const Eigen::Vector3d w = scene::habitat_to_world(p.start_position);

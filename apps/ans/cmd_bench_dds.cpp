@@ -1,0 +1,206 @@
+// `ans bench dds`: env steps/s end to end through DDS with W worker processes (random actions, so policy time does
+// not count) against in-process stepping of the same environments in the same run, and the request -> observation
+// round trip (raw, and minus the server's own step time = the DDS part). Prints one JSON object.
+// Workers are forked before this process starts any thread (they only create a WorkerClient), so they are real
+// separate DDS participants talking over SHM / data-sharing like `ans agent` processes.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <numeric>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "apps/ans/commands.h"
+#include "apps/ans/dds_options.h"
+#include "common/error.h"
+#include "common/rng.h"
+#include "idl/step.h"
+#include "server/service/dds_service.h"
+#include "server/service/sim_host.h"
+#include "server/service/worker_client.h"
+
+namespace ans::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct BenchDdsArgs {
+  int workers = 4, envs_per_worker = 4, steps = 200, threads = 0;
+  std::string scenes = "data/scenes/val";
+  DdsOptions dds;
+};
+
+double now_s() { return std::chrono::duration<double>(Clock::now().time_since_epoch()).count(); }
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5)];
+}
+
+// Child: join, reset, `steps` random steps; writes "steps t_begin t_end" then "rtt_us server_us" per step.
+[[noreturn]] void worker_main(const BenchDdsArgs& a, int index, int fd) {
+  int rc = 0;
+  try {
+    service::WorkerClient client(a.dds.config("ans-bench-worker", "worker"));
+    require(client.wait_for_server(std::chrono::milliseconds(60000)), "bench worker: no server");
+    const std::vector<service::EnvId> envs =
+        client.join(static_cast<std::size_t>(a.envs_per_worker), std::chrono::milliseconds(10000));
+    msg::ObservationBatch batch;
+    require(!client.reset(envs, "", 1000 + static_cast<std::uint64_t>(index), batch, std::chrono::seconds(10)),
+            "bench worker: reset refused");
+    Rng rng = make_rng(7, static_cast<std::uint64_t>(index));
+    std::vector<std::uint8_t> actions(envs.size());
+    std::ostringstream out;
+    std::vector<std::pair<double, double>> rtt;
+    rtt.reserve(static_cast<std::size_t>(a.steps));
+    const double t0 = now_s();
+    for (int k = 0; k < a.steps; ++k) {
+      for (auto& x : actions) x = static_cast<std::uint8_t>(rng() % 3);
+      const auto s = Clock::now();
+      require(!client.step(envs, actions, batch, std::chrono::seconds(10)), "bench worker: step refused");
+      rtt.emplace_back(std::chrono::duration<double, std::micro>(Clock::now() - s).count(), batch.step_time_us());
+    }
+    const double t1 = now_s();
+    out << a.steps * static_cast<long long>(envs.size()) << " " << std::fixed << t0 << " " << t1 << "\n";
+    for (const auto& [r, s] : rtt) out << r << " " << s << "\n";
+    const std::string text = out.str();
+    for (std::size_t off = 0; off < text.size();) {
+      const ssize_t n = ::write(fd, text.data() + off, text.size() - off);
+      if (n <= 0) break;
+      off += static_cast<std::size_t>(n);
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench worker %d: %s\n", index, e.what());
+    rc = 1;
+  }
+  ::close(fd);
+  std::_Exit(rc);
+}
+
+void run_bench_dds(const BenchDdsArgs& a) {
+  require(a.workers >= 1 && a.envs_per_worker >= 1 && a.steps >= 1,
+          "bench dds: --workers, --envs-per-worker and --steps must be >= 1");
+  require(a.envs_per_worker <= static_cast<int>(msg::kMaxEnvsPerBatch), "bench dds: --envs-per-worker is at most 16");
+  std::fflush(stdout);
+  std::vector<pid_t> pids;
+  std::vector<int> fds;
+  for (int w = 0; w < a.workers; ++w) {  // before any thread exists in this process
+    int p[2];
+    require(::pipe(p) == 0, "bench dds: pipe failed");
+    const pid_t pid = ::fork();
+    require(pid >= 0, "bench dds: fork failed");
+    if (pid == 0) {
+      ::close(p[0]);
+      worker_main(a, w, p[1]);
+    }
+    ::close(p[1]);
+    pids.push_back(pid);
+    fds.push_back(p[0]);
+  }
+
+  const std::size_t total_envs = static_cast<std::size_t>(a.workers * a.envs_per_worker);
+  const service::EpisodeCatalog catalog = service::EpisodeCatalog::load(a.scenes, 1);
+  sim::SimConfig sim_config;
+  sim_config.render_threads = a.threads;
+  const motion::MotionModel model = motion::MotionModel::builtin("locobot");
+  std::vector<double> rtt, transport;
+  double t_begin = 1e300, t_end = 0.0;
+  long long dds_steps = 0;
+  {
+    service::SimHost host(sim_config, model, catalog, total_envs);
+    service::ServiceConfig config;
+    config.name = "ans-bench-dds";
+    config.dds = a.dds.config(config.name, "server");
+    config.pool.num_envs = total_envs;
+    config.pool.scenes = catalog.scene_ids();
+    service::DdsService service(config, &host);
+    service.start();
+    for (std::size_t w = 0; w < pids.size(); ++w) {
+      std::string text;
+      char buf[65536];
+      for (ssize_t n; (n = ::read(fds[w], buf, sizeof buf)) > 0;) text.append(buf, static_cast<std::size_t>(n));
+      ::close(fds[w]);
+      int status = 0;
+      ::waitpid(pids[w], &status, 0);
+      require(WIFEXITED(status) && WEXITSTATUS(status) == 0, "bench dds: worker " + std::to_string(w) + " failed");
+      std::istringstream in(text);
+      long long steps = 0;
+      double t0 = 0, t1 = 0;
+      in >> steps >> t0 >> t1;
+      dds_steps += steps;
+      t_begin = std::min(t_begin, t0);
+      t_end = std::max(t_end, t1);
+      for (double r, s; in >> r >> s;) rtt.push_back(r), transport.push_back(r - s);
+    }
+    service.stop();
+  }
+  const double dds_rate = static_cast<double>(dds_steps) / (t_end - t_begin);
+
+  // In-process, same envs and episodes: the server's pattern (one worker's envs per step, in turn), and all envs in
+  // one batched step.
+  sim::Simulator sim(sim_config, model, total_envs);
+  const std::vector<std::string> ids = catalog.scene_ids();
+  for (std::size_t i = 0; i < total_envs; ++i) sim.reset(i, catalog.episode(ids[i % ids.size()], 1000 + i / a.envs_per_worker).spec);
+  Rng rng = make_rng(7, 99);
+  std::vector<motion::Action> all(total_envs), sub(static_cast<std::size_t>(a.envs_per_worker));
+  std::vector<std::vector<std::size_t>> groups(static_cast<std::size_t>(a.workers));
+  for (std::size_t i = 0; i < total_envs; ++i) groups[i / a.envs_per_worker].push_back(i);
+  auto t0 = Clock::now();
+  for (int k = 0; k < a.steps; ++k)
+    for (const auto& g : groups) {
+      for (auto& x : sub) x = static_cast<motion::Action>(rng() % 3);
+      sim.step(g, sub);
+    }
+  const double subset_rate = static_cast<double>(a.steps) * total_envs / std::chrono::duration<double>(Clock::now() - t0).count();
+  t0 = Clock::now();
+  for (int k = 0; k < a.steps; ++k) {
+    for (auto& x : all) x = static_cast<motion::Action>(rng() % 3);
+    sim.step(all);
+  }
+  const double full_rate = static_cast<double>(a.steps) * total_envs / std::chrono::duration<double>(Clock::now() - t0).count();
+
+  double load1 = 0.0;
+  std::ifstream("/proc/loadavg") >> load1;
+  const nlohmann::json j = {
+      {"bench", "dds"},
+      {"workers", a.workers},
+      {"envs_per_worker", a.envs_per_worker},
+      {"steps_per_worker", a.steps},
+      {"dds_env_steps_per_s", dds_rate},
+      {"in_process_env_steps_per_s", subset_rate},
+      {"in_process_full_batch_env_steps_per_s", full_rate},
+      {"ratio", dds_rate / subset_rate},
+      {"ratio_vs_full_batch", dds_rate / full_rate},
+      {"round_trip_us", {{"p50", percentile(rtt, 0.5)}, {"p99", percentile(rtt, 0.99)}}},
+      {"dds_round_trip_us", {{"p50", percentile(transport, 0.5)}, {"p99", percentile(transport, 0.99)}}},
+      {"machine", {{"hardware_threads", std::thread::hardware_concurrency()}, {"load_1min", load1}}}};
+  std::printf("%s\n", j.dump(1).c_str());
+}
+
+}  // namespace
+
+void add_bench_dds_command(CLI::App& app) {
+  auto args = std::make_shared<BenchDdsArgs>();
+  args->dds.domain = 141;  // 140-149: benchmarks (docs/DDS.md)
+  auto* cmd = bench_command(app).add_subcommand(
+      "dds", "Env steps/s through DDS with W worker processes vs in-process stepping; round trip p50/p99");
+  cmd->add_option("--workers", args->workers, "worker processes (W)")->capture_default_str();
+  cmd->add_option("--envs-per-worker", args->envs_per_worker, "environments per worker (M)")->capture_default_str();
+  cmd->add_option("--steps", args->steps, "step requests per worker (N)")->capture_default_str();
+  cmd->add_option("--scenes", args->scenes, "split folder with manifest.json")->capture_default_str();
+  cmd->add_option("--threads", args->threads, "server render threads, 0 = all cores")->capture_default_str();
+  args->dds.add_to(*cmd);
+  cmd->callback([args] { run_bench_dds(*args); });
+}
+
+}  // namespace ans::cli

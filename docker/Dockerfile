@@ -1,0 +1,19 @@
+# ans on Debian 12: the same packages as a workstation (scripts/install-deps.sh), a Release build, and the `ans`
+# binary as the entry point. Build from the repository root:
+#   docker build -f docker/Dockerfile -t ans .
+FROM debian:12
+
+ENV DEBIAN_FRONTEND=noninteractive
+WORKDIR /src
+# Dependencies first, so source edits do not reinstall them.
+COPY scripts/install-deps.sh scripts/install-deps.sh
+RUN apt-get update && scripts/install-deps.sh && rm -rf /var/lib/apt/lists/*
+
+COPY . .
+RUN rm -rf build && JOBS=$(nproc) scripts/build.sh -DANS_BUILD_TESTS=OFF -DANS_BUILD_BENCHMARKS=OFF \
+    && cp build/ans build/ans_profiles.xml /usr/local/bin/
+
+# DDS: discovery server 11811/udp; participants use 7400 + 250 * domain and up (UDP).
+EXPOSE 11811/udp
+ENTRYPOINT ["/usr/local/bin/ans"]
+CMD ["--help"]
