@@ -26,6 +26,7 @@
 #include "common/files.h"
 #include "common/log.h"
 #include "server/nav/fast_marching.h"
+#include "server/scene/loader.h"
 #include "server/sim/scene_set.h"
 
 namespace ans::cli {
@@ -34,7 +35,8 @@ namespace {
 namespace fs = std::filesystem;
 
 struct ExploreArgs {
-  std::string scenes, scene, out, policy = "fbe", motion_model = "locobot";
+  std::string scenes, scene, out, policy = "fbe", motion_model = "locobot", up_axis = "y";
+  double unit_scale = 1.0;
   int episodes = 1, steps = 1000, threads = 0, envs = 0, map_size = 480;
   uint64_t seed = 1;
   double noise_multiplier = 1.0;
@@ -84,6 +86,8 @@ void run_explore(const ExploreArgs& a) {
   const motion::MotionModel model = motion::MotionModel::resolve(a.motion_model);
 
   sim::SceneModelOptions scene_options;
+  scene_options.load.up_axis = scene::parse_up_axis(a.up_axis);  // --scene files; generated folders are y-up
+  scene_options.load.unit_scale = a.unit_scale;
   const std::vector<sim::SceneEntry> scenes =
       a.scenes.empty() ? sim::load_scene_file(a.scene, scene_options) : sim::load_scene_folder(a.scenes, scene_options);
   std::map<const sim::SceneModel*, std::string> size_class, scene_id;
@@ -222,7 +226,9 @@ void add_explore_command(CLI::App& app) {
   auto args = std::make_shared<ExploreArgs>();
   auto* cmd = app.add_subcommand("explore", "Run exploration (fbe|random) or PointGoal episodes; write metrics, maps");
   cmd->add_option("--scenes", args->scenes, "a generated split folder with manifest.json (e.g. data/scenes/val)");
-  cmd->add_option("--scene", args->scene, "one scene file (.glb, .obj, ...; y-up like habitat)");
+  cmd->add_option("--scene", args->scene, "one scene file (.glb, .obj, ...; see --up, --scale)");
+  cmd->add_option("--up", args->up_axis, "the --scene file's up axis: y (glTF, habitat) or z")->capture_default_str();
+  cmd->add_option("--scale", args->unit_scale, "the --scene file's units in metres")->capture_default_str();
   cmd->add_option("--policy", args->policy, "fbe|random|pointgoal")
       ->check(CLI::IsMember({"fbe", "random", "pointgoal"}))
       ->capture_default_str();
