@@ -13,12 +13,14 @@
 #include <thread>
 #include <vector>
 
+#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
 #include "apps/ans/commands.h"
 #include "common/error.h"
 #include "common/log.h"
 #include "common/rng.h"
+#include "server/nav/top_down.h"
 #include "server/render/bench_scene.h"
 #include "server/render/renderer.h"
 #include "server/scene/loader.h"
@@ -38,16 +40,95 @@ struct BenchRenderOptions {
   std::string up_axis = "y";
   bool per_scene = false;
   bool robust = false, compact = false;
+  std::string poses = "navigable";
+  std::vector<std::string> drop_materials;
   uint64_t seed = 1;
 };
+
+// Where the agents of one scene may stand: navigable cell centres (the poses a user's episodes have) or, with
+// --poses bounds, anywhere inside the scene bounds (inside walls and furniture, outside the house).
+struct PoseSpace {
+  double floor_z = 0.0;
+  std::vector<Eigen::Vector2d> xy;          // navigable cell centres; empty = bounds mode
+  Eigen::Vector3f lo{0, 0, 0}, hi{0, 0, 0};  // scene bounds
+};
+
+// Triangle shape statistics (BVH quality depends on them): aspect = longest edge / height on it.
+nlohmann::json mesh_stats(const scene::Mesh& m) {
+  std::vector<double> aspect, area;
+  aspect.reserve(m.triangle_count());
+  area.reserve(m.triangle_count());
+  double total = 0.0;
+  for (size_t t = 0; t < m.triangle_count(); ++t) {
+    const Eigen::Vector3f a = m.positions[m.indices[3 * t]], b = m.positions[m.indices[3 * t + 1]],
+                          c = m.positions[m.indices[3 * t + 2]];
+    const double l2 = std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
+    const double ar = 0.5 * static_cast<double>((b - a).cross(c - a).norm());
+    total += ar;
+    area.push_back(ar);
+    aspect.push_back(ar > 0 ? l2 / (2.0 * ar) : 1e9);
+  }
+  auto pct = [](std::vector<double> v, double q) {
+    if (v.empty()) return 0.0;
+    const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())));
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+    return v[k];
+  };
+  const double slivers =
+      static_cast<double>(std::count_if(aspect.begin(), aspect.end(), [](double x) { return x > 10.0; }));
+  return {{"surface_m2", total},
+          {"area_m2_median", pct(area, 0.5)},
+          {"area_m2_max", pct(area, 1.0)},
+          {"aspect_median", pct(aspect, 0.5)},
+          {"aspect_p99", pct(aspect, 0.99)},
+          {"aspect_over_10", slivers / static_cast<double>(std::max<size_t>(1, aspect.size()))}};
+}
+
+// Removes the triangles whose material name starts with one of the prefixes (--drop-material, for diagnosis).
+void drop_materials(scene::Mesh& m, const std::vector<std::string>& prefixes) {
+  if (prefixes.empty()) return;
+  std::vector<uint32_t> indices, tri_mat;
+  for (size_t t = 0; t < m.triangle_count(); ++t) {
+    const std::string& name = m.materials[m.triangle_material[t]].name;
+    bool drop = false;
+    for (const auto& p : prefixes) drop |= name.rfind(p, 0) == 0;
+    if (drop) continue;
+    indices.insert(indices.end(), m.indices.begin() + 3 * t, m.indices.begin() + 3 * t + 3);
+    tri_mat.push_back(m.triangle_material[t]);
+  }
+  require(!indices.empty(), "--drop-material: " + m.source + " has no triangles left");
+  m.indices = std::move(indices);
+  m.triangle_material = std::move(tri_mat);
+}
 
 struct LoadedScene {
   std::string name;
   std::shared_ptr<const RenderScene> scene;
+  PoseSpace poses;
+  nlohmann::json stats;
 };
 
+LoadedScene prepare(const std::string& name, scene::Mesh mesh, const BenchRenderOptions& o) {
+  LoadedScene s{name, nullptr, {}, nullptr};
+  // Poses come from the whole mesh (a dropped ceiling does not change where the agent can stand).
+  s.poses.lo = mesh.bounds_min();
+  s.poses.hi = mesh.bounds_max();
+  s.poses.floor_z = s.poses.lo.z();
+  if (o.poses == "navigable") {
+    const nav::SceneMaps maps = nav::build_scene_maps(mesh);
+    s.poses.floor_z = maps.floor_z;
+    for (int iy = 0; iy < maps.spec.height; ++iy)
+      for (int ix = 0; ix < maps.spec.width; ++ix)
+        if (maps.navigable.at(ix, iy)) s.poses.xy.push_back(maps.spec.center_of(ix, iy));
+    require(!s.poses.xy.empty(), "bench render: " + name + " has no navigable cell (try --poses bounds)");
+  }
+  drop_materials(mesh, o.drop_materials);
+  s.stats = mesh_stats(mesh);
+  s.scene = RenderScene::build(mesh, {o.robust, o.compact});
+  return s;
+}
+
 std::vector<LoadedScene> load_scenes(const BenchRenderOptions& o) {
-  const render::RenderSceneOptions rso{o.robust, o.compact};
   std::vector<LoadedScene> out;
   const std::string synthetic = "synthetic:";
   if (o.scenes.rfind(synthetic, 0) == 0) {  // synthetic:50000,500000
@@ -62,7 +143,7 @@ std::vector<LoadedScene> load_scenes(const BenchRenderOptions& o) {
       } catch (const std::exception&) {
         throw Error("--scenes " + o.scenes + ": '" + item + "' is not a triangle count");
       }
-      out.push_back({"synthetic:" + item, RenderScene::build(render::tessellated_bench_scene(tris), rso)});
+      out.push_back(prepare("synthetic:" + item, render::tessellated_bench_scene(tris), o));
       pos = comma + 1;
     }
     return out;
@@ -81,23 +162,29 @@ std::vector<LoadedScene> load_scenes(const BenchRenderOptions& o) {
   scene::LoadOptions lo;
   lo.up_axis = scene::parse_up_axis(o.up_axis);
   for (const auto& f : files) {
-    const scene::Mesh mesh = scene::load_mesh(f, lo);
-    out.push_back({f.filename().string(), RenderScene::build(mesh, rso)});
+    out.push_back(prepare(f.filename().string(), scene::load_mesh(f, lo), o));
   }
   return out;
 }
 
-// Agents spread round-robin over the scenes, at random points inside the scene bounds (10% margin) at camera
-// height above the lowest point, random headings. Not necessarily navigable: fine for throughput.
-std::vector<render::View> make_views(const std::vector<const RenderScene*>& scenes, int n, uint64_t seed) {
+// Agents spread round-robin over the scenes, random headings, the camera at its height above the floor: at uniformly
+// drawn navigable cells (what episodes see), or with --poses bounds at random points inside the scene bounds (10%
+// margin) above the lowest point.
+std::vector<render::View> make_views(const std::vector<const LoadedScene*>& scenes, int n, uint64_t seed) {
   Rng rng = make_rng(seed);
   std::uniform_real_distribution<double> u01(0.1, 0.9), heading(-kPi, kPi);
   std::vector<render::View> views;
   for (int i = 0; i < n; ++i) {
-    const RenderScene* s = scenes[i % scenes.size()];
-    const Eigen::Vector3f lo = s->bounds_min(), hi = s->bounds_max();
-    const double x = lo.x() + u01(rng) * (hi.x() - lo.x()), y = lo.y() + u01(rng) * (hi.y() - lo.y());
-    views.emplace_back(s, Pose2{x, y, heading(rng)}, lo.z());
+    const LoadedScene& s = *scenes[i % scenes.size()];
+    const PoseSpace& p = s.poses;
+    Eigen::Vector2d xy;
+    if (!p.xy.empty()) {
+      xy = p.xy[std::uniform_int_distribution<size_t>(0, p.xy.size() - 1)(rng)];
+    } else {
+      xy.x() = p.lo.x() + u01(rng) * (p.hi.x() - p.lo.x());
+      xy.y() = p.lo.y() + u01(rng) * (p.hi.y() - p.lo.y());
+    }
+    views.emplace_back(s.scene.get(), Pose2{xy.x(), xy.y(), heading(rng)}, p.floor_z);
   }
   return views;
 }
@@ -186,6 +273,7 @@ void run_bench_render(const BenchRenderOptions& o) {
   require(o.frames >= 1, "--frames must be >= 1");
   require(o.threads >= 0, "--threads must be >= 0 (0 = all hardware threads)");
   for (int a : o.agents) require(a >= 1, "--agents: every count must be >= 1, got " + std::to_string(a));
+  require(o.poses == "navigable" || o.poses == "bounds", "--poses must be navigable or bounds, got " + o.poses);
   render::CameraConfig camera;
   camera.width = o.width;
   camera.height = o.height;
@@ -201,10 +289,16 @@ void run_bench_render(const BenchRenderOptions& o) {
   j["threads"] = renderer.threads();
   j["frames"] = o.frames;
   j["scene_flags"] = {{"robust", o.robust}, {"compact", o.compact}};
-  std::vector<const RenderScene*> all;
+  j["poses"] = o.poses;
+  if (!o.drop_materials.empty()) j["dropped_materials"] = o.drop_materials;
+  std::vector<const LoadedScene*> all;
   for (const auto& s : scenes) {
-    j["scenes"].push_back({{"name", s.name}, {"triangles", s.scene->triangle_count()}, {"build_ms", s.scene->build_ms()}});
-    all.push_back(s.scene.get());
+    j["scenes"].push_back({{"name", s.name},
+                           {"triangles", s.scene->triangle_count()},
+                           {"build_ms", s.scene->build_ms()},
+                           {"navigable_cells", s.poses.xy.size()},
+                           {"mesh", s.stats}});
+    all.push_back(&s);
   }
   for (int agents : o.agents) {
     nlohmann::json r = run_one(renderer, make_views(all, agents, o.seed), o.frames);
@@ -215,7 +309,7 @@ void run_bench_render(const BenchRenderOptions& o) {
   if (o.per_scene)  // scaling by triangle count
     for (const auto& s : scenes)
       for (int agents : o.agents) {
-        nlohmann::json r = run_one(renderer, make_views({s.scene.get()}, agents, o.seed), o.frames);
+        nlohmann::json r = run_one(renderer, make_views({&s}, agents, o.seed), o.frames);
         r["scenes"] = s.name;
         j["runs"].push_back(r);
       }
@@ -244,6 +338,12 @@ void add_bench_render_command(CLI::App& app) {
   cmd->add_flag("--per-scene", opts->per_scene, "Also run each scene alone (scaling by triangle count)");
   cmd->add_flag("--robust", opts->robust, "Build scenes with RTC_SCENE_FLAG_ROBUST");
   cmd->add_flag("--compact", opts->compact, "Build scenes with RTC_SCENE_FLAG_COMPACT");
+  cmd->add_option("--poses", opts->poses,
+                  "Agent poses: navigable (random navigable cells of the scene's top-down map, as episodes) or "
+                  "bounds (random points inside the scene bounds, walls and furniture included)")
+      ->capture_default_str();
+  cmd->add_option("--drop-material", opts->drop_materials,
+                  "Render without the triangles whose material name starts with this (repeatable; for diagnosis)");
   cmd->add_option("--seed", opts->seed, "Seed of the random agent poses")->capture_default_str();
   cmd->callback([opts] { run_bench_render(*opts); });
 }
