@@ -113,6 +113,33 @@ void run_bench_dds(const BenchDdsArgs& a) {
   sim::SimConfig sim_config;
   sim_config.render_threads = a.threads;
   const motion::MotionModel model = motion::MotionModel::builtin("locobot");
+  // In-process, same envs and episodes: the server's pattern (one worker's envs per step, in turn), and all envs in
+  // one batched step. Run before and after the DDS phase (the workers wait meanwhile): the machine is shared.
+  auto in_process = [&](double& subset_rate, double& full_rate) {
+    sim::Simulator sim(sim_config, model, total_envs);
+    const std::vector<std::string> ids = catalog.scene_ids();
+    for (std::size_t i = 0; i < total_envs; ++i)
+      sim.reset(i, catalog.episode(ids[i % ids.size()], 1000 + i / a.envs_per_worker).spec);
+    Rng rng = make_rng(7, 99);
+    std::vector<motion::Action> all(total_envs), sub(static_cast<std::size_t>(a.envs_per_worker));
+    std::vector<std::vector<std::size_t>> groups(static_cast<std::size_t>(a.workers));
+    for (std::size_t i = 0; i < total_envs; ++i) groups[i / a.envs_per_worker].push_back(i);
+    auto t0 = Clock::now();
+    for (int k = 0; k < a.steps; ++k)
+      for (const auto& g : groups) {
+        for (auto& x : sub) x = static_cast<motion::Action>(rng() % 3);
+        sim.step(g, sub);
+      }
+    subset_rate = static_cast<double>(a.steps) * total_envs / std::chrono::duration<double>(Clock::now() - t0).count();
+    t0 = Clock::now();
+    for (int k = 0; k < a.steps; ++k) {
+      for (auto& x : all) x = static_cast<motion::Action>(rng() % 3);
+      sim.step(all);
+    }
+    full_rate = static_cast<double>(a.steps) * total_envs / std::chrono::duration<double>(Clock::now() - t0).count();
+  };
+  double subset_before = 0, full_before = 0, subset_after = 0, full_after = 0;
+  in_process(subset_before, full_before);
   std::vector<double> rtt, transport;
   double t_begin = 1e300, t_end = 0.0;
   long long dds_steps = 0;
@@ -145,29 +172,8 @@ void run_bench_dds(const BenchDdsArgs& a) {
     service.stop();
   }
   const double dds_rate = static_cast<double>(dds_steps) / (t_end - t_begin);
-
-  // In-process, same envs and episodes: the server's pattern (one worker's envs per step, in turn), and all envs in
-  // one batched step.
-  sim::Simulator sim(sim_config, model, total_envs);
-  const std::vector<std::string> ids = catalog.scene_ids();
-  for (std::size_t i = 0; i < total_envs; ++i) sim.reset(i, catalog.episode(ids[i % ids.size()], 1000 + i / a.envs_per_worker).spec);
-  Rng rng = make_rng(7, 99);
-  std::vector<motion::Action> all(total_envs), sub(static_cast<std::size_t>(a.envs_per_worker));
-  std::vector<std::vector<std::size_t>> groups(static_cast<std::size_t>(a.workers));
-  for (std::size_t i = 0; i < total_envs; ++i) groups[i / a.envs_per_worker].push_back(i);
-  auto t0 = Clock::now();
-  for (int k = 0; k < a.steps; ++k)
-    for (const auto& g : groups) {
-      for (auto& x : sub) x = static_cast<motion::Action>(rng() % 3);
-      sim.step(g, sub);
-    }
-  const double subset_rate = static_cast<double>(a.steps) * total_envs / std::chrono::duration<double>(Clock::now() - t0).count();
-  t0 = Clock::now();
-  for (int k = 0; k < a.steps; ++k) {
-    for (auto& x : all) x = static_cast<motion::Action>(rng() % 3);
-    sim.step(all);
-  }
-  const double full_rate = static_cast<double>(a.steps) * total_envs / std::chrono::duration<double>(Clock::now() - t0).count();
+  in_process(subset_after, full_after);
+  const double subset_rate = 0.5 * (subset_before + subset_after), full_rate = 0.5 * (full_before + full_after);
 
   double load1 = 0.0;
   std::ifstream("/proc/loadavg") >> load1;
@@ -179,9 +185,12 @@ void run_bench_dds(const BenchDdsArgs& a) {
       {"dds_env_steps_per_s", dds_rate},
       {"in_process_env_steps_per_s", subset_rate},
       {"in_process_full_batch_env_steps_per_s", full_rate},
+      {"in_process_before_after", {subset_before, subset_after}},
       {"ratio", dds_rate / subset_rate},
       {"ratio_vs_full_batch", dds_rate / full_rate},
       {"round_trip_us", {{"p50", percentile(rtt, 0.5)}, {"p99", percentile(rtt, 0.99)}}},
+      // Minus the server's step time of that batch: DDS transport plus, with several workers, queueing behind
+      // the other workers' batches.
       {"dds_round_trip_us", {{"p50", percentile(transport, 0.5)}, {"p99", percentile(transport, 0.99)}}},
       {"machine", {{"hardware_threads", std::thread::hardware_concurrency()}, {"load_1min", load1}}}};
   std::printf("%s\n", j.dump(1).c_str());

@@ -38,7 +38,8 @@ TEST(QosProfiles, XmlValuesReachTheEndpoints) {
   EXPECT_EQ(rq.history().depth, 128);
   EXPECT_EQ(rq.liveliness().lease_duration.seconds, 1);
   const fdds::DomainParticipantQos pq = p.get()->get_qos();
-  EXPECT_EQ(pq.wire_protocol().builtin.discovery_config.leaseDuration.seconds, 3);
+  EXPECT_EQ(pq.wire_protocol().builtin.discovery_config.leaseDuration.seconds, 1);  // 1.5 s (docs/DDS.md)
+  EXPECT_EQ(pq.wire_protocol().builtin.discovery_config.leaseDuration.nanosec, 500000000u);
   EXPECT_FALSE(pq.transport().use_builtin_transports);
   EXPECT_EQ(pq.transport().user_transports.size(), 2u);
 }
