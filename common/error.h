@@ -12,6 +12,11 @@ class Error : public std::runtime_error {
 };
 
 // Throws ans::Error(what) when cond is false. For validating input, not for invariants (use assert).
+// The const char* overload builds no string unless it throws, so checks in step loops allocate nothing; messages
+// formatted with numbers belong in `if (!cond) throw Error(...)` there.
+inline void require(bool cond, const char* what) {
+  if (!cond) throw Error(what);
+}
 inline void require(bool cond, const std::string& what) {
   if (!cond) throw Error(what);
 }

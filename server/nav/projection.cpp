@@ -29,12 +29,12 @@ DepthProjector::DepthProjector(const ProjectionConfig& config) : cfg_(config) {
 
 void DepthProjector::project(std::span<const float> depth, std::span<float> out) const {
   const int V = cfg_.vision_range;
-  require(depth.size() == static_cast<size_t>(cfg_.width) * cfg_.height,
-          "projection: depth buffer has " + std::to_string(depth.size()) + " values, expected " +
-              std::to_string(cfg_.width * cfg_.height));
-  require(out.size() == 2 * static_cast<size_t>(V) * V,
-          "projection: output has " + std::to_string(out.size()) + " values, expected 2 x " + std::to_string(V) +
-              " x " + std::to_string(V));
+  if (depth.size() != static_cast<size_t>(cfg_.width) * cfg_.height)
+    throw Error("projection: depth buffer has " + std::to_string(depth.size()) + " values, expected " +
+                std::to_string(cfg_.width * cfg_.height));
+  if (out.size() != 2 * static_cast<size_t>(V) * V)
+    throw Error("projection: output has " + std::to_string(out.size()) + " values, expected 2 x " +
+                std::to_string(V) + " x " + std::to_string(V));
   std::fill(out.begin(), out.end(), 0.0f);
   float* obstacle = out.data();
   float* explored = out.data() + static_cast<size_t>(V) * V;

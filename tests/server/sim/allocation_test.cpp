@@ -24,14 +24,12 @@ void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 namespace ans::sim {
 namespace {
 
-// Motion model, collision, odometry and the batched render. The ground-truth stage is left out: server/nav's
-// DepthProjector::project and update_coverage build their check messages (std::string) on every call, 6 small
-// allocations per env and step, outside this module.
+// The whole step: motion model, collision, odometry, the batched render, GT projection and coverage.
 TEST(Simulator, StepAllocatesNothingAfterReset) {
   const auto scene = SceneModel::build(testing::box_room(5.0f, 5.0f));
   SimConfig config;
   config.render_threads = 2;
-  config.ground_truth = false;
+  config.ground_truth = true;
   Simulator sim(config, motion::MotionModel::builtin("locobot"), 3);
   for (size_t i = 0; i < 3; ++i) {
     EpisodeSpec e;
