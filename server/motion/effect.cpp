@@ -127,7 +127,10 @@ std::string Effect::label() const {
       first = false;
     }
   const auto dep = dependency_label(*this);
-  if (!dep.empty()) s += "/" + std::string(dep);
+  if (!dep.empty()) {  // two appends: GCC 12 warns (-Wrestrict, a false positive) on "/" + std::string
+    s += '/';
+    s += dep;
+  }
   return s;
 }
 
