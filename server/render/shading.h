@@ -34,7 +34,7 @@ inline void prefetch_shading(const RenderScene::Data& s, const RTCRayHit16& rh) 
 __attribute__((target_clones("arch=x86-64-v3", "default")))  // AVX2 clone picked at load time, SSE2 fallback
 inline void shade_packet(const RenderScene::Data& s, const RTCRayHit16& rh, uint8_t rgb[48]) {
   alignas(64) uint32_t c0[16], c1[16], c2[16];
-  alignas(64) int32_t slot[16];
+  alignas(64) int32_t slot[16] = {};
   alignas(64) float nx[16], ny[16], nz[16], hitf[16], uv[6][16];
   for (int k = 0; k < 16; ++k) {
     const bool hit = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
@@ -71,7 +71,9 @@ inline void shade_packet(const RenderScene::Data& s, const RTCRayHit16& rh, uint
     const float dd = dx * dx + dy * dy + dz * dz;
     light[k] = kAmbient + kHeadlight * (std::fabs(nd) / std::sqrt(nn * dd));
   }
-  if (s.textured) {
+  int32_t any_slot = 0;  // a packet with no textured lane (painted walls, misses) skips the sampler below
+  for (int k = 0; k < 16; ++k) any_slot |= slot[k];
+  if (s.textured && any_slot != 0) {
     // Bilinear, wrap repeat, texel centres at (i + 0.5) / size, UV (0, 0) = bottom-left. Untextured lanes sample
     // the white slot 0, so every loop below is branch-free.
     alignas(64) int32_t off[16], tw[16], th[16];

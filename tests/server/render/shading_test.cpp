@@ -63,6 +63,33 @@ TEST(RendererShading, TextureSampledAtTexelCentresMatchesCheckerboard) {
   EXPECT_EQ(bad, 0);
 }
 
+// Left half textured, right half an untextured material of the same textured scene. The halves split at a tile
+// boundary, so the right half's packets have no textured lane and take the shader's no-texture path.
+TEST(RendererShading, UntexturedPacketsInTexturedSceneKeepBaseColour) {
+  scene::Mesh m;
+  m.source = "test:half_textured_wall";
+  m.materials.push_back({"wall_textured", {1.0f, 1.0f, 1.0f}, 0});
+  m.materials.push_back({"wall_paint", {0.5f, 0.25f, 1.0f}, -1});
+  m.textures.push_back(testing::checkerboard(kSize, 4));
+  const Eigen::Vector2f uv[4] = {{0, 0}, {0.5f, 0}, {0.5f, 1}, {0, 1}};
+  testing::add_quad(m, {2, 2, -2}, {2, 0, -2}, {2, 0, 2}, {2, 2, 2}, 0, uv);
+  testing::add_quad(m, {2, 0, -2}, {2, -2, -2}, {2, -2, 2}, {2, 0, 2}, 1, uv);
+  const auto scene = RenderScene::build(m);
+  const FrameBatch out = render_wall(*scene);
+  const double base[3] = {0.5, 0.25, 1.0};
+  int bad = 0;
+  for (int r = 0; r < kSize; ++r)
+    for (int c = 0; c < kSize; ++c) {
+      double a, b, light;
+      pixel_ray(r, c, a, b, light);
+      for (int k = 0; k < 3; ++k) {
+        const double expect = c < kSize / 2 ? (checker_white(r, c) ? 255.0 * light : 0.0) : base[k] * 255.0 * light;
+        if (std::abs(out.rgb(0)[(r * kSize + c) * 3 + k] - expect) > 1.0) ++bad;
+      }
+    }
+  EXPECT_EQ(bad, 0);
+}
+
 TEST(RendererShading, TextureWrapsAndRepeats) {
   const Eigen::Vector2f uv[4] = {{0, 0}, {2, 0}, {2, 2}, {0, 2}};  // two periods each way
   const auto scene = RenderScene::build(wall_quad(uv, nullptr, 0));
