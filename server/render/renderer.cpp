@@ -195,6 +195,10 @@ void Renderer::Impl::trace(const Ray0& cam, const RenderScene::Data& scene, int 
     rh.ray.flags[k] = 0;
     rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+    // Embree leaves u, v of missed lanes untouched; the shader multiplies them by 0, and 0 x NaN garbage made
+    // missed pixels white now and then.
+    rh.hit.u[k] = 0.0f;
+    rh.hit.v[k] = 0.0f;
   }
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);

@@ -82,6 +82,37 @@ TEST(RendererDepth, EveryPixelMatchesAnalyticZDepth) {
   }
 }
 
+// Every pixel whose ray hits nothing is black, in every view of a large batch on several threads: Embree does not
+// write the barycentrics of missed lanes, and garbage there once turned such pixels white in some runs.
+TEST(RendererDepth, EveryMissedPixelIsBlack) {
+  scene::Mesh floor;
+  floor.source = "test:floor";
+  floor.materials.push_back({"floor", {0.5f, 0.5f, 0.5f}, -1});
+  testing::add_quad(floor, {-50, -50, 0}, {50, -50, 0}, {50, 50, 0}, {-50, 50, 0}, 0);
+  const auto scene = RenderScene::build(floor);
+  CameraConfig cam;
+  cam.max_depth_m = 1000.0;  // so depth 0 means a miss
+  Renderer renderer(cam, 2);
+  std::vector<View> views;
+  for (int i = 0; i < 32; ++i) views.emplace_back(scene.get(), Pose2{0.1 * i, -0.2 * i, 0.2 * i}, 0.0);
+  FrameBatch out;
+  for (int round = 0; round < 3; ++round) {
+    renderer.render(views, out);
+    for (size_t v = 0; v < views.size(); ++v) {
+      const auto depth = out.depth(v);
+      const auto rgb = out.rgb(v);
+      int misses = 0, bad = 0;
+      for (size_t p = 0; p < depth.size(); ++p)
+        if (depth[p] == 0.0f) {
+          ++misses;
+          bad += rgb[3 * p] + rgb[3 * p + 1] + rgb[3 * p + 2] != 0;
+        }
+      ASSERT_GT(misses, 0);
+      EXPECT_EQ(bad, 0) << "view " << v << ": " << bad << " of " << misses << " missed pixels not black";
+    }
+  }
+}
+
 TEST(RendererDepth, BeyondMaxDepthReadsZeroAndNothingHitReadsZero) {
   // Only a floor: rays above the horizon hit nothing.
   scene::Mesh floor;
