@@ -6,23 +6,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/text.h"
+
 namespace ans::calib {
 
 namespace {
 
 const char* const kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#17becf"};
 
-std::string esc(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    if (c == '<') o += "&lt;";
-    else if (c == '>') o += "&gt;";
-    else if (c == '&') o += "&amp;";
-    else if (c == '"') o += "&quot;";
-    else o += c;
-  }
-  return o;
-}
 
 std::string num(double v, int prec = 4) {
   std::ostringstream os;
@@ -66,7 +57,7 @@ std::string plot(const std::string& title, const std::string& xlabel, const std:
   std::ostringstream o;
   o << "<svg xmlns='http://www.w3.org/2000/svg' width='" << W << "' height='" << H << "' viewBox='0 0 " << W << " " << H
     << "' style='background:#fff;border:1px solid #ddd;margin:4px'>";
-  o << "<text x='" << L << "' y='18' font-size='13' font-weight='bold'>" << esc(title) << "</text>";
+  o << "<text x='" << L << "' y='18' font-size='13' font-weight='bold'>" << html_escape(title) << "</text>";
   o << "<rect x='" << L << "' y='" << T << "' width='" << pw << "' height='" << ph << "' fill='none' stroke='#888'/>";
   for (int k = 0; k <= 4; ++k) {
     const double yv = y0 + (y1 - y0) * k / 4, yp = T + ph - ph * k / 4;
@@ -81,11 +72,11 @@ std::string plot(const std::string& title, const std::string& xlabel, const std:
   }
   for (size_t k = 0; k < xticks.size(); ++k)
     o << "<text x='" << px(static_cast<double>(k)) << "' y='" << T + ph + 14 << "' font-size='9' text-anchor='middle'>"
-      << esc(xticks[k].substr(0, 14)) << "</text>";
+      << html_escape(xticks[k].substr(0, 14)) << "</text>";
   if (zero_line) o << "<line x1='" << L << "' x2='" << L + pw << "' y1='" << py(0) << "' y2='" << py(0) << "' stroke='#444' stroke-dasharray='2,2'/>";
-  o << "<text x='" << L + pw / 2 << "' y='" << H - 8 << "' font-size='11' text-anchor='middle'>" << esc(xlabel) << "</text>";
+  o << "<text x='" << L + pw / 2 << "' y='" << H - 8 << "' font-size='11' text-anchor='middle'>" << html_escape(xlabel) << "</text>";
   o << "<text x='12' y='" << T + ph / 2 << "' font-size='11' text-anchor='middle' transform='rotate(-90 12 " << T + ph / 2
-    << ")'>" << esc(ylabel) << "</text>";
+    << ")'>" << html_escape(ylabel) << "</text>";
   for (size_t si = 0; si < series.size(); ++si) {
     const auto& s = series[si];
     const char* col = kColors[si % 7];
@@ -102,7 +93,7 @@ std::string plot(const std::string& title, const std::string& xlabel, const std:
           o << "<circle cx='" << px(s.x[i]) << "' cy='" << py(s.y[i]) << "' r='2.5' fill='" << col << "'/>";
     o << "<line x1='" << L + pw + 8 << "' x2='" << L + pw + 24 << "' y1='" << T + 10 + 14 * si << "' y2='" << T + 10 + 14 * si
       << "' stroke='" << col << "' stroke-width='2'" << (s.dashed ? " stroke-dasharray='4,2'" : "") << "/>";
-    o << "<text x='" << L + pw + 28 << "' y='" << T + 14 + 14 * si << "' font-size='10'>" << esc(s.name.substr(0, 22)) << "</text>";
+    o << "<text x='" << L + pw + 28 << "' y='" << T + 14 + 14 * si << "' font-size='10'>" << html_escape(s.name.substr(0, 22)) << "</text>";
   }
   o << "</svg>";
   return o.str();
@@ -138,18 +129,18 @@ void residual_plots(std::ostringstream& o, const nlohmann::json& cmp) {
 
 std::string report_html(const ReportInput& in) {
   std::ostringstream o;
-  o << "<!DOCTYPE html><html><head><meta charset='utf-8'><title>" << esc(in.title) << "</title><style>"
+  o << "<!DOCTYPE html><html><head><meta charset='utf-8'><title>" << html_escape(in.title) << "</title><style>"
     << "body{font-family:sans-serif;margin:20px;color:#222;background:#fafafa}table{border-collapse:collapse;margin:8px 0}"
     << "td,th{border:1px solid #ccc;padding:3px 8px;font-size:13px}th{background:#eee}.good{color:#070}.bad{color:#a00}"
     << "</style></head><body>";
-  o << "<h1>" << esc(in.title) << "</h1><p><b>" << esc(in.summary) << "</b></p>";
-  for (const auto& n : in.notes) o << "<p>" << esc(n) << "</p>";
+  o << "<h1>" << html_escape(in.title) << "</h1><p><b>" << html_escape(in.summary) << "</b></p>";
+  for (const auto& n : in.notes) o << "<p>" << html_escape(n) << "</p>";
   if (in.diagnosis) {
     const auto& d = *in.diagnosis;
     o << "<h2>Model ladder</h2><table><tr><th>model</th><th>held-out NLL / step</th><th>train NLL / step</th>"
       << "<th>delta BIC</th><th>held-out drift at 50 steps (m)</th></tr>";
     for (const auto& r : d["ladder"])
-      o << "<tr><td>" << (r["added"].is_null() ? std::string("given model") : "+ " + esc(r["added"].get<std::string>()))
+      o << "<tr><td>" << (r["added"].is_null() ? std::string("given model") : "+ " + html_escape(r["added"].get<std::string>()))
         << "</td><td>" << num(r["heldout_nll_per_step"].get<double>(), 6) << "</td><td>"
         << num(r["train_nll_per_step"].get<double>(), 6) << "</td><td>" << num(r["delta_bic"].get<double>(), 5) << "</td><td>"
         << num(r["heldout_drift_50_steps_m"].get<double>(), 4) << "</td></tr>";
@@ -158,10 +149,10 @@ std::string report_html(const ReportInput& in) {
     int k = 0;
     for (const auto& c : d["candidates"]) {
       if (++k > 12) break;
-      o << "<tr><td>" << k << "</td><td>" << esc(c["label"].get<std::string>()) << "</td><td>" << num(c["delta_bic"].get<double>(), 5)
+      o << "<tr><td>" << k << "</td><td>" << html_escape(c["label"].get<std::string>()) << "</td><td>" << num(c["delta_bic"].get<double>(), 5)
         << "</td><td>" << num(c["heldout_delta_nll_per_step"].get<double>(), 4) << "</td><td>" << c["num_params"].get<int>()
         << "</td><td class='" << (c["significant"].get<bool>() ? "good'>yes" : "bad'>no") << "</td><td>"
-        << esc(c["explanation"].get<std::string>()) << "</td></tr>";
+        << html_escape(c["explanation"].get<std::string>()) << "</td></tr>";
     }
     o << "</table>";
   }

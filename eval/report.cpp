@@ -8,6 +8,8 @@
 #include <map>
 #include <sstream>
 
+#include "common/text.h"
+
 #include "common/error.h"
 #include "common/files.h"
 #include "server/nav/fast_marching.h"
@@ -76,21 +78,10 @@ struct Sums {
   }
 };
 
-std::string esc(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    if (c == '<') o += "&lt;";
-    else if (c == '>') o += "&gt;";
-    else if (c == '&') o += "&amp;";
-    else if (c == '"') o += "&quot;";
-    else o += c;
-  }
-  return o;
-}
 
 std::string num(const nlohmann::json& v, int digits = 3) {
   if (v.is_boolean()) return v.get<bool>() ? "yes" : "no";
-  if (!v.is_number()) return v.is_null() ? "-" : esc(v.dump());
+  if (!v.is_number()) return v.is_null() ? "-" : html_escape(v.dump());
   if (v.is_number_integer()) return std::to_string(v.get<long long>());
   char b[64];
   std::snprintf(b, sizeof b, "%.*f", digits, v.get<double>());
@@ -107,41 +98,22 @@ nlohmann::json summarize(const std::vector<EpisodeMetrics>& episodes) {
   return j;
 }
 
-std::string base64(const std::string& in) {
-  static const char* k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  out.reserve((in.size() + 2) / 3 * 4);
-  std::size_t i = 0;
-  for (; i + 2 < in.size(); i += 3) {
-    const unsigned v = (static_cast<unsigned char>(in[i]) << 16) | (static_cast<unsigned char>(in[i + 1]) << 8) |
-                       static_cast<unsigned char>(in[i + 2]);
-    out += k[v >> 18], out += k[(v >> 12) & 63], out += k[(v >> 6) & 63], out += k[v & 63];
-  }
-  if (i < in.size()) {
-    unsigned v = static_cast<unsigned char>(in[i]) << 16;
-    if (i + 1 < in.size()) v |= static_cast<unsigned char>(in[i + 1]) << 8;
-    out += k[v >> 18], out += k[(v >> 12) & 63];
-    out += i + 1 < in.size() ? k[(v >> 6) & 63] : '=';
-    out += '=';
-  }
-  return out;
-}
 
 void write_html_report(const fs::path& dir, const ReportInfo& info, const nlohmann::json& summary,
                        const std::vector<EpisodeMetrics>& episodes) {
   std::ostringstream h;
-  h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>" << esc(info.title) << "</title>\n"
+  h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>" << html_escape(info.title) << "</title>\n"
     << "<style>body{font-family:sans-serif;margin:2em;color:#222}table{border-collapse:collapse;margin:1em 0}"
        "td,th{border:1px solid #ccc;padding:4px 8px;text-align:right}th{background:#eee}td.l,th.l{text-align:left}"
        ".pics{display:flex;flex-wrap:wrap;gap:1em}.pics figure{margin:0}.pics img{max-width:420px}</style>\n"
-    << "</head><body>\n<h1>" << esc(info.title) << "</h1>\n<table>";
+    << "</head><body>\n<h1>" << html_escape(info.title) << "</h1>\n<table>";
   for (const auto& [k, v] : info.run.items())
-    h << "<tr><th class=l>" << esc(k) << "</th><td class=l>" << (v.is_string() ? esc(v.get<std::string>()) : num(v))
+    h << "<tr><th class=l>" << html_escape(k) << "</th><td class=l>" << (v.is_string() ? html_escape(v.get<std::string>()) : num(v))
       << "</td></tr>";
   h << "</table>\n<h2>Summary</h2>\n<table><tr><th class=l>episodes</th><th>n</th><th>Cov (m2)</th><th>%Cov</th>"
        "<th>Succ</th><th>SPL</th></tr>\n";
   auto row = [&](const std::string& name, const nlohmann::json& s) {
-    h << "<tr><td class=l>" << esc(name) << "</td><td>" << num(s["episodes"]) << "</td><td>" << num(s["cov_m2"], 2)
+    h << "<tr><td class=l>" << html_escape(name) << "</td><td>" << num(s["episodes"]) << "</td><td>" << num(s["cov_m2"], 2)
       << "</td><td>" << num(s["pct_cov"]) << "</td><td>" << (s.contains("succ") ? num(s["succ"]) : "-")
       << "</td><td>" << (s.contains("spl") ? num(s["spl"]) : "-") << "</td></tr>\n";
   };
@@ -151,7 +123,7 @@ void write_html_report(const fs::path& dir, const ReportInfo& info, const nlohma
        "<th>collisions</th><th>explorable (m2)</th><th>Cov (m2)</th><th>%Cov</th><th>path (m)</th><th>Succ</th>"
        "<th>SPL</th></tr>\n";
   for (const auto& m : episodes) {
-    h << "<tr><td class=l>" << esc(m.episode_id) << "</td><td class=l>" << esc(m.size_class) << "</td><td>"
+    h << "<tr><td class=l>" << html_escape(m.episode_id) << "</td><td class=l>" << html_escape(m.size_class) << "</td><td>"
       << m.steps << "</td><td>" << m.collisions << "</td><td>" << num(m.explorable_m2, 2) << "</td><td>"
       << num(m.cov_m2, 2) << "</td><td>" << num(m.pct_cov) << "</td><td>" << num(m.path_length_m, 2) << "</td><td>"
       << (m.pointgoal ? (m.success ? "yes" : "no") : "-") << "</td><td>" << (m.pointgoal ? num(m.spl) : "-")
@@ -165,8 +137,8 @@ void write_html_report(const fs::path& dir, const ReportInfo& info, const nlohma
     if (!f) continue;
     std::ostringstream bytes;
     bytes << f.rdbuf();
-    h << "<figure><img alt=\"" << esc(m.episode_id) << "\" src=\"data:image/png;base64," << base64(bytes.str())
-      << "\"><figcaption>" << esc(m.episode_id) << ": %Cov " << num(m.pct_cov) << "</figcaption></figure>\n";
+    h << "<figure><img alt=\"" << html_escape(m.episode_id) << "\" src=\"data:image/png;base64," << base64(bytes.str())
+      << "\"><figcaption>" << html_escape(m.episode_id) << ": %Cov " << num(m.pct_cov) << "</figcaption></figure>\n";
   }
   h << "</div>\n</body></html>\n";
   write_text_file(dir / "index.html", h.str());

@@ -47,6 +47,5 @@ struct ReportInfo {
 void write_html_report(const std::filesystem::path& dir, const ReportInfo& info, const nlohmann::json& summary,
                        const std::vector<EpisodeMetrics>& episodes);
 
-std::string base64(const std::string& bytes);
 
 }  // namespace ans::eval

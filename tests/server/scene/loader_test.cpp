@@ -8,12 +8,13 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "common/error.h"
+#include "common/text.h"
 #include "tests/server/scene/test_files.h"
 
 namespace ans::scene {
 namespace {
 
-using testing::base64;
+using ans::base64;
 using testing::make_temp_dir;
 using testing::write_file;
 
