@@ -35,6 +35,20 @@ void ServiceConfig::validate() const {
   require(status_period.count() > 0, "service: status period must be positive");
 }
 
+namespace {
+
+// See ServiceConfig::shm_to_workers. A UDP-less config (nothing else to fall back to) keeps what it asked for.
+dds::DdsConfig server_dds_config(const ServiceConfig& config) {
+  dds::DdsConfig c = config.dds;
+  if (!config.shm_to_workers && c.transport.udp) {
+    c.transport.shm = false;
+    c.transport.data_sharing = false;
+  }
+  return c;
+}
+
+}  // namespace
+
 struct DdsService::Impl {
   struct PeerNote {
     std::string peer;
@@ -53,7 +67,7 @@ struct DdsService::Impl {
         sim(s),
         pool(config.pool),
         sessions(pool, config.sessions),
-        participant(config.dds),
+        participant(server_dds_config(config)),
         on_peer([this](const std::string& peer, dds::PeerEvent e) {
           if (e == dds::PeerEvent::kMatched) return;
           std::lock_guard lock(notes_mutex);

@@ -20,6 +20,11 @@ struct ServiceConfig {
   EnvPoolConfig pool;
   SessionConfig sessions;
   std::chrono::milliseconds status_period{1000};  // ServerStatus publication period
+  // The server's participant talks UDP only (no shared-memory transport, no data-sharing) unless this is set.
+  // Measured (docs/DDS.md, tests/agent/worker/slow_worker_test.cpp): with SHM, one SIGSTOPped worker stalled
+  // every other worker's observations until its lease ran out; over UDP a stalled reader's full socket buffer
+  // only drops its own packets (RELIABLE repairs them), so nobody waits on it. Workers keep SHM among themselves.
+  bool shm_to_workers = false;
   void validate() const;                          // throws ans::Error
 };
 
