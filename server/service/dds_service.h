@@ -23,7 +23,8 @@ struct ServiceConfig {
   // The server's participant talks UDP only (no shared-memory transport, no data-sharing) unless this is set.
   // Measured (docs/DDS.md, tests/agent/worker/slow_worker_test.cpp): with SHM, one SIGSTOPped worker stalled
   // every other worker's observations until its lease ran out; over UDP a stalled reader's full socket buffer
-  // only drops its own packets (RELIABLE repairs them), so nobody waits on it. Workers keep SHM among themselves.
+  // only drops its own packets (RELIABLE repairs them), so nobody waits on it. So server <-> worker / eval
+  // traffic is UDP, also on one host; true restores SHM + data-sharing (only where no reader can stall or die).
   bool shm_to_workers = false;
   void validate() const;                          // throws ans::Error
 };
