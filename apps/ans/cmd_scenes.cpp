@@ -8,6 +8,7 @@
 #include "apps/ans/commands.h"
 #include "common/error.h"
 #include "server/nav/episode_generation.h"
+#include "server/nav/floor.h"
 #include "server/scene/exporter.h"
 #include "server/scene/generator.h"
 #include "server/scene/loader.h"
@@ -125,9 +126,9 @@ void run_info(const std::string& file, const std::string& up, double scale) {
   std::printf("textures    %zu\n", m.textures.size());
   for (size_t i = 0; i < m.textures.size(); ++i)
     std::printf("  %zu: %s %dx%d\n", i, m.textures[i].name.c_str(), m.textures[i].width, m.textures[i].height);
-  const auto floors = floor_heights(m);
-  std::printf("floor heights (z, largest upward area first):");
-  for (size_t i = 0; i < floors.size() && i < 8; ++i) std::printf(" %.3f", floors[i]);
+  const auto floors = nav::floor_candidates(m);
+  std::printf("floor heights (z m (walkable m2), largest first):");
+  for (size_t i = 0; i < floors.size() && i < 8; ++i) std::printf(" %.3f (%.1f)", floors[i].z, floors[i].area_m2);
   std::printf("%s\n", floors.empty() ? " none" : "");
 }
 

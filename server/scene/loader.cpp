@@ -8,7 +8,6 @@
 #include <algorithm>
 #include <assimp/Importer.hpp>
 #include <cmath>
-#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <unordered_map>
@@ -284,44 +283,5 @@ Mesh load_mesh(const fs::path& path, const LoadOptions& options) {
   return mesh;
 }
 
-std::vector<double> floor_heights(const Mesh& mesh, double bin_m, double min_area_m2) {
-  require(bin_m > 0.0 && std::isfinite(bin_m), "floor_heights: bin_m must be positive");
-  constexpr double kMinNormalZ = 0.9;              // cos(~25 deg): ramps and slightly noisy scanned floors still count
-  std::map<long, std::pair<double, double>> bins;  // bin -> (area, area * z)
-  for (size_t t = 0; t < mesh.triangle_count(); ++t) {
-    const Eigen::Vector3d a = mesh.positions[mesh.indices[3 * t]].cast<double>();
-    const Eigen::Vector3d b = mesh.positions[mesh.indices[3 * t + 1]].cast<double>();
-    const Eigen::Vector3d c = mesh.positions[mesh.indices[3 * t + 2]].cast<double>();
-    const Eigen::Vector3d n = (b - a).cross(c - a);
-    const double area2 = n.norm();
-    if (!(area2 > 0.0) || n.z() < kMinNormalZ * area2) continue;
-    const double z = (a.z() + b.z() + c.z()) / 3.0;
-    auto& bin = bins[static_cast<long>(std::floor(z / bin_m))];
-    bin.first += 0.5 * area2;
-    bin.second += 0.5 * area2 * z;
-  }
-  // Greedy peak picking: the largest remaining bin absorbs its neighbours within two bins.
-  std::vector<std::pair<long, std::pair<double, double>>> order(bins.begin(), bins.end());
-  std::sort(order.begin(), order.end(), [](const auto& x, const auto& y) { return x.second.first > y.second.first; });
-  std::map<long, bool> used;
-  std::vector<std::pair<double, double>> peaks;  // (area, z)
-  for (const auto& [key, val] : order) {
-    if (used[key]) continue;
-    double area = 0.0, az = 0.0;
-    for (long k = key - 2; k <= key + 2; ++k) {
-      auto it = bins.find(k);
-      if (it == bins.end() || used[k]) continue;
-      used[k] = true;
-      area += it->second.first;
-      az += it->second.second;
-    }
-    if (area >= min_area_m2) peaks.emplace_back(area, az / area);
-  }
-  std::sort(peaks.begin(), peaks.end(), [](const auto& x, const auto& y) { return x.first > y.first; });
-  std::vector<double> out;
-  out.reserve(peaks.size());
-  for (const auto& p : peaks) out.push_back(p.second);
-  return out;
-}
 
 }  // namespace ans::scene

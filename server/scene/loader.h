@@ -31,9 +31,5 @@ struct LoadOptions {
 
 Mesh load_mesh(const std::filesystem::path& path, const LoadOptions& options = {});
 
-// Candidate floor heights (world z, metres) from the area histogram of upward-facing triangles (normal within ~25 deg
-// of +z), largest area first. Peaks closer than two bins are merged; peaks below min_area_m2 are dropped. Table and
-// bed tops show up too: the simulator picks the highest candidate below a start position.
-std::vector<double> floor_heights(const Mesh& mesh, double bin_m = 0.05, double min_area_m2 = 0.5);
 
 }  // namespace ans::scene

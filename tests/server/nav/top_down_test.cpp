@@ -1,4 +1,5 @@
 #include "server/nav/top_down.h"
+#include "server/nav/floor.h"
 
 #include <gtest/gtest.h>
 
@@ -123,6 +124,29 @@ scene::Mesh two_floors() {
   m.append(box_room(3.0f, 4.0f, 3.0f));  // upper floor, smaller, 3 m above
   m.source = "inline:two_floors";
   return m;
+}
+
+// Candidates come largest first; downward faces (ceilings) and small patches are not floors; table tops are.
+TEST(FloorDetection, CandidatesAreUpwardAreasLargestFirst) {
+  scene::Mesh m;
+  auto quad = [&](float x0, float y0, float x1, float y1, float z, bool up) {
+    const auto b = static_cast<uint32_t>(m.positions.size());
+    m.positions.insert(m.positions.end(), {{x0, y0, z}, {x1, y0, z}, {x1, y1, z}, {x0, y1, z}});
+    if (up) m.indices.insert(m.indices.end(), {b, b + 1, b + 2, b, b + 2, b + 3});
+    else m.indices.insert(m.indices.end(), {b, b + 2, b + 1, b, b + 3, b + 2});
+    m.triangle_material.insert(m.triangle_material.end(), {0, 0});
+  };
+  m.materials.push_back({});
+  quad(0, 0, 5, 5, 0.0f, true);        // floor, 25 m2
+  quad(1, 1, 2, 2.5f, 0.72f, true);    // table top, 1.5 m2
+  quad(0, 0, 5, 5, 2.8f, false);       // ceiling faces down: not a floor
+  quad(3, 3, 3.2f, 3.2f, 0.4f, true);  // 0.04 m2: below min area
+  const auto c = floor_candidates(m);
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_NEAR(c[0].z, 0.0, 1e-6);
+  EXPECT_NEAR(c[0].area_m2, 25.0, 1e-4);
+  EXPECT_NEAR(c[1].z, 0.72, 1e-5);
+  EXPECT_NEAR(c[1].area_m2, 1.5, 1e-4);
 }
 
 TEST(FloorDetection, PicksTheFloorOfTheStart) {

@@ -62,9 +62,7 @@ TEST(ExportGlb, RoundTripsThroughLoadMesh) {
     if ((m.positions[i] - p0).squaredNorm() < (m.positions[best] - p0).squaredNorm()) best = i;
   EXPECT_LT((m.positions[best] - p0).norm(), 1e-4f);
   EXPECT_NEAR(m.colors[best].x(), s.mesh.colors[0].x(), 1e-3f);
-  const auto floors = floor_heights(m);
-  ASSERT_FALSE(floors.empty());
-  EXPECT_NEAR(floors[0], 0.0, 0.03);
+  EXPECT_NEAR(m.bounds_min().z(), s.mesh.bounds_min().z(), 1e-4f);  // the floor stays at z = 0
 }
 
 TEST(ExportGlb, ZUpFileLoadsWithZUp) {

@@ -152,9 +152,9 @@ TEST(LoadMesh, GltfBaseColourAndEmbeddedTexture) {
   EXPECT_EQ(origin_vertices, 1);
   // The file's (0, 0, -1) is world (0, 1, 0); the floor faces world +z.
   EXPECT_TRUE(m.bounds_max().isApprox(Eigen::Vector3f(1, 1, 0)));
-  const auto floors = floor_heights(m, 0.05, 0.1);
-  ASSERT_EQ(floors.size(), 1u);
-  EXPECT_NEAR(floors[0], 0.0, 1e-6);
+  const Eigen::Vector3f n = (m.positions[m.indices[1]] - m.positions[m.indices[0]])
+                                .cross(m.positions[m.indices[2]] - m.positions[m.indices[0]]);
+  EXPECT_GT(n.normalized().z(), 0.99f);
 }
 
 TEST(LoadMesh, MissingTextureWarnsAndKeepsBaseColour) {
@@ -210,26 +210,6 @@ TEST(LoadMesh, DropsNonFiniteAndDegenerateTrianglesWithOneWarning) {
   EXPECT_EQ(m.positions.size(), 3u);  // unused and non-finite vertices are gone
   EXPECT_TRUE(m.bounds_max().allFinite());
   EXPECT_NE(err.find("dropped 2"), std::string::npos) << err;
-}
-
-TEST(FloorHeights, LargestUpwardAreaFirst) {
-  Mesh m;
-  auto quad = [&](float x0, float y0, float x1, float y1, float z, bool up) {
-    const auto b = static_cast<uint32_t>(m.positions.size());
-    m.positions.insert(m.positions.end(), {{x0, y0, z}, {x1, y0, z}, {x1, y1, z}, {x0, y1, z}});
-    if (up) m.indices.insert(m.indices.end(), {b, b + 1, b + 2, b, b + 2, b + 3});
-    else m.indices.insert(m.indices.end(), {b, b + 2, b + 1, b, b + 3, b + 2});
-    m.triangle_material.insert(m.triangle_material.end(), {0, 0});
-  };
-  m.materials.push_back({});
-  quad(0, 0, 5, 5, 0.0f, true);     // floor, 25 m2
-  quad(1, 1, 2, 2.5f, 0.72f, true);  // table top, 1.5 m2
-  quad(0, 0, 5, 5, 2.8f, false);    // ceiling faces down: not a floor
-  quad(3, 3, 3.2f, 3.2f, 0.4f, true);  // 0.04 m2: below min area
-  const auto h = floor_heights(m, 0.05, 0.5);
-  ASSERT_EQ(h.size(), 2u);
-  EXPECT_NEAR(h[0], 0.0, 1e-6);
-  EXPECT_NEAR(h[1], 0.72, 1e-5);
 }
 
 TEST(LoadOptions, ParseUpAxis) {
