@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include <CLI/CLI.hpp>
+
 #include "agent/policies/agent_stack.h"
 #include "common/error.h"
 #include "server/render/camera.h"
@@ -23,6 +25,14 @@ inline policies::AgentStackConfig agent_stack_config(int map_size, int max_steps
   c.threads = threads;
   c.validate();
   return c;
+}
+
+// The options `ans agent` and `ans eval` share: episode length, the agent map, threads, how long to wait.
+inline void add_agent_stack_options(CLI::App& cmd, int& steps, int& map_size, int& threads, int& wait_s) {
+  cmd.add_option("--steps", steps, "steps per episode (at most the server's --max-steps)")->capture_default_str();
+  cmd.add_option("--map-size", map_size, "agent map cells per side (5 cm)")->capture_default_str();
+  cmd.add_option("--threads", threads, "agent threads, 0 = all cores")->capture_default_str();
+  cmd.add_option("--wait", wait_s, "seconds to wait for a server")->capture_default_str();
 }
 
 // Waits for a server, reads its status and joins with `envs` environments. Throws ans::Error naming the domain.

@@ -98,13 +98,10 @@ void add_agent_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("agent", "Run a worker: the policy stack for M environments of an `ans server`");
   cmd->add_option("--policy", args->policy, "fbe|random")->check(CLI::IsMember({"fbe", "random"}))->capture_default_str();
   cmd->add_option("--envs", args->envs, "environments to ask for (M, at most 16)")->capture_default_str();
-  cmd->add_option("--steps", args->steps, "steps per episode (at most the server's --max-steps)")->capture_default_str();
   cmd->add_option("--episodes", args->episodes, "stop after this many episodes; 0 = until SIGINT/SIGTERM")
       ->capture_default_str();
   cmd->add_option("--seed", args->seed, "seed of episode choice and policy randomness")->capture_default_str();
-  cmd->add_option("--map-size", args->map_size, "agent map cells per side (5 cm)")->capture_default_str();
-  cmd->add_option("--threads", args->threads, "agent threads, 0 = all cores")->capture_default_str();
-  cmd->add_option("--wait", args->wait_s, "seconds to wait for a server")->capture_default_str();
+  add_agent_stack_options(*cmd, args->steps, args->map_size, args->threads, args->wait_s);
   args->dds.add_to(*cmd);
   cmd->callback([args] { run_agent(*args); });
 }

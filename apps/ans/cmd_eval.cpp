@@ -184,12 +184,9 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--report", args->report, "output folder (metrics.json, episodes.csv, maps/, index.html)")
       ->required();
   cmd->add_option("--envs", args->envs, "environments to ask the server for (at most 16)")->capture_default_str();
-  cmd->add_option("--steps", args->steps, "steps per episode (at most the server's --max-steps)")->capture_default_str();
   cmd->add_option("--seed", args->seed, "the server's --seed (policy randomness follows the episode seeds)")
       ->capture_default_str();
-  cmd->add_option("--map-size", args->map_size, "agent map cells per side (5 cm)")->capture_default_str();
-  cmd->add_option("--threads", args->threads, "agent threads, 0 = all cores")->capture_default_str();
-  cmd->add_option("--wait", args->wait_s, "seconds to wait for a server")->capture_default_str();
+  add_agent_stack_options(*cmd, args->steps, args->map_size, args->threads, args->wait_s);
   args->dds.add_to(*cmd);
   cmd->callback([args] { run_eval(*args); });
 }
