@@ -82,14 +82,19 @@ TEST(RendererDepth, EveryPixelMatchesAnalyticZDepth) {
   }
 }
 
-// Every pixel whose ray hits nothing is black, in every view of a large batch on several threads: Embree does not
-// write the barycentrics of missed lanes, and garbage there once turned such pixels white in some runs.
-TEST(RendererDepth, EveryMissedPixelIsBlack) {
+// A 100 x 100 m grey floor at z = 0 and nothing else: rays above the horizon hit nothing.
+scene::Mesh large_floor() {
   scene::Mesh floor;
   floor.source = "test:floor";
   floor.materials.push_back({"floor", {0.5f, 0.5f, 0.5f}, -1});
   testing::add_quad(floor, {-50, -50, 0}, {50, -50, 0}, {50, 50, 0}, {-50, 50, 0}, 0);
-  const auto scene = RenderScene::build(floor);
+  return floor;
+}
+
+// Every pixel whose ray hits nothing is black, in every view of a large batch on several threads: Embree does not
+// write the barycentrics of missed lanes, and garbage there once turned such pixels white in some runs.
+TEST(RendererDepth, EveryMissedPixelIsBlack) {
+  const auto scene = RenderScene::build(large_floor());
   CameraConfig cam;
   cam.max_depth_m = 1000.0;  // so depth 0 means a miss
   Renderer renderer(cam, 2);
@@ -115,11 +120,7 @@ TEST(RendererDepth, EveryMissedPixelIsBlack) {
 
 TEST(RendererDepth, BeyondMaxDepthReadsZeroAndNothingHitReadsZero) {
   // Only a floor: rays above the horizon hit nothing.
-  scene::Mesh floor;
-  floor.source = "test:floor";
-  floor.materials.push_back({"floor", {0.5f, 0.5f, 0.5f}, -1});
-  testing::add_quad(floor, {-50, -50, 0}, {50, -50, 0}, {50, 50, 0}, {-50, 50, 0}, 0);
-  const auto scene = RenderScene::build(floor);
+  const auto scene = RenderScene::build(large_floor());
   CameraConfig cam;
   cam.width = cam.height = 64;
   cam.pitch_deg = -30.0;
