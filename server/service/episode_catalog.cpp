@@ -65,12 +65,7 @@ NamedEpisode EpisodeCatalog::episode(const std::string& scene_id, std::uint64_t 
   e.seed = seed_ + e.stream;  // per episode: the policy's randomness differs between episodes too
   if (k < file_episodes_[si].size()) {
     const scene::PointNavEpisode& p = file_episodes_[si][static_cast<std::size_t>(k)];
-    const Eigen::Vector3d w = scene::habitat_to_world(p.start_position);
-    e.T_world_start = {w.x(), w.y(), scene::habitat_rotation_to_heading(p.start_rotation)};
-    if (!p.goals.empty()) {
-      const Eigen::Vector3d g = scene::habitat_to_world(p.goals.front().position);
-      e.goal = Eigen::Vector2d(g.x(), g.y());
-    }
+    sim::apply_pointnav_episode(p, e, /*with_goal=*/true);
     out.geodesic_distance = p.geodesic_distance;
     out.from_file = true;
   } else {

@@ -66,6 +66,15 @@ Pose2 random_start(const SceneModel& scene, Rng& rng) {
   return {best.x(), best.y(), heading(rng)};
 }
 
+void apply_pointnav_episode(const scene::PointNavEpisode& p, EpisodeSpec& e, bool with_goal) {
+  const Eigen::Vector3d w = scene::habitat_to_world(p.start_position);
+  e.T_world_start = {w.x(), w.y(), scene::habitat_rotation_to_heading(p.start_rotation)};
+  if (with_goal && !p.goals.empty()) {
+    const Eigen::Vector3d g = scene::habitat_to_world(p.goals.front().position);
+    e.goal = Eigen::Vector2d(g.x(), g.y());
+  }
+}
+
 std::vector<EpisodeSpec> make_episodes(const std::vector<SceneEntry>& scenes, int per_scene, uint64_t seed,
                                        const fs::path& episodes_file, bool goals) {
   require(per_scene >= 1, "episodes: need at least one episode per scene");
@@ -86,13 +95,7 @@ std::vector<EpisodeSpec> make_episodes(const std::vector<SceneEntry>& scenes, in
       e.seed = seed + out.size();
       e.stream = out.size();
       if (it != by_file.end() && k < static_cast<int>(it->second.size())) {
-        const scene::PointNavEpisode& p = *it->second[static_cast<size_t>(k)];
-        const Eigen::Vector3d w = scene::habitat_to_world(p.start_position);
-        e.T_world_start = {w.x(), w.y(), scene::habitat_rotation_to_heading(p.start_rotation)};
-        if (goals && !p.goals.empty()) {
-          const Eigen::Vector3d g = scene::habitat_to_world(p.goals.front().position);
-          e.goal = Eigen::Vector2d(g.x(), g.y());
-        }
+        apply_pointnav_episode(*it->second[static_cast<size_t>(k)], e, goals);
       } else {
         require(!goals, "episodes: PointGoal needs goals, but " + s.id + " has fewer than " +
                             std::to_string(per_scene) + " episodes in " + episodes_file.string());

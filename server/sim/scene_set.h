@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "server/scene/episodes.h"
 #include "server/sim/scene_model.h"
 #include "server/sim/simulator.h"
 
@@ -32,5 +33,8 @@ std::vector<EpisodeSpec> make_episodes(const std::vector<SceneEntry>& scenes, in
 
 // A uniformly random navigable pose of the scene's largest navigable region.
 Pose2 random_start(const SceneModel& scene, Rng& rng);
+
+// Sets e's start pose (and, when asked and present, its goal) from a habitat PointNav episode, in the world frame.
+void apply_pointnav_episode(const scene::PointNavEpisode& p, EpisodeSpec& e, bool with_goal);
 
 }  // namespace ans::sim
