@@ -140,5 +140,9 @@ TORCH_MODULE(LocalPolicyNet);
 // `module`; throws ans::Error naming the file on a missing file or mismatched names / shapes.
 void load_weights(torch::nn::Module& module, const std::string& path);
 void save_weights(const torch::nn::Module& module, const std::string& path);
+// The same archive in memory: what the trainer broadcasts to workers (idl/weights.idl). `what` names the source in
+// errors (e.g. "weights 'slam' v12").
+std::string weights_to_bytes(const torch::nn::Module& module);
+void weights_from_bytes(torch::nn::Module& module, const std::string& bytes, const std::string& what);
 
 }  // namespace ans::networks

@@ -4,6 +4,7 @@
 #include <torch/serialize.h>
 
 #include <filesystem>
+#include <sstream>
 
 #include "agent/networks/modules.h"
 #include "agent/networks/spatial.h"
@@ -184,6 +185,27 @@ void load_weights(torch::nn::Module& module, const std::string& path) {
   } catch (const c10::Error& e) {
     const std::string msg = e.what_without_backtrace();
     throw Error("weights '" + path + "': does not match this network: " + msg.substr(0, msg.find('\n')));
+  }
+}
+
+std::string weights_to_bytes(const torch::nn::Module& module) {
+  torch::serialize::OutputArchive archive;
+  module.save(archive);
+  std::ostringstream out;
+  archive.save_to(out);
+  return std::move(out).str();
+}
+
+void weights_from_bytes(torch::nn::Module& module, const std::string& bytes, const std::string& what) {
+  try {
+    const auto params = module.parameters();
+    std::istringstream in(bytes);
+    torch::serialize::InputArchive archive;
+    archive.load_from(in, params.empty() ? torch::Device(torch::kCPU) : params.front().device());
+    module.load(archive);
+  } catch (const c10::Error& e) {
+    const std::string msg = e.what_without_backtrace();
+    throw Error(what + ": does not match this network: " + msg.substr(0, msg.find('\n')));
   }
 }
 
