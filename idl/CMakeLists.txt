@@ -1,7 +1,7 @@
 # DDS message types: fastddsgen turns each idl/*.idl into C++ at build time (never committed).
 find_program(FASTDDSGEN fastddsgen REQUIRED)
 
-set(ANS_IDL_FILES step control weights)
+set(ANS_IDL_FILES step control weights rollout)
 set(ANS_IDL_OUT ${PROJECT_BINARY_DIR}/generated/idl)
 file(MAKE_DIRECTORY ${ANS_IDL_OUT})
 

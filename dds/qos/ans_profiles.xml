@@ -207,13 +207,14 @@
     </data_reader>
 
     <!-- Trainer -> workers: chunked weights. Late joiners get the latest version; no data-sharing (256 KiB chunks
-         would make a large shared pool). -->
+         would make a large shared pool). Depth 1024 chunks (256 MiB): one broadcast of the three paper networks is
+         ~560 chunks (slam ~75 MB, local ~52 MB, global ~15 MB), all of which a late joiner must find in the history. -->
     <data_writer profile_name="ans_weights_writer">
       <topic>
-        <historyQos><kind>KEEP_LAST</kind><depth>256</depth></historyQos>
+        <historyQos><kind>KEEP_LAST</kind><depth>1024</depth></historyQos>
         <resourceLimitsQos>
-          <max_samples>256</max_samples><max_instances>1</max_instances>
-          <max_samples_per_instance>256</max_samples_per_instance><allocated_samples>4</allocated_samples>
+          <max_samples>1024</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>1024</max_samples_per_instance><allocated_samples>4</allocated_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
@@ -224,15 +225,47 @@
     </data_writer>
     <data_reader profile_name="ans_weights_reader">
       <topic>
-        <historyQos><kind>KEEP_LAST</kind><depth>256</depth></historyQos>
+        <historyQos><kind>KEEP_LAST</kind><depth>1024</depth></historyQos>
         <resourceLimitsQos>
-          <max_samples>256</max_samples><max_instances>1</max_instances>
-          <max_samples_per_instance>256</max_samples_per_instance><allocated_samples>4</allocated_samples>
+          <max_samples>1024</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>1024</max_samples_per_instance><allocated_samples>4</allocated_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_reader>
+
+    <!-- Workers -> trainer: step samples, global samples, episode summaries (idl/rollout.idl). RELIABLE, but a
+         bounded KEEP_ALL history with max_blocking_time 0: when 32 messages wait for the trainer's acknowledgement,
+         write() fails at once and the worker counts a drop, so a slow or stopped trainer never blocks a worker. -->
+    <data_writer profile_name="ans_rollout_writer">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>32</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>32</max_samples_per_instance><allocated_samples>4</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind><max_blocking_time><sec>0</sec><nanosec>0</nanosec></max_blocking_time></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="ans_rollout_reader">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>256</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>256</max_samples_per_instance><allocated_samples>8</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_reader>
