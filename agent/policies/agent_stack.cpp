@@ -1,5 +1,6 @@
 #include "agent/policies/agent_stack.h"
 
+#include <cmath>
 #include <limits>
 #include <string>
 
@@ -33,11 +34,33 @@ void AgentStackConfig::set_camera(int width, int height, double hfov_deg, double
   mapper.projection.camera_height_m = height_m;
 }
 
-AgentStack::AgentStack(const AgentStackConfig& config, Policy& policy)
+void DepthPerception::update(std::span<const std::size_t> envs, std::span<const AgentObservation> obs,
+                             std::span<Pose2> T_map_agent, std::span<mapping::MapState> maps,
+                             const ParallelFor& parallel) {
+  parallel(envs.size(), [&](std::size_t k) {
+    const std::size_t env = envs[k];
+    if (obs[k].step > 0) T_map_agent[env] = T_map_agent[env] * obs[k].odometry;
+    mapper_.update(maps[env], obs[k].depth_m, T_map_agent[env]);
+  });
+}
+
+AgentStack::AgentStack(const AgentStackConfig& config, Policy& policy, Perception* perception)
     : config_(config), policy_(policy), mapper_((config.validate(), config.mapper)) {
   require(policy.size() >= 1, "agent stack: the policy has no environments");
   pool_ = std::make_unique<Pool>(config_.threads);
+  parallel_ = [pool = pool_.get()](std::size_t count, const std::function<void(std::size_t)>& body) {
+    if (count == 0) return;
+    if (count == 1) return body(0);
+    pool->arena.execute([&] { tbb::parallel_for(std::size_t{0}, count, [&](std::size_t k) { body(k); }); });
+  };
+  if (perception == nullptr) own_perception_ = std::make_unique<DepthPerception>(mapper_);
+  perception_ = perception ? perception : own_perception_.get();
   const std::size_t n = policy.size();
+  round_obs_.reserve(n);
+  T_before_.resize(n);
+  act_envs_.reserve(n);
+  act_in_.reserve(n);
+  act_out_.reserve(n);
   maps_.resize(n);
   records_.resize(n);
   actions_.assign(n, motion::Action::TurnLeft);
@@ -73,55 +96,76 @@ void AgentStack::start(std::size_t env, const EpisodeStart& episode) {
   r.curve_m2.reserve(curve);
   r.curve_ratio.reserve(curve);
   r.goals.reserve(256);
+  perception_->reset(env, episode);
 }
 
 void AgentStack::observe(std::size_t env, const AgentObservation& obs) {
-  EpisodeRecord& r = records_[env];
-  const Pose2 T_before = T_map_agent_[env];
-  if (obs.step > 0) {
-    T_map_agent_[env] = T_before * obs.odometry;
-    policy_.observe(env, T_before, T_map_agent_[env], actions_[env]);
-  }
-  const Pose2& T_map = T_map_agent_[env];
-  mapper_.update(maps_[env], obs.depth_m, T_map);
-  if (!r.true_trajectory.empty()) {
-    const Pose2& p = r.true_trajectory.back();
-    r.path_length_m += std::hypot(obs.T_world_agent.x - p.x, obs.T_world_agent.y - p.y);
-  }
-  r.true_trajectory.push_back(obs.T_world_agent);
-  r.estimated_trajectory.push_back(r.T_world_map * T_map);
-  r.steps = obs.step;
-  r.collisions += obs.collided ? 1 : 0;
-  if (obs.step % config_.log_every == 0 || obs.done) {
-    if (r.curve_steps.empty() || r.curve_steps.back() != obs.step) {
-      r.curve_steps.push_back(obs.step);
-      r.curve_m2.push_back(obs.covered_m2);
-      r.curve_ratio.push_back(obs.coverage_ratio);
-    }
-  }
-  if (obs.done) {
-    r.stopped = obs.step > 0 && actions_[env] == motion::Action::Stop;
-    if (r.goal) r.goal_distance_m = (Eigen::Vector2d(obs.T_world_agent.x, obs.T_world_agent.y) - *r.goal).norm();
-    return;
-  }
-  PolicyInput in;
-  in.map = &maps_[env];
-  in.T_map_agent = T_map;
-  in.goal = goal_map_[env];
-  actions_[env] = policy_.act(env, in);
-  if (const auto goal = policy_.long_term_goal(env)) {
-    const Pose2 w = r.T_world_map * Pose2{goal->x(), goal->y(), 0.0};
-    const Eigen::Vector2d gw(w.x, w.y);
-    if ((r.goals.empty() || (r.goals.back() - gw).norm() > 1e-9) && r.goals.size() < r.goals.capacity())
-      r.goals.push_back(gw);
-  }
+  observe_round(std::span<const std::size_t>(&env, 1), std::span<const AgentObservation>(&obs, 1));
 }
 
 void AgentStack::observe_all(std::span<const std::size_t> envs,
                              const std::function<AgentObservation(std::size_t)>& observation) {
-  pool_->arena.execute([&] {
-    tbb::parallel_for(std::size_t{0}, envs.size(), [&](std::size_t k) { observe(envs[k], observation(envs[k])); });
+  round_obs_.clear();
+  for (std::size_t env : envs) round_obs_.push_back(observation(env));
+  observe_round(envs, round_obs_);
+}
+
+void AgentStack::observe_round(std::span<const std::size_t> envs, std::span<const AgentObservation> obs) {
+  for (std::size_t env : envs)
+    if (env >= size()) throw Error("agent stack: env " + std::to_string(env) + " out of range");
+  for (std::size_t env : envs) T_before_[env] = T_map_agent_[env];
+  perception_->update(envs, obs, T_map_agent_, maps_, parallel_);
+  parallel_(envs.size(), [&](std::size_t k) {
+    const std::size_t env = envs[k];
+    const AgentObservation& o = obs[k];
+    EpisodeRecord& r = records_[env];
+    if (o.step > 0) policy_.observe(env, T_before_[env], T_map_agent_[env], actions_[env]);
+    if (!r.true_trajectory.empty()) {
+      const Pose2& p = r.true_trajectory.back();
+      r.path_length_m += std::hypot(o.T_world_agent.x - p.x, o.T_world_agent.y - p.y);
+    }
+    r.true_trajectory.push_back(o.T_world_agent);
+    r.estimated_trajectory.push_back(r.T_world_map * T_map_agent_[env]);
+    r.steps = o.step;
+    r.collisions += o.collided ? 1 : 0;
+    if (o.step % config_.log_every == 0 || o.done) {
+      if (r.curve_steps.empty() || r.curve_steps.back() != o.step) {
+        r.curve_steps.push_back(o.step);
+        r.curve_m2.push_back(o.covered_m2);
+        r.curve_ratio.push_back(o.coverage_ratio);
+      }
+    }
+    if (o.done) {
+      r.stopped = o.step > 0 && actions_[env] == motion::Action::Stop;
+      if (r.goal) r.goal_distance_m = (Eigen::Vector2d(o.T_world_agent.x, o.T_world_agent.y) - *r.goal).norm();
+    }
   });
+  act_envs_.clear();
+  act_in_.clear();
+  for (std::size_t k = 0; k < envs.size(); ++k) {
+    if (obs[k].done) continue;
+    const std::size_t env = envs[k];
+    PolicyInput in;
+    in.map = &maps_[env];
+    in.T_map_agent = T_map_agent_[env];
+    in.goal = goal_map_[env];
+    in.obs = &obs[k];
+    act_envs_.push_back(env);
+    act_in_.push_back(in);
+  }
+  act_out_.assign(act_envs_.size(), motion::Action::TurnLeft);
+  policy_.act_batch(act_envs_, act_in_, act_out_, parallel_);
+  for (std::size_t k = 0; k < act_envs_.size(); ++k) {
+    const std::size_t env = act_envs_[k];
+    actions_[env] = act_out_[k];
+    EpisodeRecord& r = records_[env];
+    if (const auto goal = policy_.long_term_goal(env)) {
+      const Pose2 w = r.T_world_map * Pose2{goal->x(), goal->y(), 0.0};
+      const Eigen::Vector2d gw(w.x, w.y);
+      if ((r.goals.empty() || (r.goals.back() - gw).norm() > 1e-9) && r.goals.size() < r.goals.capacity())
+        r.goals.push_back(gw);
+    }
+  }
 }
 
 std::vector<EpisodeRecord> run_episodes(AgentStack& stack, EnvBackend& backend, const EpisodeHooks& hooks) {
@@ -133,9 +177,10 @@ std::vector<EpisodeRecord> run_episodes(AgentStack& stack, EnvBackend& backend, 
                           " environments (use at most one env per episode)");
   std::vector<EpisodeRecord> out(hooks.keep_records ? total : 0);
   std::vector<std::size_t> episode_of(n, kIdle);
-  std::vector<std::size_t> active;
+  std::vector<std::size_t> active, started;
   std::vector<motion::Action> actions;
   active.reserve(n);
+  started.reserve(n);
   actions.reserve(n);
   auto observation = [&](std::size_t env) { return backend.observation(env); };
   std::size_t next = 0;
@@ -146,8 +191,10 @@ std::vector<EpisodeRecord> run_episodes(AgentStack& stack, EnvBackend& backend, 
   }
   stack.observe_all(active, observation);
   while (true) {
-    // Finished episodes hand their env to the next one (a reset renders one view).
+    // Finished episodes hand their env to the next one (a reset renders one view); the new episodes' first
+    // observations are one round.
     active.clear();
+    started.clear();
     for (std::size_t env = 0; env < n; ++env) {
       if (episode_of[env] == kIdle) continue;
       if (backend.observation(env).done) {
@@ -157,11 +204,12 @@ std::vector<EpisodeRecord> run_episodes(AgentStack& stack, EnvBackend& backend, 
         if (next < total) {
           stack.start(env, backend.start(env, next));
           episode_of[env] = next++;
-          stack.observe(env, backend.observation(env));
+          started.push_back(env);
         }
       }
       if (episode_of[env] != kIdle) active.push_back(env);
     }
+    if (!started.empty()) stack.observe_all(started, observation);
     if (active.empty() || (hooks.stop && hooks.stop())) break;
     actions.clear();
     for (std::size_t env : active) actions.push_back(stack.action(env));

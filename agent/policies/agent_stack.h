@@ -10,6 +10,11 @@
 //
 // run_episodes() is the episode loop both runners share: all envs step together (one batched step a round), a
 // finished episode hands its env to the next one of the list.
+//
+// A round (observe_all) runs in three stages, each over all of the round's envs at once: the Perception (pose
+// estimate + map update: classical depth mapping with dead reckoning by default, or the learned Neural SLAM of
+// agent/learned/, one network call for the batch), the per-env records, then Policy::act_batch (per-env act() in
+// parallel by default, one network call for the learned policy).
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>
@@ -39,11 +44,20 @@ struct AgentStackConfig {
 // What an env reports after a reset (step 0) or a step.
 struct AgentObservation {
   std::span<const float> depth_m;  // H x W z-depth at the wire's millimetre resolution, 0 = no return
+  std::span<const std::uint8_t> rgb;  // H x W x 3 uint8, HWC, top row first (empty when the backend has none)
+  int width = 0, height = 0;       // of depth_m / rgb
   Pose2 odometry;                  // reading of the last step (float resolution); ignored at step 0
   int step = 0;
   bool collided = false;
   bool done = false;
-  // Ground truth, for the records (metrics and pictures) only; never seen by the mapper or policy.
+  // Supervision for training (when the backend was asked for it): the ground-truth egocentric projection, bit
+  // packed (2 x V x V, observation_codec.h layout), and the true pose change, same frame as odometry. Only the
+  // training samples carry it; never an input of the mapper or policy.
+  bool has_supervision = false;
+  std::span<const std::uint8_t> proj_bits;
+  Pose2 true_change;
+  // Ground truth, for the records (metrics and pictures) and the training reward only; never seen by the mapper
+  // or policy.
   double covered_m2 = 0.0, coverage_ratio = 0.0;
   Pose2 T_world_agent;
 };
@@ -75,20 +89,48 @@ struct EpisodeRecord {
   double coverage_ratio() const { return curve_ratio.empty() ? 0.0 : curve_ratio.back(); }
 };
 
+// Pose estimation + mapping for a round of observations, batched over the round's envs.
+class Perception {
+ public:
+  virtual ~Perception() = default;
+  virtual std::string_view name() const = 0;
+  // Episode start on env; its map was just reset to the stack's map spec and its pose estimate to the origin.
+  virtual void reset(std::size_t env, const EpisodeStart& episode) {}
+  // For every k, obs[k] is env envs[k]'s observation (done ones included). T_map_agent[envs[k]] holds the previous
+  // estimate (identity at step 0) and becomes the current one; maps[envs[k]] gets the observation aggregated.
+  virtual void update(std::span<const std::size_t> envs, std::span<const AgentObservation> obs,
+                      std::span<Pose2> T_map_agent, std::span<mapping::MapState> maps, const ParallelFor& parallel) = 0;
+};
+
+// The classical perception: dead-reckoned odometry, T_map_agent(k) = T_map_agent(k-1) * odometry(k), and the depth
+// mapper (projection of the depth image, element-wise max into the map). Per env, in parallel.
+class DepthPerception final : public Perception {
+ public:
+  explicit DepthPerception(const mapping::Mapper& mapper) : mapper_(mapper) {}
+  std::string_view name() const override { return "depth"; }
+  void update(std::span<const std::size_t> envs, std::span<const AgentObservation> obs, std::span<Pose2> T_map_agent,
+              std::span<mapping::MapState> maps, const ParallelFor& parallel) override;
+
+ private:
+  const mapping::Mapper& mapper_;
+};
+
 class AgentStack {
  public:
-  AgentStack(const AgentStackConfig& config, Policy& policy);  // one env per policy env
+  // One env per policy env. perception: null = DepthPerception over the stack's mapper; else it must outlive the
+  // stack and fill maps of the stack's map spec (mapper().map_spec()).
+  AgentStack(const AgentStackConfig& config, Policy& policy, Perception* perception = nullptr);
   ~AgentStack();
   AgentStack(const AgentStack&) = delete;
   AgentStack& operator=(const AgentStack&) = delete;
 
   std::size_t size() const { return policy_.size(); }
   void start(std::size_t env, const EpisodeStart& episode);
-  // Map update, records and (unless done) the next action. Envs are independent: different envs may be observed
-  // concurrently (observe_all does).
+  // Map update, records and (unless done) the next action: a round of one env.
   void observe(std::size_t env, const AgentObservation& obs);
-  // observe(env, observation(env)) for every env in envs, in parallel on the stack's pool.
+  // One round over envs: observation(env) for each, then perception, records and act_batch, each batched.
   void observe_all(std::span<const std::size_t> envs, const std::function<AgentObservation(std::size_t)>& observation);
+  void observe_round(std::span<const std::size_t> envs, std::span<const AgentObservation> obs);
 
   motion::Action action(std::size_t env) const { return actions_[env]; }
   const EpisodeRecord& record(std::size_t env) const { return records_[env]; }
@@ -98,14 +140,25 @@ class AgentStack {
   Pose2 T_world_estimate(std::size_t env) const { return records_[env].T_world_map * T_map_agent_[env]; }
   const mapping::Mapper& mapper() const { return mapper_; }
   const Policy& policy() const { return policy_; }
+  const Perception& perception() const { return *perception_; }
   const AgentStackConfig& config() const { return config_; }
+  const ParallelFor& parallel() const { return parallel_; }
 
  private:
   struct Pool;
   AgentStackConfig config_;
   Policy& policy_;
   std::unique_ptr<Pool> pool_;
+  ParallelFor parallel_;
   mapping::Mapper mapper_;
+  std::unique_ptr<Perception> own_perception_;
+  Perception* perception_ = nullptr;
+  // Round scratch (reserved for all envs: a round allocates nothing).
+  std::vector<AgentObservation> round_obs_;
+  std::vector<Pose2> T_before_;
+  std::vector<std::size_t> act_envs_;
+  std::vector<PolicyInput> act_in_;
+  std::vector<motion::Action> act_out_;
   std::vector<mapping::MapState> maps_;
   std::vector<EpisodeRecord> records_;
   std::vector<motion::Action> actions_;

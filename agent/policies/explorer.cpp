@@ -18,9 +18,15 @@ void ExploreConfig::validate() const {
 // odometry) so the agent stack gets exactly what a DDS worker would get from a server stepping the same episode.
 class Explorer::Backend final : public EnvBackend {
  public:
-  Backend(sim::Simulator& sim, std::span<const sim::EpisodeSpec> episodes) : sim_(sim), episodes_(episodes) {
+  Backend(sim::Simulator& sim, std::span<const sim::EpisodeSpec> episodes, bool supervision)
+      : sim_(sim), episodes_(episodes), supervision_(supervision) {
     depth_.resize(sim.size());
     for (auto& d : depth_) d.resize(sim.frames().depth(0).size());
+    if (supervision_) {
+      proj_bits_.resize(sim.size());
+      const size_t V = static_cast<size_t>(sim.config().projection.vision_range);
+      for (auto& b : proj_bits_) b.resize((2 * V * V + 7) / 8);
+    }
   }
   size_t size() const override { return sim_.size(); }
   size_t num_episodes() const override { return episodes_.size(); }
@@ -55,7 +61,15 @@ class Explorer::Backend final : public EnvBackend {
     const sim::EnvState& s = sim_.state(env);
     AgentObservation o;
     o.depth_m = depth_[env];
+    o.rgb = sim_.frames().rgb(env);
+    o.width = sim_.frames().width();
+    o.height = sim_.frames().height();
     o.odometry = service::codec::round_trip(s.last.odometry);
+    if (supervision_) {
+      o.has_supervision = true;
+      o.proj_bits = proj_bits_[env];
+      o.true_change = service::codec::round_trip(s.last.true_delta);
+    }
     o.step = s.step;
     o.collided = s.last.collided;
     o.done = s.done;
@@ -66,14 +80,21 @@ class Explorer::Backend final : public EnvBackend {
   }
 
  private:
-  void round_trip(size_t env) { service::codec::round_trip_depth(sim_.frames().depth(env), depth_[env]); }
+  void round_trip(size_t env) {
+    service::codec::round_trip_depth(sim_.frames().depth(env), depth_[env]);
+    if (supervision_) service::codec::pack_bits(sim_.gt_projection(env), proj_bits_[env]);
+  }
 
   sim::Simulator& sim_;
   std::span<const sim::EpisodeSpec> episodes_;
+  bool supervision_;
   std::vector<std::vector<float>> depth_;
+  std::vector<std::vector<std::uint8_t>> proj_bits_;  // the wire's bit-packed ground truth
 };
 
-Explorer::Explorer(const ExploreConfig& config, const motion::MotionModel& model, Policy& policy) : config_(config) {
+Explorer::Explorer(const ExploreConfig& config, const motion::MotionModel& model, Policy& policy,
+                   Perception* perception)
+    : config_(config) {
   config_.validate();
   require(policy.size() >= 1, "explore: the policy has no environments");
   AgentStackConfig stack;
@@ -83,14 +104,14 @@ Explorer::Explorer(const ExploreConfig& config, const motion::MotionModel& model
   stack.log_every = config_.log_every;
   stack.max_steps = config_.sim.max_steps;
   stack.threads = config_.threads;
-  stack_ = std::make_unique<AgentStack>(stack, policy);
+  stack_ = std::make_unique<AgentStack>(stack, policy, perception);
   sim_ = std::make_unique<sim::Simulator>(config_.sim, model, policy.size());
 }
 
 Explorer::~Explorer() = default;
 
 std::vector<EpisodeRecord> Explorer::run(std::span<const sim::EpisodeSpec> episodes) {
-  Backend backend(*sim_, episodes);
+  Backend backend(*sim_, episodes, config_.supervision);
   EpisodeHooks hooks;
   if (step_hook_) hooks.on_step = [this](size_t env) { step_hook_(*this, env); };
   if (end_hook_) hooks.on_episode_end = [this](size_t env, const EpisodeRecord& r) { end_hook_(*this, env, r); };

@@ -28,12 +28,15 @@ struct ExploreConfig {
   mapping::MapperConfig mapper;  // 480 x 480 cells (24 m) by default
   int log_every = 25;            // coverage curve interval (steps)
   int threads = 0;               // agent-side pool (mapping + policy per env); 0 = all hardware threads
+  bool supervision = false;      // observations carry the ground-truth projection and true pose change (training)
   void validate() const;
 };
 
 class Explorer {
  public:
-  Explorer(const ExploreConfig& config, const motion::MotionModel& model, Policy& policy);
+  // perception: null = the classical depth mapper with dead reckoning (AgentStack); else e.g. Neural SLAM.
+  Explorer(const ExploreConfig& config, const motion::MotionModel& model, Policy& policy,
+           Perception* perception = nullptr);
   ~Explorer();
 
   // Called after every step for every env with an episode in progress (video frames), and when an episode ends

@@ -32,6 +32,7 @@ DdsEnvs::DdsEnvs(service::WorkerClient& client, std::vector<service::EnvId> envs
   for (Slot& s : slots_) {
     s.depth_m.resize(msg::kDepthPixels);
     s.rgb.resize(msg::kRgbBytes);
+    s.proj_bits.resize(msg::kProjBytes);
   }
   step_ids_.reserve(envs_.size());
   step_actions_.reserve(envs_.size());
@@ -52,6 +53,11 @@ void DdsEnvs::decode(std::size_t env, const void* p) {
   service::codec::decode_depth(o.depth_mm(), s.depth_m);
   std::memcpy(s.rgb.data(), o.rgb().data(), s.rgb.size());
   s.odometry = service::codec::from_wire(o.odom_dx_m(), o.odom_dy_m(), o.odom_dtheta_rad());
+  s.has_supervision = o.has_supervision();
+  if (s.has_supervision) {
+    std::memcpy(s.proj_bits.data(), o.proj_bits().data(), s.proj_bits.size());
+    s.true_change = service::codec::from_wire(o.true_dx_m(), o.true_dy_m(), o.true_dtheta_rad());
+  }
   s.T_world_agent = Pose2{o.world_x_m(), o.world_y_m(), o.world_theta_rad()};
   s.step = static_cast<int>(o.step());
   s.collided = o.collided();
@@ -85,6 +91,7 @@ void DdsEnvs::step(std::span<const std::size_t> envs, std::span<const motion::Ac
     if (s.done) continue;  // as the simulator: a done env ignores its action
     if (actions[k] == motion::Action::Stop) {
       s.odometry = Pose2{};
+      s.true_change = Pose2{};
       s.collided = false;
       ++s.step;
       s.done = true;
@@ -112,7 +119,14 @@ policies::AgentObservation DdsEnvs::observation(std::size_t env) const {
   const Slot& s = slots_[env];
   policies::AgentObservation o;
   o.depth_m = s.depth_m;
+  o.rgb = s.rgb;
+  o.width = o.height = static_cast<int>(msg::kImageSide);
   o.odometry = s.odometry;
+  o.has_supervision = s.has_supervision;
+  if (s.has_supervision) {
+    o.proj_bits = s.proj_bits;
+    o.true_change = s.true_change;
+  }
   o.step = s.step;
   o.collided = s.collided;
   o.done = s.done;

@@ -33,7 +33,7 @@ struct DdsEpisode {
 struct DdsEnvsConfig {
   int max_steps = 1000;  // episodes end here even when the server's episodes are longer
   std::chrono::milliseconds timeout{10000};  // per request
-  bool want_supervision = false;
+  bool want_supervision = false;  // steps ask for the ground-truth projection + true pose change (training)
   void validate() const;
 };
 
@@ -61,6 +61,9 @@ class DdsEnvs final : public policies::EnvBackend {
   struct Slot {
     std::vector<float> depth_m;
     std::vector<std::uint8_t> rgb;
+    std::vector<std::uint8_t> proj_bits;  // valid when has_supervision
+    bool has_supervision = false;
+    Pose2 true_change;
     Pose2 odometry, T_world_agent;
     int step = 0;
     bool collided = false, done = false;
