@@ -1,0 +1,9 @@
+# The learned agent (Neural SLAM + global / local policies) for the shared agent stack. LibTorch only in
+# ans_agent.cpp and weights_slot.cpp; the headers are plain C++. Skipped without LibTorch.
+if(NOT TORCH_FOUND)
+  return()
+endif()
+ans_add_library(ans_learned
+  SOURCES inputs.cpp weights_slot.cpp ans_agent.cpp
+  DEPS ans_policies ans_mapping ans_planning ans_networks
+  PRIVATE_DEPS torch)

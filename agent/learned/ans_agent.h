@@ -1,0 +1,95 @@
+#pragma once
+// The learned agent of Active Neural SLAM (Chaplot et al. 2020) for the shared agent stack (policies/agent_stack.h):
+// one object is both the stack's Perception (Neural SLAM: mapper on the RGB frame, pose = previous pose + odometry +
+// learned correction, the egocentric prediction max-aggregated into the stack's MapState at the estimated pose)
+// and its Policy (global policy every goal_interval_steps on the 8 x G x G map summary, FMM planner to the
+// short-term goal, local policy network or the deterministic one). Every network runs once per round for all the
+// round's envs. Plain C++ header; LibTorch lives in the .cpp files (pimpl).
+//
+// Use: AnsAgent agent(n, config, stack_config.mapper); AgentStack stack(stack_config, agent, &agent).
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "agent/learned/sink.h"
+#include "agent/mapping/mapper.h"
+#include "agent/planning/planner.h"
+#include "agent/policies/agent_stack.h"
+#include "agent/policies/policy.h"
+
+namespace ans::learned {
+
+enum class Mode { Train, Eval };           // Train: global goals sampled from the Gaussian; Eval: its mean
+enum class LocalMode { Network, Deterministic };
+
+struct AnsConfig {
+  std::string arch = "small";      // networks::Arch::by_name: paper | small | tiny
+  Mode mode = Mode::Eval;
+  LocalMode local = LocalMode::Network;
+  bool pose_estimator = true;      // false: the ablation "w/o pose estimation" (raw odometry)
+  int goal_interval_steps = 25;    // a global decision every this many steps
+  double reward_per_m2 = 0.02;     // global reward = this x newly covered ground-truth m2
+  std::uint64_t seed = 1;          // initial (random) weights
+  planning::PlannerConfig planner;
+  void validate() const;
+};
+
+Mode parse_mode(std::string_view s);             // "train" | "eval"
+LocalMode parse_local_mode(std::string_view s);  // "network" | "deterministic"
+
+// Per-episode / per-run timing of the agent side (for benchmarks and EpisodeSummary).
+struct AnsTiming {
+  double network_ms = 0.0;  // in network math (forward passes, tensor copies)
+  double agent_ms = 0.0;    // in the agent's rounds (network + aggregation + planning)
+  std::uint64_t rounds = 0, env_steps = 0;
+};
+
+class AnsAgent final : public policies::Policy, public policies::Perception {
+ public:
+  // map: the stack's mapper config (map size and cell size; the camera is not used).
+  AnsAgent(std::size_t num_envs, const AnsConfig& config, const mapping::MapperConfig& map);
+  ~AnsAgent() override;
+
+  std::string_view name() const override { return "ans"; }
+  // Policy
+  void reset(std::size_t env, const nav::GridSpec& map, std::uint64_t seed) override;
+  void observe(std::size_t env, const Pose2& T_map_before, const Pose2& T_map_after, motion::Action action) override;
+  motion::Action act(std::size_t env, const policies::PolicyInput& in) override;  // a round of one env
+  void act_batch(std::span<const std::size_t> envs, std::span<const policies::PolicyInput> in,
+                 std::span<motion::Action> out, const policies::ParallelFor& parallel) override;
+  std::optional<Eigen::Vector2d> long_term_goal(std::size_t env) const override;
+  // Perception
+  void reset(std::size_t env, const policies::EpisodeStart& episode) override;
+  void update(std::span<const std::size_t> envs, std::span<const policies::AgentObservation> obs,
+              std::span<Pose2> T_map_agent, std::span<mapping::MapState> maps,
+              const policies::ParallelFor& parallel) override;
+
+  // Training samples of every round go here (null: none are built). Not owned.
+  void set_sink(SampleSink* sink);
+  // New weights for "slam" | "global" | "local" (a networks::weights_to_bytes blob). Thread-safe, callable from any
+  // thread: deserialised here, swapped in at the start of the next round. A bad blob or unknown model is logged
+  // (one line) and the current weights stay. Returns whether the blob was accepted.
+  bool apply_weights(const std::string& model, std::uint64_t version, const std::string& bytes);
+  // Reads DIR/slam.pt, DIR/global.pt, DIR/local.pt (networks::save_weights format); a missing file keeps the
+  // current weights (logged). Throws ans::Error on a file that does not fit the arch.
+  void load_weights_dir(const std::string& dir);
+  void save_weights_dir(const std::string& dir) const;
+  std::string weights_bytes(const std::string& model) const;  // the current weights as a blob
+  std::uint64_t weights_version(const std::string& model) const;  // of the weights in use
+
+  const AnsConfig& config() const;
+  int frame_size() const;     // S of the networks (frames are box-downscaled to it)
+  int vision_range() const;   // V of the egocentric prediction
+  int global_size() const;    // G
+  // The last egocentric prediction of env (2 x V x V, obstacle then explored), for pictures and tests.
+  std::span<const float> prediction(std::size_t env) const;
+  const AnsTiming& timing() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace ans::learned

@@ -1,0 +1,283 @@
+// The learned agent in the shared stack, tiny arch, in-process on inline scenes (seconds).
+#include "agent/learned/ans_agent.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <functional>
+
+#include "agent/policies/explorer.h"
+#include "common/error.h"
+#include "server/service/observation_codec.h"
+#include "tests/server/sim/test_scenes.h"
+
+namespace ans::learned {
+namespace {
+
+policies::ExploreConfig explore_config(int steps, bool supervision = false) {
+  policies::ExploreConfig c;
+  c.sim.max_steps = steps;
+  c.sim.render_threads = 2;
+  c.mapper.map_size = 256;  // 12.8 m; a multiple of the tiny arch's G = 32
+  c.threads = 2;
+  c.supervision = supervision;
+  return c;
+}
+
+AnsConfig tiny(Mode mode = Mode::Eval, LocalMode local = LocalMode::Network) {
+  AnsConfig c;
+  c.arch = "tiny";
+  c.mode = mode;
+  c.local = local;
+  return c;
+}
+
+sim::EpisodeSpec episode(std::shared_ptr<const sim::SceneModel> scene, Pose2 start, std::uint64_t seed) {
+  sim::EpisodeSpec e;
+  e.scene = std::move(scene);
+  e.T_world_start = start;
+  e.seed = seed;
+  e.id = "ep" + std::to_string(seed);
+  return e;
+}
+
+struct Recorder final : SampleSink {
+  std::vector<StepSample> steps;
+  std::vector<GlobalSample> globals;
+  std::vector<EpisodeSummary> episodes;
+  std::function<void(std::span<const StepSample>)> hook;
+  void on_round(std::span<const StepSample> s, std::span<const GlobalSample> g) override {
+    steps.insert(steps.end(), s.begin(), s.end());
+    globals.insert(globals.end(), g.begin(), g.end());
+    if (hook) hook(s);
+  }
+  void on_episode(const EpisodeSummary& s) override { episodes.push_back(s); }
+};
+
+struct RunResult {
+  std::vector<policies::EpisodeRecord> records;
+  std::vector<mapping::MapState> maps;
+};
+
+RunResult run_ans(const std::vector<sim::EpisodeSpec>& eps, std::size_t envs, int steps) {
+  const policies::ExploreConfig c = explore_config(steps);
+  AnsAgent agent(envs, tiny(), c.mapper);
+  policies::Explorer ex(c, motion::MotionModel::builtin("locobot"), agent, &agent);
+  RunResult r;
+  r.records = ex.run(eps);
+  for (std::size_t e = 0; e < envs; ++e) r.maps.push_back(ex.map(e));
+  return r;
+}
+
+float max_diff(const std::vector<float>& a, const std::vector<float>& b) {
+  float d = a.size() == b.size() ? 0.0f : 1e9f;
+  for (std::size_t i = 0; i < a.size() && i < b.size(); ++i) d = std::max(d, std::abs(a[i] - b[i]));
+  return d;
+}
+
+TEST(AnsAgent, BatchedRoundsEqualOneEnvAtATime) {
+  const auto scene = sim::SceneModel::build(sim::testing::box_room(5.0f, 4.0f));
+  std::vector<sim::EpisodeSpec> eps;
+  for (std::uint64_t k = 0; k < 3; ++k) eps.push_back(episode(scene, {1.0 + k, 1.0 + 0.5 * k, 0.7 * k}, 20 + k));
+  const RunResult batched = run_ans(eps, 3, 40);
+  for (std::size_t k = 0; k < 3; ++k) {
+    const RunResult single = run_ans({eps[k]}, 1, 40);
+    const policies::EpisodeRecord &a = batched.records[k], &b = single.records[0];
+    ASSERT_EQ(a.true_trajectory.size(), b.true_trajectory.size());
+    for (std::size_t t = 0; t < a.true_trajectory.size(); ++t) {
+      ASSERT_EQ(a.true_trajectory[t].x, b.true_trajectory[t].x) << "episode " << k << " step " << t;
+      ASSERT_NEAR(a.estimated_trajectory[t].x, b.estimated_trajectory[t].x, 1e-4);
+      ASSERT_NEAR(a.estimated_trajectory[t].theta, b.estimated_trajectory[t].theta, 1e-4);
+    }
+    EXPECT_EQ(a.goals.size(), b.goals.size());
+    EXPECT_LT(max_diff(batched.maps[k].obstacle.data, single.maps[0].obstacle.data), 1e-4f);
+    EXPECT_LT(max_diff(batched.maps[k].explored.data, single.maps[0].explored.data), 1e-4f);
+  }
+}
+
+// Every round's prediction lands in the stack's MapState at the pose estimate (bilinear, element-wise max): a map
+// rebuilt from the predictions and poses alone equals the agent's, and the first view lies in front of the start.
+TEST(AnsAgent, PredictionsLandInTheMapStateAtTheEstimatedPose) {
+  const auto scene = sim::SceneModel::build(sim::testing::box_room(5.0f, 4.0f));
+  policies::ExploreConfig c = explore_config(12);
+  AnsConfig ac = tiny();
+  ac.pose_estimator = false;
+  AnsAgent agent(1, ac, c.mapper);
+  policies::Explorer ex(c, motion::MotionModel::builtin("locobot"), agent, &agent);
+  mapping::MapperConfig mc = c.mapper;
+  mc.projection.vision_range = agent.vision_range();
+  mc.bilinear = true;
+  const mapping::Mapper reference(mc);
+  mapping::MapState rebuilt;
+  reference.reset(rebuilt);
+  Recorder rec;
+  int rounds = 0;
+  rec.hook = [&](std::span<const StepSample> s) {
+    ASSERT_EQ(s.size(), 1u);
+    reference.aggregate(rebuilt, agent.prediction(0), ex.T_map_agent(0));
+    if (s[0].step == 0) {
+      // Explored mass only in the V x V patch ahead of the start (facing +x): x in [0, V c], |y| <= V c / 2.
+      const nav::Grid<float>& g = ex.map(0).explored;
+      const double reach = agent.vision_range() * 0.05;
+      double mass = 0.0;
+      for (int iy = 0; iy < g.height(); ++iy)
+        for (int ix = 0; ix < g.width(); ++ix) {
+          if (g.at(ix, iy) == 0.0f) continue;
+          const Eigen::Vector2d p = g.spec.center_of(ix, iy);
+          mass += g.at(ix, iy);
+          EXPECT_GT(p.x(), -0.06);
+          EXPECT_LT(p.x(), reach + 0.06);
+          EXPECT_LT(std::abs(p.y()), 0.5 * reach + 0.06);
+        }
+      EXPECT_GT(mass, 10.0);
+    }
+    ++rounds;
+  };
+  agent.set_sink(&rec);
+  const auto records = ex.run(std::vector<sim::EpisodeSpec>{episode(scene, {1.0, 2.0, 0.0}, 5)});
+  EXPECT_EQ(rounds, 13);
+  EXPECT_EQ(max_diff(rebuilt.obstacle.data, ex.map(0).obstacle.data), 0.0f);
+  EXPECT_EQ(max_diff(rebuilt.explored.data, ex.map(0).explored.data), 0.0f);
+  // Without the pose estimator the estimate is the dead-reckoned odometry.
+  const policies::EpisodeRecord& r = records.at(0);
+  Pose2 dr = r.T_world_map;
+  for (const StepSample& s : rec.steps)
+    if (s.step > 0) dr = dr * s.odometry;
+  EXPECT_NEAR(r.estimated_trajectory.back().x, dr.x, 1e-9);
+  EXPECT_NEAR(r.estimated_trajectory.back().y, dr.y, 1e-9);
+}
+
+TEST(AnsAgent, SamplesCoverEveryStepAndEveryDecision) {
+  const auto scene = sim::SceneModel::build(sim::testing::box_room(5.0f, 4.0f));
+  const policies::ExploreConfig c = explore_config(60, /*supervision=*/true);
+  AnsAgent agent(1, tiny(Mode::Train), c.mapper);
+  policies::Explorer ex(c, motion::MotionModel::builtin("locobot"), agent, &agent);
+  Recorder rec;
+  std::vector<std::uint8_t> bits(2 * 64 * 64 / 8);
+  int mismatched = 0;
+  double first_covered = -1.0;
+  rec.hook = [&](std::span<const StepSample> s) {
+    service::codec::pack_bits(ex.simulator().gt_projection(0), bits);
+    mismatched += s[0].proj_bits != bits;
+    const sim::StepResult& res = ex.simulator().result(0);
+    if (s[0].step == 0) first_covered = res.covered_m2;
+    mismatched += std::abs(s[0].true_change.x - static_cast<float>(res.true_delta.x)) > 1e-6;
+  };
+  agent.set_sink(&rec);
+  const auto records = ex.run(std::vector<sim::EpisodeSpec>{episode(scene, {1.0, 1.0, 0.3}, 9)});
+  ASSERT_EQ(rec.steps.size(), 61u);
+  EXPECT_EQ(mismatched, 0);
+  for (std::size_t t = 0; t < rec.steps.size(); ++t) {
+    const StepSample& s = rec.steps[t];
+    EXPECT_EQ(s.step, static_cast<int>(t));
+    EXPECT_EQ(s.episode, rec.steps[0].episode);
+    EXPECT_TRUE(s.has_supervision);
+    EXPECT_EQ(s.rgb.size(), 64u * 64u * 3u);  // the network's frame (128 downscaled to the tiny arch's 64)
+    if (t + 1 < rec.steps.size()) {
+      EXPECT_GE(s.expert_action, 0);
+      EXPECT_LE(s.expert_action, 2);
+      EXPECT_LT(s.local_bins[0], 72);
+      EXPECT_LT(s.local_bins[1], 24);
+      EXPECT_EQ(s.local_bins[2], std::min<int>(t % 25, 24));
+    } else {
+      EXPECT_EQ(s.expert_action, -1);
+    }
+  }
+  ASSERT_EQ(rec.globals.size(), 3u);  // decisions at steps 0, 25, 50
+  double rewards = 0.0;
+  for (std::size_t d = 0; d < 3; ++d) {
+    const GlobalSample& g = rec.globals[d];
+    EXPECT_EQ(g.decision, static_cast<int>(d));
+    EXPECT_EQ(g.G, 32);
+    EXPECT_EQ(g.maps.size(), 8u * 32u * 32u);
+    EXPECT_EQ(g.done, d == 2);
+    EXPECT_GE(g.reward, 0.0f);
+    EXPECT_TRUE(std::isfinite(g.log_prob));
+    rewards += g.reward;
+  }
+  EXPECT_NE(rec.globals[0].action[0], rec.globals[1].action[0]);
+  // Rewards: 0.02 x the m2 covered after the first decision (the first view is not the policy's doing).
+  EXPECT_NEAR(rewards, 0.02 * (records[0].covered_m2() - first_covered), 1e-4);
+  ASSERT_EQ(rec.episodes.size(), 1u);
+  const EpisodeSummary& e = rec.episodes[0];
+  EXPECT_EQ(e.steps, 60);
+  EXPECT_DOUBLE_EQ(e.covered_m2, records[0].covered_m2());
+  EXPECT_GT(e.network_ms, 0.0);
+  EXPECT_GE(e.step_ms, e.network_ms * 0.5);
+  EXPECT_GE(e.pose_error_m, 0.0);
+  EXPECT_GT(e.odometry_error_m, 0.0);  // locobot noise
+}
+
+TEST(AnsAgent, NewWeightsApplyAtTheNextRoundAndBadBlobsKeepTheOld) {
+  const mapping::MapperConfig map = explore_config(1).mapper;
+  AnsConfig other = tiny();
+  other.seed = 2;
+  AnsAgent donor(1, other, map);
+  const std::string slam = donor.weights_bytes("slam");
+  const auto scene = sim::SceneModel::build(sim::testing::box_room(5.0f, 4.0f));
+  const policies::ExploreConfig c = explore_config(20);
+  AnsAgent agent(1, tiny(), c.mapper);
+  ASSERT_NE(agent.weights_bytes("slam"), slam);
+  policies::Explorer ex(c, motion::MotionModel::builtin("locobot"), agent, &agent);
+  Recorder rec;
+  bool accepted = false;
+  std::uint64_t version_at_apply = 99;
+  rec.hook = [&](std::span<const StepSample> s) {
+    if (s[0].step != 10) return;
+    accepted = agent.apply_weights("slam", 7, slam);  // mid-episode, from "another thread"'s point of view
+    version_at_apply = agent.weights_version("slam");
+  };
+  agent.set_sink(&rec);
+  ex.run(std::vector<sim::EpisodeSpec>{episode(scene, {1.0, 1.0, 0.3}, 4)});
+  EXPECT_TRUE(accepted);
+  EXPECT_EQ(version_at_apply, 0u);  // not before the next round
+  ASSERT_EQ(rec.steps.size(), 21u);
+  for (const StepSample& s : rec.steps) EXPECT_EQ(s.weights_version, s.step <= 10 ? 0u : 7u) << s.step;
+  EXPECT_EQ(agent.weights_version("slam"), 7u);
+  EXPECT_EQ(agent.weights_bytes("slam"), slam);
+  // Corrupt, mismatched and unknown blobs: logged, rejected, the weights in use stay.
+  EXPECT_FALSE(agent.apply_weights("slam", 8, "not a weights archive"));
+  EXPECT_FALSE(agent.apply_weights("slam", 9, donor.weights_bytes("global")));
+  EXPECT_FALSE(agent.apply_weights("critic", 10, slam));
+  ex.run(std::vector<sim::EpisodeSpec>{episode(scene, {1.0, 1.0, 0.3}, 5)});
+  EXPECT_EQ(agent.weights_version("slam"), 7u);
+  EXPECT_EQ(agent.weights_bytes("slam"), slam);
+}
+
+TEST(AnsAgent, WeightsDirRoundTripsAndMissingFilesKeepTheInitialWeights) {
+  const mapping::MapperConfig map = explore_config(1).mapper;
+  AnsConfig other = tiny();
+  other.seed = 3;
+  AnsAgent a(1, tiny(), map), b(1, other, map);
+  const std::string dir = ::testing::TempDir() + "/ans_weights_dir";
+  b.save_weights_dir(dir);
+  std::filesystem::remove(dir + "/local.pt");
+  const std::string local_before = a.weights_bytes("local");
+  a.load_weights_dir(dir);
+  EXPECT_EQ(a.weights_bytes("slam"), b.weights_bytes("slam"));
+  EXPECT_EQ(a.weights_bytes("global"), b.weights_bytes("global"));
+  EXPECT_EQ(a.weights_bytes("local"), local_before);
+  EXPECT_THROW(a.load_weights_dir(dir + "/nope"), Error);
+}
+
+TEST(AnsAgent, DeterministicLocalPolicyExploresARoom) {
+  const auto scene = sim::SceneModel::build(sim::testing::box_room(5.0f, 4.0f));
+  const policies::ExploreConfig c = explore_config(100);
+  AnsConfig ac = tiny(Mode::Eval, LocalMode::Deterministic);
+  ac.pose_estimator = false;  // untrained corrections are noise; the map and planner are under test here
+  AnsAgent agent(2, ac, c.mapper);
+  policies::Explorer ex(c, motion::MotionModel::builtin("locobot"), agent, &agent);
+  const auto records = ex.run(std::vector<sim::EpisodeSpec>{episode(scene, {1.0, 1.0, 0.3}, 1),
+                                                            episode(scene, {4.0, 3.0, 2.0}, 2)});
+  for (const auto& r : records) {
+    EXPECT_EQ(r.steps, 100);
+    EXPECT_GT(r.covered_m2(), r.curve_m2.front());  // it moved and saw more than the first view
+    EXPECT_GE(r.goals.size(), 4u);                  // a goal every 25 steps
+  }
+  EXPECT_EQ(agent.timing().env_steps, 2u * 101u);
+  EXPECT_GT(agent.timing().network_ms, 0.0);
+}
+
+}  // namespace
+}  // namespace ans::learned
