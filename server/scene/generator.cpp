@@ -64,6 +64,8 @@ void GeneratorConfig::validate() const {
   require(office_probability >= 0.0 && office_probability <= 1.0,
           "GeneratorConfig: office_probability must be in [0, 1]");
   require(furniture_density >= 0.0 && furniture_density <= 3.0, "GeneratorConfig: furniture_density must be in [0, 3]");
+  require(std::isfinite(shell_edge_scale) && shell_edge_scale >= 1.0 && shell_edge_scale <= 100.0,
+          "GeneratorConfig: shell_edge_scale must be in [1, 100], got " + std::to_string(shell_edge_scale));
 }
 
 namespace {
@@ -162,7 +164,8 @@ int wall_material(RoomType t, Rng& rng, MeshBuilder& b, Palette& pal) {
   return b.material("wall_paint", jitter(kPaints[uniform_int(rng, 0, 5)], rng, 0.04f));
 }
 
-void build_shell(const Layout& L, double ceiling, double door_h, MeshBuilder& b, Palette& pal, Rng& rng) {
+void build_shell(const Layout& L, double ceiling, double door_h, double edge_scale, MeshBuilder& b, Palette& pal,
+                 Rng& rng) {
   std::vector<int> wall_mat(L.rooms.size());
   for (const Room& r : L.rooms) {
     const std::string fm = floor_material(r.type, rng);
@@ -171,8 +174,8 @@ void build_shell(const Layout& L, double ceiling, double door_h, MeshBuilder& b,
     for (const auto& rc : r.rects) {
       const double x0 = rc.x0 * Layout::kCell, y0 = rc.y0 * Layout::kCell;
       const double dx = (rc.x1 - rc.x0) * Layout::kCell, dy = (rc.y1 - rc.y0) * Layout::kCell;
-      b.add_quad({x0, y0, 0}, {dx, 0, 0}, {0, dy, 0}, fmat, pal.uv_scale(fm));
-      b.add_quad({x0, y0, ceiling}, {0, dy, 0}, {dx, 0, 0}, cmat, pal.uv_scale("ceiling_plaster"));
+      b.add_quad({x0, y0, 0}, {dx, 0, 0}, {0, dy, 0}, fmat, pal.uv_scale(fm), edge_scale);
+      b.add_quad({x0, y0, ceiling}, {0, dy, 0}, {dx, 0, 0}, cmat, pal.uv_scale("ceiling_plaster"), edge_scale);
     }
   }
   auto mat_of = [&](int room) { return room < 0 ? -1 : wall_mat[static_cast<size_t>(room)]; };
@@ -192,7 +195,7 @@ void build_shell(const Layout& L, double ceiling, double door_h, MeshBuilder& b,
         hi = {w.coord + h, c, z1};
         m = {neg, pos, end_a ? jamb : -1, end_c ? jamb : -1, bottom ? jamb : -1, -1};
       }
-      b.add_box(lo, hi, m, 1.0);
+      b.add_box(lo, hi, m, 1.0, edge_scale);
     };
     for (const auto& [a, c] : w.solid_pieces()) {
       const bool opening_a = a > w.s0 - h + 1e-9, opening_c = c < w.s1 + h - 1e-9;
@@ -250,7 +253,7 @@ GeneratedScene generate_scene(const GeneratorConfig& config, uint64_t seed, cons
 
     MeshBuilder builder;
     Palette palette(builder, rng, config.textures);
-    build_shell(s.layout, s.ceiling_m, s.door_height_m, builder, palette, rng);
+    build_shell(s.layout, s.ceiling_m, s.door_height_m, config.shell_edge_scale, builder, palette, rng);
     FurnishParams fp;
     fp.ceiling_m = s.ceiling_m;
     fp.density = config.furniture_density;

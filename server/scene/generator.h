@@ -37,6 +37,9 @@ struct GeneratorConfig {
   double office_probability = 0.3;    // else a home
   double furniture_density = 1.0;     // 0 = empty rooms
   bool textures = true;               // false: base colours only
+  // Floors, walls and ceilings are tessellated this many times coarser than furniture: like a decimated scan, flat
+  // room surfaces get large triangles and objects the detail (and rays that hit walls traverse a shallower BVH).
+  double shell_edge_scale = 8.0;
   void validate() const;
 };
 

@@ -24,21 +24,22 @@ int MeshBuilder::add_texture(Texture texture) {
 }
 
 void MeshBuilder::add_quad(const Eigen::Vector3d& o, const Eigen::Vector3d& u, const Eigen::Vector3d& v, int material,
-                           double uv_scale_m) {
+                           double uv_scale_m, double edge_scale) {
   if (material < 0 || u.squaredNorm() < 1e-12 || v.squaredNorm() < 1e-12) return;
-  quads_.push_back({o, u, v, material, uv_scale_m});
+  quads_.push_back({o, u, v, material, uv_scale_m, edge_scale});
 }
 
 void MeshBuilder::add_box(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, const std::array<int, 6>& m,
-                          double uv_scale_m) {
+                          double uv_scale_m, double edge_scale) {
   const Eigen::Vector3d d = hi - lo;
   const Eigen::Vector3d dx(d.x(), 0, 0), dy(0, d.y(), 0), dz(0, 0, d.z());
-  add_quad(lo, dz, dy, m[0], uv_scale_m);                        // -x
-  add_quad({hi.x(), lo.y(), lo.z()}, dy, dz, m[1], uv_scale_m);  // +x
-  add_quad(lo, dx, dz, m[2], uv_scale_m);                        // -y
-  add_quad({lo.x(), hi.y(), lo.z()}, dz, dx, m[3], uv_scale_m);  // +y
-  add_quad(lo, dy, dx, m[4], uv_scale_m);                        // -z
-  add_quad({lo.x(), lo.y(), hi.z()}, dx, dy, m[5], uv_scale_m);  // +z
+  const double s = uv_scale_m, e = edge_scale;
+  add_quad(lo, dz, dy, m[0], s, e);                        // -x
+  add_quad({hi.x(), lo.y(), lo.z()}, dy, dz, m[1], s, e);  // +x
+  add_quad(lo, dx, dz, m[2], s, e);                        // -y
+  add_quad({lo.x(), hi.y(), lo.z()}, dz, dx, m[3], s, e);  // +y
+  add_quad(lo, dy, dx, m[4], s, e);                        // -z
+  add_quad({lo.x(), lo.y(), hi.z()}, dx, dy, m[5], s, e);  // +z
 }
 
 void MeshBuilder::add_box(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, int material, bool bottom,
@@ -59,7 +60,10 @@ float position_noise(const Eigen::Vector3f& p) {
 
 size_t MeshBuilder::triangles_for_edge(double edge_m) const {
   size_t n = 0;
-  for (const Quad& q : quads_) n += 2u * cells(q.u.norm(), edge_m) * cells(q.v.norm(), edge_m);
+  for (const Quad& q : quads_) {
+    const double e = edge_m * q.edge_scale;
+    n += 2u * cells(q.u.norm(), e) * cells(q.v.norm(), e);
+  }
   return n;
 }
 
@@ -83,7 +87,7 @@ Mesh MeshBuilder::build(double edge_m, const std::string& source) const {
   mesh.triangle_material.reserve(nt);
   for (const Quad& q : quads_) {
     const double lu = q.u.norm(), lv = q.v.norm();
-    const int nu = cells(lu, edge_m), nv = cells(lv, edge_m);
+    const int nu = cells(lu, edge_m * q.edge_scale), nv = cells(lv, edge_m * q.edge_scale);
     const auto base = static_cast<uint32_t>(mesh.positions.size());
     for (int j = 0; j <= nv; ++j) {
       for (int i = 0; i <= nu; ++i) {

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <set>
+#include <string>
 
 #include "common/error.h"
 
@@ -130,6 +132,39 @@ TEST(GenerateScene, TriangleBudgetAndDetail) {
   EXPECT_EQ(s1.mesh.uvs.size(), s1.mesh.positions.size());
 }
 
+// Mean triangle area of the triangles whose material name starts with prefix.
+double mean_triangle_area(const Mesh& m, const std::string& prefix) {
+  double area = 0.0;
+  size_t n = 0;
+  for (size_t t = 0; t < m.triangle_count(); ++t) {
+    if (m.materials[m.triangle_material[t]].name.rfind(prefix, 0) != 0) continue;
+    const Eigen::Vector3f a = m.positions[m.indices[3 * t]], b = m.positions[m.indices[3 * t + 1]],
+                          c = m.positions[m.indices[3 * t + 2]];
+    area += 0.5 * static_cast<double>((b - a).cross(c - a).norm());
+    ++n;
+  }
+  return n ? area / static_cast<double>(n) : 0.0;
+}
+
+TEST(GenerateScene, ShellIsTessellatedCoarserThanFurniture) {
+  GeneratorConfig c = small_config();
+  const auto adaptive = generate_scene(c, 5);
+  const double floor = mean_triangle_area(adaptive.mesh, "floor_");
+  const double furniture = mean_triangle_area(adaptive.mesh, "furniture_");
+  ASSERT_GT(furniture, 0.0);
+  // Cells of edge e x 8 vs e: up to 64x the area (less where a quad is narrower than a cell).
+  EXPECT_GT(floor, 10.0 * furniture);
+  c.shell_edge_scale = 1.0;
+  const auto uniform_grid = generate_scene(c, 5);
+  EXPECT_LT(mean_triangle_area(uniform_grid.mesh, "floor_"),
+            3.0 * mean_triangle_area(uniform_grid.mesh, "furniture_"));
+  // Tessellation only: the same layout, the same surfaces, the same budget.
+  EXPECT_EQ(adaptive.floor_area_m2, uniform_grid.floor_area_m2);
+  EXPECT_EQ(adaptive.mesh.bounds_max(), uniform_grid.mesh.bounds_max());
+  EXPECT_LE(adaptive.mesh.triangle_count(), c.target_triangles);
+  EXPECT_GT(adaptive.mesh.triangle_count(), c.target_triangles * 6 / 10);
+}
+
 TEST(GenerateScene, CeilingAndFloorBoundTheScene) {
   const auto s = generate_scene(small_config(), 11);
   EXPECT_NEAR(s.mesh.bounds_min().z(), 0.0f, 1e-5f);
@@ -149,6 +184,9 @@ TEST(SplitSeeds, Disjoint) {
 TEST(GeneratorConfig, Validate) {
   GeneratorConfig c;
   c.detail = 0;
+  EXPECT_THROW(c.validate(), Error);
+  c = GeneratorConfig{};
+  c.shell_edge_scale = 0.5;
   EXPECT_THROW(c.validate(), Error);
   EXPECT_THROW(parse_size_class("huge"), Error);
   EXPECT_EQ(parse_split("val"), Split::Val);
