@@ -126,6 +126,11 @@ std::shared_ptr<const RenderScene> RenderScene::build(const scene::Mesh& mesh, c
       for (size_t i = 0; i < tex.rgb.size(); i += 3)
         d.texels.push_back(tex.rgb[i] | (tex.rgb[i + 1] << 8) | (tex.rgb[i + 2] << 16) | (255u << 24));
     }
+    for (TriShadeTex& r : d.tri_tex) {
+      r.tex_offset = d.tex_offset[r.texture_slot];
+      r.tex_width = d.tex_width[r.texture_slot];
+      r.tex_height = d.tex_height[r.texture_slot];
+    }
   }
 
   // Embree: one triangle geometry over our buffers, high-quality BVH (built once, queried for millions of rays).

@@ -28,6 +28,9 @@ struct alignas(64) TriShadeTex {
   uint16_t texture_slot;
   uint16_t material;
   float uv[6];  // u, v of corner k at [2k], [2k + 1]
+  // The slot's place in Data::texels, copied here so the AVX-512 shader gathers them with the record, not from
+  // the per-slot arrays in a second, dependent gather. Slot 0 (untextured): 0, 1, 1.
+  int32_t tex_offset, tex_width, tex_height;
 };
 static_assert(sizeof(TriShadeTex) == 64);
 

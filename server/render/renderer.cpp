@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <string>
 #include <thread>
@@ -72,6 +73,7 @@ struct Renderer::Impl {
   std::vector<float> col_a, row_b;  // tangent-plane offsets of pixel centres
   tbb::task_arena arena;
   std::unique_ptr<FtzDazObserver> observer;
+  bool avx512_shader = false;
 
   // One traced, not yet written 4x4 tile.
   struct Packet {
@@ -110,6 +112,8 @@ Renderer::Renderer(const CameraConfig& camera, int threads) : impl_(std::make_un
     m.row_b[r] = static_cast<float>((1.0 - (r + 0.5) / camera.height * 2.0) * tan_v);
   // One slot for the calling thread, threads - 1 pool workers; created here, once.
   m.arena.initialize(m.threads, 1);
+  const char* portable = std::getenv("ANS_RENDER_PORTABLE_SHADER");
+  m.avx512_shader = cpu_has_avx512() && !(portable && std::string(portable) == "1");
   m.observer = std::make_unique<FtzDazObserver>(m.arena);
 }
 
@@ -216,7 +220,10 @@ void Renderer::Impl::finish(const Packet& p, FrameBatch& out) const {
   for (int k = 0; k < 16; ++k)
     z[k] = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID && rh.ray.tfar[k] <= max_depth ? rh.ray.tfar[k] : 0.0f;
   alignas(64) uint8_t shaded[48];
-  if constexpr (kShade) shade_packet(scene, rh, shaded);
+  if constexpr (kShade) {
+    if (avx512_shader) shade_packet_avx512(scene, rh, shaded);
+    else shade_packet(scene, rh, shaded);
+  }
   float* depth = out.depth(p.view_index).data();
   uint8_t* rgb = kShade ? out.rgb(p.view_index).data() : nullptr;
   uint16_t* mat = kShade && camera.material_ids ? out.material_id(p.view_index).data() : nullptr;

@@ -28,6 +28,11 @@ inline void prefetch_shading(const RenderScene::Data& s, const RTCRayHit16& rh) 
   }
 }
 
+// The same shader in AVX-512 (shade_avx512.cpp), used where the CPU has AVX-512 F/BW/DQ/VL (cpu_has_avx512) unless
+// ANS_RENDER_PORTABLE_SHADER=1.
+void shade_packet_avx512(const RenderScene::Data& s, const RTCRayHit16& rh, uint8_t rgb[48]);
+bool cpu_has_avx512();
+
 // Shades the 16 lanes of a packet into rgb[3k + c]; lanes that missed (or are invalid) come out black. Written as
 // a gather of per-lane inputs followed by branch-free lane loops (vectorised by the compiler), because per-lane
 // branches and scalar maths cost about as much as the ray traversal itself.

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <random>
 
 #include "common/rng.h"
@@ -46,6 +47,32 @@ TEST(RendererBatch, BatchedEqualsOneByOne) {
   FrameBatch raw;
   Renderer(cam, 2).render_depth_only(views, raw);
   EXPECT_TRUE(std::ranges::equal(raw.depth_all(), batch.depth_all()));
+}
+
+// The AVX-512 shader (picked where the CPU has it) and the portable one agree within FMA rounding: at most 1 level
+// per channel. ANS_RENDER_PORTABLE_SHADER=1 selects the portable one when a renderer is constructed.
+TEST(RendererBatch, Avx512AndPortableShadersAgree) {
+  const auto golden = RenderScene::build(testing::golden_scene());
+  const auto room = RenderScene::build(testing::box_room(-2, 3, -1.5f, 2.5f, 2.6f));
+  CameraConfig cam;
+  cam.width = 38;
+  cam.height = 30;
+  cam.pitch_deg = -10.0;
+  std::vector<View> views;
+  for (int i = 0; i < 8; ++i)
+    views.emplace_back(i % 2 ? golden.get() : room.get(), Pose2{0.6 + 0.3 * i, 0.8 + 0.1 * i, 0.8 * i}, 0.0);
+  FrameBatch fast, portable;
+  Renderer(cam, 2).render(views, fast);
+  ::setenv("ANS_RENDER_PORTABLE_SHADER", "1", 1);
+  const Renderer portable_renderer(cam, 2);
+  ::unsetenv("ANS_RENDER_PORTABLE_SHADER");
+  portable_renderer.render(views, portable);
+  int max_diff = 0;
+  for (size_t i = 0; i < fast.rgb_all().size(); ++i)
+    max_diff = std::max(max_diff, std::abs(int{fast.rgb_all()[i]} - int{portable.rgb_all()[i]}));
+  EXPECT_LE(max_diff, 1);
+  EXPECT_TRUE(std::ranges::equal(fast.depth_all(), portable.depth_all()));
+  EXPECT_GT(*std::ranges::max_element(fast.rgb_all()), 0);  // not trivially equal blank images
 }
 
 TEST(RendererBatch, SteadyStateReusesBuffers) {
