@@ -2,8 +2,15 @@
 if(NOT TORCH_FOUND)
   return()
 endif()
-# slam_memory and metrics are plain C++; the other four TUs include LibTorch (~25 s each to compile).
+# slam_memory, metrics and streams are plain C++; the other TUs include LibTorch (~25 s each to compile).
 ans_add_library(ans_trainer
-  SOURCES runtime.cpp slam_memory.cpp metrics.cpp slam_update.cpp ppo.cpp imitation.cpp checkpoint.cpp
+  SOURCES runtime.cpp slam_memory.cpp metrics.cpp streams.cpp slam_update.cpp ppo.cpp imitation.cpp checkpoint.cpp
+    learner.cpp report.cpp
   DEPS ans_common ans_networks torch
-  PRIVATE_DEPS TBB::tbb opencv_core opencv_imgproc opencv_imgcodecs)
+  PRIVATE_DEPS TBB::tbb opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
+
+# The trainer process's DDS side (sample intake, weight broadcast) and its main loop.
+ans_add_library(ans_trainer_service
+  SOURCES service/intake.cpp service/weights_publisher.cpp service/trainer_run.cpp
+  DEPS ans_trainer ans_trainer_link ans_dds
+  PRIVATE_DEPS nlohmann_json::nlohmann_json)

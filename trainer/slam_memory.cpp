@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cstring>
+#include <istream>
+#include <ostream>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -128,6 +130,58 @@ void SlamMemory::push(const SlamSampleView& s) {
   ring_[(head_ + count_) % ring_.size()] = {at, static_cast<uint32_t>(bytes), next_id_++};
   ++count_;
   live_bytes_ += bytes;
+}
+
+namespace {
+constexpr uint32_t kMemoryMagic = 0x314d5341;  // "ASM1"
+template <typename T>
+void put(std::ostream& o, const T& v) { o.write(reinterpret_cast<const char*>(&v), sizeof v); }
+template <typename T>
+void get(std::istream& i, T& v, const std::string& what) {
+  i.read(reinterpret_cast<char*>(&v), sizeof v);
+  require(i.good(), what + ": truncated");
+}
+}  // namespace
+
+void SlamMemory::save(std::ostream& o) const {
+  put(o, kMemoryMagic);
+  put(o, static_cast<int32_t>(cfg_.frame_size));
+  put(o, static_cast<int32_t>(cfg_.vision_range));
+  put(o, static_cast<int32_t>(cfg_.codec));
+  put(o, static_cast<uint64_t>(count_));
+  put(o, next_id_);
+  for (size_t i = 0; i < count_; ++i) {
+    const Record& r = record(i);
+    put(o, r.id);
+    put(o, r.bytes);
+    o.write(reinterpret_cast<const char*>(arena_.get() + r.offset), r.bytes);
+  }
+  require(o.good(), "slam memory: write failed");
+}
+
+void SlamMemory::load(std::istream& in, const std::string& what) {
+  uint32_t magic = 0;
+  int32_t S = 0, V = 0, codec = 0;
+  uint64_t n = 0, next = 0;
+  get(in, magic, what);
+  require(magic == kMemoryMagic, what + ": not a slam memory file");
+  get(in, S, what), get(in, V, what), get(in, codec, what), get(in, n, what), get(in, next, what);
+  require(S == cfg_.frame_size && V == cfg_.vision_range && codec == static_cast<int32_t>(cfg_.codec),
+          what + ": written with another frame size, vision range or codec");
+  head_ = count_ = tail_ = live_bytes_ = 0;
+  for (uint64_t k = 0; k < n; ++k) {
+    uint64_t id = 0;
+    uint32_t bytes = 0;
+    get(in, id, what), get(in, bytes, what);
+    require(bytes >= sizeof(Header) + bits_bytes_, what + ": corrupt sample size");
+    const size_t at = allocate(bytes);
+    in.read(reinterpret_cast<char*>(arena_.get() + at), bytes);
+    require(in.good(), what + ": truncated");
+    ring_[(head_ + count_) % ring_.size()] = {at, bytes, id};
+    ++count_;
+    live_bytes_ += bytes;
+  }
+  next_id_ = next;
 }
 
 void SlamMemory::gather(std::span<const size_t> indices, SlamBatch& out) const {

@@ -10,7 +10,9 @@
 // `capacity` samples or `max_bytes` of arena are used. Not thread-safe: one trainer thread owns it.
 #include <cstddef>
 #include <cstdint>
+#include <iosfwd>
 #include <memory>
+#include <string>
 #include <span>
 #include <string_view>
 #include <vector>
@@ -63,6 +65,12 @@ class SlamMemory {
 
   // Bytes of one raw-encoded sample (header + bit-packed maps + two uint8 frames).
   static size_t raw_sample_bytes(int frame_size, int vision_range);
+
+  // The live samples in age order, as encoded (no re-encoding), with the id counter: checkpoints. load() replaces
+  // the contents; it throws ans::Error naming `what` when the file was written with another frame size, vision
+  // range or codec, or is truncated.
+  void save(std::ostream& out) const;
+  void load(std::istream& in, const std::string& what);
 
   void gather(std::span<const size_t> indices, SlamBatch& out) const;  // decodes in parallel
   void sample(size_t n, Rng& rng, SlamBatch& out) const;               // uniform with replacement

@@ -22,3 +22,9 @@ target_link_libraries(ans PRIVATE ans_calib)
 target_link_libraries(ans PRIVATE ans_sim_host ans_worker ans_eval)
 # build/ans, where the README says it is.
 set_target_properties(ans PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+# `ans trainer` needs LibTorch (trainer/); without it the command is left out.
+if(TORCH_FOUND)
+  target_sources(ans PRIVATE cmd_trainer.cpp)
+  target_link_libraries(ans PRIVATE ans_trainer_service)
+  target_compile_definitions(ans PRIVATE ANS_WITH_TRAINER=1)
+endif()

@@ -20,4 +20,6 @@ void add_agent_command(CLI::App& app);   // cmd_agent.cpp: a worker running the 
 void add_eval_command(CLI::App& app);    // cmd_eval.cpp: evaluate named episodes through a server, HTML report
 void add_bench_dds_command(CLI::App& app);  // cmd_bench_dds.cpp: bench dds (steps/s through DDS, round trip)
 
+void add_trainer_command(CLI::App& app);  // cmd_trainer.cpp: trainer (with LibTorch only, ANS_WITH_TRAINER)
+
 }  // namespace ans::cli

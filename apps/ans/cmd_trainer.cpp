@@ -1,0 +1,115 @@
+// `ans trainer`: collects rollouts from learning workers over DDS and trains the Neural SLAM module (supervised),
+// the global policy (PPO) and the local policy (imitation); broadcasts versioned weights back and exports
+// slam.pt / global.pt / local.pt into the run folder (docs/LEARNING.md "Trainer"). `ans trainer report --run DIR`
+// rewrites the HTML report of a run. SIGINT/SIGTERM: checkpoint, report, clean exit.
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "apps/ans/commands.h"
+#include "apps/ans/dds_options.h"
+#include "common/error.h"
+#include "common/log.h"
+#include "dds/shutdown.h"
+#include "trainer/report.h"
+#include "trainer/runtime.h"
+#include "trainer/service/trainer_run.h"
+
+namespace ans::cli {
+namespace {
+
+struct TrainerArgs {
+  trainer::TrainerRunConfig run;
+  std::string run_dir, codec = "jpeg";
+  double memory_gb = 8.0;
+  int threads = 0;
+  bool no_slam = false, no_local = false, no_global = false, no_checkpoint_memory = false;
+  DdsOptions dds;
+};
+
+void run(TrainerArgs& a) {
+  trainer::TrainerRunConfig c = a.run;
+  c.run_dir = a.run_dir;
+  require(a.memory_gb > 0, "trainer: --memory-gb must be positive");
+  c.learner.memory.max_bytes = static_cast<std::size_t>(a.memory_gb * (1ull << 30));
+  c.learner.memory.codec = trainer::parse_frame_codec(a.codec);
+  c.learner.train_slam = !a.no_slam, c.learner.train_local = !a.no_local, c.learner.train_global = !a.no_global;
+  c.checkpoint_memory = !a.no_checkpoint_memory;
+  c.dds = a.dds.config("ans-trainer", "trainer");
+  c.validate();
+  dds::ShutdownSignal signals;
+  trainer::RuntimeConfig rc;
+  rc.threads = a.threads;
+  trainer::init_runtime(rc);
+  std::printf("trainer ready: run %s, arch %s, domain %d\n", c.run_dir.string().c_str(), c.learner.arch.c_str(),
+              a.dds.domain);
+  std::fflush(stdout);
+  const trainer::TrainerRunResult r = trainer::run_trainer(c, [] { return dds::ShutdownSignal::requested(); });
+  std::printf("trainer done: %llu env steps, %llu SLAM / %llu local / %llu PPO updates, weights v%llu, %.0f s\n",
+              static_cast<unsigned long long>(r.counters.steps), static_cast<unsigned long long>(r.counters.slam_updates),
+              static_cast<unsigned long long>(r.counters.local_updates),
+              static_cast<unsigned long long>(r.counters.ppo_updates), static_cast<unsigned long long>(r.counters.version),
+              r.wall_s);
+}
+
+}  // namespace
+
+void add_trainer_command(CLI::App& app) {
+  auto a = std::make_shared<TrainerArgs>();
+  auto& l = a->run.learner;
+  auto* cmd = app.add_subcommand("trainer", "Train the SLAM, global and local networks from workers' rollouts over DDS");
+  cmd->add_option("--run", a->run_dir, "run folder: checkpoint/, metrics.jsonl/.csv, report.html, slam/global/local.pt");
+  cmd->add_option("--arch", l.arch, "network sizes: paper|small|tiny")->capture_default_str();
+  cmd->add_flag("--resume", a->run.resume, "continue the run's checkpoint exactly");
+  cmd->add_option("--seconds", a->run.seconds, "stop after S seconds (0: until SIGINT/SIGTERM)")->capture_default_str();
+  cmd->add_option("--seed", l.seed, "seed of the networks' initialisation and memory sampling")->capture_default_str();
+  cmd->add_option("--threads", a->threads, "LibTorch threads, 0 = all cores")->capture_default_str();
+  cmd->add_option("--slam-updates", l.slam_updates, "SLAM updates per --slam-per-steps env steps received")
+      ->capture_default_str();
+  cmd->add_option("--slam-per-steps", l.slam_per_steps, "see --slam-updates (reference: 10 per 72)")->capture_default_str();
+  cmd->add_option("--slam-batch", l.slam_batch, "SLAM batch size")->capture_default_str();
+  cmd->add_option("--max-credit", l.max_credit, "SLAM updates of credit kept at most (excess dropped, counted)")
+      ->capture_default_str();
+  cmd->add_option("--slam-min-samples", l.slam_min_samples, "no SLAM update before the memory holds this many")
+      ->capture_default_str();
+  cmd->add_option("--memory-capacity", l.memory.capacity, "SLAM memory samples (FIFO)")->capture_default_str();
+  cmd->add_option("--memory-gb", a->memory_gb, "SLAM memory bytes bound, GiB")->capture_default_str();
+  cmd->add_option("--frame-codec", a->codec, "SLAM memory frames: jpeg|png|raw")->capture_default_str();
+  cmd->add_option("--jpeg-quality", l.memory.jpeg_quality, "JPEG quality of stored frames")->capture_default_str();
+  cmd->add_option("--local-steps", l.local_steps, "imitation sequence length (GRU back-propagation)")->capture_default_str();
+  cmd->add_option("--local-batch", l.local_batch, "sequences per imitation update")->capture_default_str();
+  cmd->add_option("--ppo-steps", l.ppo_steps, "global decisions per PPO column")->capture_default_str();
+  cmd->add_option("--ppo-envs", l.ppo_envs, "columns per PPO update")->capture_default_str();
+  cmd->add_option("--ppo-epochs", l.ppo_epochs, "PPO epochs per update")->capture_default_str();
+  cmd->add_option("--max-staleness", l.max_staleness, "drop PPO columns acted by weights older than this many versions")
+      ->capture_default_str();
+  cmd->add_option("--heldout-every", l.heldout_every, "every k-th SLAM pair is held out for IoU/F1 (0: none)")
+      ->capture_default_str();
+  cmd->add_option("--broadcast-every", a->run.broadcast_every, "updates between weight broadcasts")->capture_default_str();
+  cmd->add_option("--broadcast-every-s", a->run.broadcast_every_s, "seconds between weight broadcasts")
+      ->capture_default_str();
+  cmd->add_option("--checkpoint-every", a->run.checkpoint_every, "updates between checkpoints")->capture_default_str();
+  cmd->add_flag("--no-checkpoint-memory", a->no_checkpoint_memory, "leave the SLAM memory out of checkpoints");
+  cmd->add_option("--metrics-every-s", a->run.metrics_every_s, "seconds between metrics records")->capture_default_str();
+  cmd->add_option("--queue-steps", a->run.intake.max_steps, "step samples queued at most (excess dropped, counted)")
+      ->capture_default_str();
+  cmd->add_flag("--no-slam", a->no_slam, "do not train the SLAM module");
+  cmd->add_flag("--no-local", a->no_local, "do not train the local policy");
+  cmd->add_flag("--no-global", a->no_global, "do not train the global policy");
+  a->dds.add_to(*cmd);
+
+  auto report_dir = std::make_shared<std::string>();
+  auto* report = cmd->add_subcommand("report", "Write RUN/report.html from RUN/metrics.jsonl");
+  report->add_option("--run", *report_dir, "run folder")->required();
+  report->callback([report_dir] {
+    std::printf("%s\n", trainer::write_html_report(*report_dir).string().c_str());
+  });
+  cmd->require_subcommand(0, 1);
+  cmd->callback([a, cmd, report] {
+    if (report->parsed()) return;
+    require(!a->run_dir.empty(), "trainer: --run is required");
+    run(*a);
+  });
+}
+
+}  // namespace ans::cli

@@ -1,0 +1,180 @@
+// The trainer's learner (tiny arch) and its process loop: arch checks, PPO staleness, exact resume, and a run fed
+// over DDS with frames rendered by the real simulator whose SLAM loss falls (domain 158).
+#include "trainer/learner.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "agent/worker/trainer_link.h"
+#include "server/sim/simulator.h"
+#include "tests/server/sim/test_scenes.h"
+#include "tests/trainer/samples.h"
+#include "trainer/service/trainer_run.h"
+
+namespace ans::trainer {
+namespace {
+
+TrainerConfig tiny() {
+  TrainerConfig c;
+  c.arch = "tiny";
+  c.memory.capacity = 2000;
+  c.memory.max_bytes = 64ull << 20;
+  c.slam_batch = 8;
+  c.slam_min_samples = 4;
+  c.heldout_every = 0;
+  return c;
+}
+
+TEST(Learner, RejectsSamplesOfAnotherArch) {
+  Learner l(tiny());
+  EXPECT_NE(l.add_step("w", test::step_sample(0, 1, 0, 128, 64)).value_or("").find("--arch tiny"), std::string::npos);
+  EXPECT_NE(l.add_global("w", test::global_sample(0, 1, 0, false, 0, 240)).value_or("").find("G = 240"),
+            std::string::npos);
+  EXPECT_FALSE(l.add_step("w", test::step_sample(0, 1, 0)));
+  EXPECT_EQ(l.counters().rejected, 2u);
+}
+
+TEST(Learner, DropsStalePpoColumns) {
+  TrainerConfig c = tiny();
+  c.ppo_steps = 2, c.ppo_envs = 2, c.max_staleness = 1;
+  Learner l(c);
+  for (int k = 0; k < 3; ++k) l.next_weights();  // version 3
+  for (std::uint32_t env = 0; env < 2; ++env)
+    for (int d = 0; d < 3; ++d) l.add_global("w", test::global_sample(env, 1, d, false, /*version=*/1));
+  EXPECT_EQ(l.counters().columns, 2u);
+  EXPECT_EQ(l.counters().columns_stale, 2u);  // acted by v1, now v3: more than 1 version old
+  EXPECT_NE(l.train_once(), "ppo");
+  for (std::uint32_t env = 2; env < 4; ++env)
+    for (int d = 0; d < 3; ++d) l.add_global("w", test::global_sample(env, 1, d, false, /*version=*/2));
+  EXPECT_EQ(l.train_once(), "ppo");
+  EXPECT_EQ(l.counters().ppo_updates, 1u);
+}
+
+TEST(Learner, ResumeContinuesExactly) {
+  TrainerConfig c = tiny();
+  c.slam_updates = 100, c.slam_per_steps = 1, c.max_credit = 1000;
+  const auto dir = std::filesystem::temp_directory_path() / ("ans-learner-resume-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::vector<double> after_a, after_b;
+  {
+    Learner a(c);
+    for (int k = 0; k < 20; ++k) ASSERT_FALSE(a.add_step("w", test::step_sample(0, 1, k)));
+    for (int k = 0; k < 3; ++k) ASSERT_EQ(a.train_once(), "local");  // 20 steps = 4 sequences of 5, one stream
+    for (int k = 0; k < 3; ++k) ASSERT_EQ(a.train_once(), "slam");
+    a.take_metrics();  // the losses before the checkpoint are not part of the comparison
+    a.save(dir);
+    for (int k = 0; k < 4; ++k) {
+      a.train_once();
+      after_a.push_back(a.take_metrics()[0].second);
+    }
+  }
+  Learner b(c);
+  b.load(dir);
+  EXPECT_EQ(b.counters().slam_updates, 3u);
+  EXPECT_EQ(b.memory().size(), 19u);
+  for (int k = 0; k < 4; ++k) {
+    b.train_once();
+    after_b.push_back(b.take_metrics()[0].second);
+  }
+  EXPECT_EQ(after_a, after_b);
+  std::filesystem::remove_all(dir);
+}
+
+// Frames rendered by the simulator in a small room with boxes, random walk; one sample per step.
+std::vector<learned::StepSample> sim_samples(int steps) {
+  scene::Mesh m = sim::testing::box_room(4.0f, 4.0f);
+  const int box = sim::testing::add_material(m, "box", {0.8f, 0.2f, 0.2f});
+  sim::testing::add_box(m, {1.0f, 1.0f, 0.0f}, {1.5f, 1.6f, 1.0f}, box);
+  sim::testing::add_box(m, {2.6f, 2.2f, 0.0f}, {3.0f, 3.2f, 0.8f}, box);
+  auto scene = sim::SceneModel::build(m, {});
+  sim::SimConfig sc;
+  sc.camera.width = sc.camera.height = 64;
+  sc.projection.width = sc.projection.height = 64;
+  sc.projection.vision_range = 32;
+  sc.projection.cell_m = 0.1;
+  sc.render_threads = 1;
+  sc.max_steps = 100000;
+  sim::Simulator sim(sc, motion::MotionModel::builtin("locobot"), 1);
+  sim::EpisodeSpec e;
+  e.scene = scene;
+  e.T_world_start = {0.5, 0.5, 0.3};
+  e.id = "trainer-test";
+  sim.reset(0, e);
+  Rng rng = make_rng(4);
+  std::vector<learned::StepSample> out;
+  for (int k = 0; k < steps; ++k) {
+    learned::StepSample s;
+    s.env = 0, s.episode = 1, s.step = k;
+    const auto rgb = sim.frames().rgb(0);
+    s.rgb.assign(rgb.begin(), rgb.end());
+    s.odometry = sim.result(0).odometry;
+    s.true_change = sim.result(0).true_delta;
+    s.has_supervision = true;
+    const auto gt = sim.gt_projection(0);
+    s.proj_bits.assign(gt.size() / 8, 0);
+    for (std::size_t i = 0; i < gt.size(); ++i)
+      if (gt[i] > 0.5f) s.proj_bits[i >> 3] |= static_cast<std::uint8_t>(1u << (i & 7));
+    out.push_back(std::move(s));
+    const motion::Action a = std::uniform_int_distribution<int>(0, 3)(rng) == 0 ? motion::Action::TurnLeft
+                                                                                 : motion::Action::Forward;
+    const motion::Action acts[1] = {sim.result(0).collided ? motion::Action::TurnRight : a};
+    sim.step(acts);
+  }
+  return out;
+}
+
+TEST(TrainerRun, SlamLossFallsOnSimulatedFramesSentOverDds) {
+  const std::vector<learned::StepSample> samples = sim_samples(300);
+  TrainerRunConfig rc;
+  rc.run_dir = std::filesystem::temp_directory_path() / ("ans-trainer-run-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(rc.run_dir);
+  rc.learner = tiny();
+  rc.learner.slam_batch = 16;
+  rc.learner.slam_updates = 2, rc.learner.slam_per_steps = 1, rc.learner.max_credit = 400;
+  rc.learner.slam_lr = 1e-3;
+  rc.learner.heldout_every = 10;
+  rc.learner.train_local = false, rc.learner.train_global = false;
+  rc.dds.domain_id = 158;
+  rc.metrics_every_s = 0.5;
+  rc.broadcast_every = 1000;
+  std::atomic<bool> stop{false};
+  TrainerRunResult result;
+  std::thread t([&] { result = run_trainer(rc, [&] { return stop.load(); }); });
+  {
+    worker::TrainerLink link(rc.dds);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (!link.trainer_present() && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    ASSERT_TRUE(link.trainer_present());
+    for (const auto& s : samples) {
+      link.publish_steps({&s, 1});
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    std::this_thread::sleep_for(std::chrono::seconds(1));
+  }
+  // Train on what arrived until ~400 SLAM updates.
+  while (!std::filesystem::exists(rc.run_dir / "metrics.jsonl")) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  std::this_thread::sleep_for(std::chrono::seconds(8));
+  stop = true;
+  t.join();
+  EXPECT_EQ(result.counters.steps, 300u);
+  EXPECT_GT(result.counters.slam_updates, 100u);
+  std::vector<double> losses;
+  std::ifstream in(rc.run_dir / "metrics.jsonl");
+  for (std::string line; std::getline(in, line);) {
+    const auto j = nlohmann::json::parse(line);
+    if (j["slam_loss"].is_number()) losses.push_back(j["slam_loss"].get<double>());
+  }
+  ASSERT_GE(losses.size(), 3u);
+  EXPECT_LT(losses.back(), 0.8 * losses.front()) << "first " << losses.front() << " last " << losses.back();
+  for (const char* f : {"slam.pt", "global.pt", "local.pt", "report.html", "metrics.csv", "checkpoint/checkpoint.pt"})
+    EXPECT_TRUE(std::filesystem::exists(rc.run_dir / f)) << f;
+  std::filesystem::remove_all(rc.run_dir);
+}
+
+}  // namespace
+}  // namespace ans::trainer
