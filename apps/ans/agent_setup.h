@@ -1,15 +1,19 @@
 #pragma once
-// What `ans agent` and `ans eval` share: the agent stack's configuration for the server's camera, and joining a
-// server. Header-only, for the cmd_*.cpp files.
+// What `ans agent`, `ans eval` and `ans explore` share: the agent stack's configuration for the server's camera,
+// joining a server, and the learned agent (`--policy ans`: options here, construction in learned_setup.cpp, the
+// only file of the program that needs LibTorch to be present).
 #include <chrono>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
+#include "agent/learned/ans_agent.h"
 #include "agent/policies/agent_stack.h"
 #include "common/error.h"
+#include "dds/config.h"
 #include "server/render/camera.h"
 #include "server/service/worker_client.h"
 
@@ -46,5 +50,43 @@ inline std::vector<service::EnvId> join_server(service::WorkerClient& client, in
   info = *status;
   return client.join(envs, std::chrono::milliseconds(10000));
 }
+
+// `--policy ans`: the learned agent's options, shared by explore, eval and agent.
+struct LearnedOptions {
+  std::string arch = "small", weights, local = "network";
+  bool no_pose_estimator = false;
+  std::uint64_t seed = 1;  // initial random weights (when --weights has none)
+  void add_to(CLI::App& cmd) {
+    cmd.add_option("--arch", arch, "--policy ans: network sizes paper|small|tiny")
+        ->check(CLI::IsMember({"paper", "small", "tiny"}))
+        ->capture_default_str();
+    cmd.add_option("--weights", weights, "--policy ans: folder with slam.pt, global.pt, local.pt (missing = random)");
+    cmd.add_option("--local", local, "--policy ans: local policy network|deterministic")
+        ->check(CLI::IsMember({"network", "deterministic"}))
+        ->capture_default_str();
+    cmd.add_flag("--no-pose-estimator", no_pose_estimator, "--policy ans: raw odometry (the paper's ablation)");
+  }
+};
+
+// The learned agent as the stack sees it: one object is the policy and the perception. The trainer link goes first
+// when this is destroyed (its weights callback points at the agent).
+struct LearnedAgent {
+  std::unique_ptr<policies::Policy> policy;
+  policies::Perception* perception = nullptr;
+  learned::AnsAgent* ans = nullptr;
+  std::shared_ptr<void> trainer;  // the trainer link and its sample adapter, when connected
+};
+
+// Sets up LibTorch (threads, malloc) once and builds the agent for `envs` envs on maps of `map`. train: goals
+// sampled from the global policy's Gaussian, else its mean. Throws ans::Error when built without LibTorch.
+LearnedAgent make_learned_agent(const LearnedOptions& options, bool train, std::size_t envs,
+                                const mapping::MapperConfig& map, int threads);
+// Connects a learning worker to the trainer: the round's samples are published, broadcast weights applied at the
+// next round.
+void connect_trainer(LearnedAgent& agent, const dds::DdsConfig& config);
+// The agent's time in network math so far (zeros without a learned agent).
+learned::AnsTiming learned_timing(const LearnedAgent& agent);
+// One line of trainer link counters for logs; "" when not connected.
+std::string trainer_stats(const LearnedAgent& agent);
 
 }  // namespace ans::cli

@@ -1,6 +1,8 @@
-// `ans agent`: a worker hosting the policy stack (mapper + FBE / random policy) for M environments of a running
-// `ans server`: joins, runs episodes over DDS until stopped (SIGINT/SIGTERM or --episodes), logs progress.
-// Episodes start at random navigable poses of random scenes of the server's pool (named by a seeded index).
+// `ans agent`: a worker hosting the policy stack (mapper + FBE / random policy, or the learned ANS agent) for M
+// environments of a running `ans server`: joins, runs episodes over DDS until stopped (SIGINT/SIGTERM or
+// --episodes), logs progress. Episodes start at random navigable poses of random scenes of the server's pool (named
+// by a seeded index). With --policy ans --train it is a learning worker: it asks the server for supervision, sends
+// its samples to `ans trainer` and applies the weights the trainer broadcasts (agent/worker/trainer_link.h).
 #include <chrono>
 #include <cstdio>
 #include <limits>
@@ -26,7 +28,9 @@ struct AgentArgs {
   int envs = 4, steps = 1000, map_size = 480, threads = 0, wait_s = 30;
   std::size_t episodes = 0;  // 0 = until stopped
   std::uint64_t seed = 1;
+  bool train = false;
   DdsOptions dds;
+  LearnedOptions learned;
 };
 
 // Episode indices past any split file's: random starts (service/episode_catalog.h).
@@ -35,6 +39,7 @@ constexpr std::uint64_t kRandomEpisodeBase = 1ull << 32;
 void run_agent(const AgentArgs& a) {
   require(a.envs >= 1, "agent: --envs must be >= 1");
   require(a.steps >= 1, "agent: --steps must be >= 1");
+  require(!a.train || a.policy == "ans", "agent: --train needs --policy ans");
   dds::ShutdownSignal signals;
   service::WorkerClient client(a.dds.config("ans-agent", "worker"));
   service::ServerInfo server;
@@ -46,8 +51,16 @@ void run_agent(const AgentArgs& a) {
   std::fflush(stdout);
   require(!server.scenes.empty(), "agent: the server lists no scenes");
 
-  const std::unique_ptr<policies::Policy> policy = policies::make_policy(a.policy, envs.size());
-  policies::AgentStack stack(agent_stack_config(a.map_size, a.steps, a.threads), *policy);
+  const policies::AgentStackConfig stack_config = agent_stack_config(a.map_size, a.steps, a.threads);
+  LearnedAgent ans;
+  if (a.policy == "ans") {
+    ans = make_learned_agent(a.learned, a.train, envs.size(), stack_config.mapper, a.threads);
+    if (a.train) connect_trainer(ans, a.dds.config("ans-agent-trainer-link", "worker"));
+  }
+  const std::unique_ptr<policies::Policy> classical =
+      ans.policy ? nullptr : policies::make_policy(a.policy, envs.size());
+  policies::Policy& policy = ans.policy ? *ans.policy : *classical;
+  policies::AgentStack stack(stack_config, policy, ans.perception);
   Rng rng = make_rng(a.seed, 0xA6E47);
   auto episode = [&](std::size_t index) {
     worker::DdsEpisode e;
@@ -60,6 +73,7 @@ void run_agent(const AgentArgs& a) {
   };
   worker::DdsEnvsConfig dc;
   dc.max_steps = a.steps;
+  dc.want_supervision = a.train;  // the SLAM samples' ground truth
   const std::size_t total = a.episodes > 0 ? std::max<std::size_t>(a.episodes, envs.size())
                                            : std::numeric_limits<std::size_t>::max();
   worker::DdsEnvs backend(client, envs, episode, total, dc);
@@ -84,11 +98,16 @@ void run_agent(const AgentArgs& a) {
     last = now;
     const double s = std::chrono::duration<double>(now - t0).count();
     log::info("agent", backend.steps(), " env steps (", static_cast<long long>(backend.steps() / s), "/s), ",
-              finished, " episodes, last round trip ", static_cast<long long>(backend.last_round_trip_us()), " us");
+              finished, " episodes, last round trip ", static_cast<long long>(backend.last_round_trip_us()), " us",
+              ans.ans ? ", network " + std::to_string(static_cast<int>(100.0 * learned_timing(ans).network_ms /
+                                                                         (1000.0 * s))) + "% of the time"
+                      : std::string());
+    if (ans.trainer) log::info("agent", trainer_stats(ans));
   };
   policies::run_episodes(stack, backend, hooks);
   std::printf("agent %s: %zu episodes, mean %%Cov %.3f, %llu env steps; leaving\n", client.id().c_str(), finished,
               finished ? sum_ratio / finished : 0.0, static_cast<unsigned long long>(backend.steps()));
+  if (ans.trainer) std::printf("%s\n", trainer_stats(ans).c_str());
 }
 
 }  // namespace
@@ -96,7 +115,13 @@ void run_agent(const AgentArgs& a) {
 void add_agent_command(CLI::App& app) {
   auto args = std::make_shared<AgentArgs>();
   auto* cmd = app.add_subcommand("agent", "Run a worker: the policy stack for M environments of an `ans server`");
-  cmd->add_option("--policy", args->policy, "fbe|random")->check(CLI::IsMember({"fbe", "random"}))->capture_default_str();
+  cmd->add_option("--policy", args->policy, "fbe|random|ans (the learned agent, see --arch)")
+      ->check(CLI::IsMember({"fbe", "random", "ans"}))
+      ->capture_default_str();
+  cmd->add_flag("--train", args->train,
+                "--policy ans: a learning worker (supervision from the server, samples to `ans trainer`, its "
+                "weights applied; global goals sampled)");
+  args->learned.add_to(*cmd);
   cmd->add_option("--envs", args->envs, "environments to ask for (M, at most 16)")->capture_default_str();
   cmd->add_option("--episodes", args->episodes, "stop after this many episodes; 0 = until SIGINT/SIGTERM")
       ->capture_default_str();

@@ -36,6 +36,7 @@ struct EvalArgs {
   int episodes = 0, envs = 4, steps = 1000, map_size = 480, threads = 0, wait_s = 30;
   std::uint64_t seed = 1;
   DdsOptions dds;
+  LearnedOptions learned;
 };
 
 std::string file_name(std::string s) {
@@ -82,8 +83,14 @@ void run_eval(const EvalArgs& a) {
               named.size(), scenes_dir.c_str(), envs.size(), a.policy.c_str());
   std::fflush(stdout);
 
-  const std::unique_ptr<policies::Policy> policy = policies::make_policy(a.policy, envs.size());
-  policies::AgentStack stack(agent_stack_config(a.map_size, a.steps, a.threads), *policy);
+  const policies::AgentStackConfig stack_config = agent_stack_config(a.map_size, a.steps, a.threads);
+  LearnedAgent ans;  // --policy ans: deterministic global goals (the Gaussian's mean)
+  if (a.policy == "ans")
+    ans = make_learned_agent(a.learned, /*train=*/false, envs.size(), stack_config.mapper, a.threads);
+  const std::unique_ptr<policies::Policy> classical =
+      ans.policy ? nullptr : policies::make_policy(a.policy, envs.size());
+  policies::Policy& policy = ans.policy ? *ans.policy : *classical;
+  policies::AgentStack stack(stack_config, policy, ans.perception);
   auto episode = [&](std::size_t i) {
     const service::NamedEpisode& n = named[i];
     worker::DdsEpisode e;
@@ -152,6 +159,10 @@ void run_eval(const EvalArgs& a) {
                         {"episodes", metrics.size()},  {"steps", a.steps},   {"envs", envs.size()},
                         {"seed", a.seed},              {"date", date},       {"wall_seconds", seconds},
                         {"env_steps", backend.steps()}};
+  if (ans.ans != nullptr)
+    run["learned"] = {{"arch", a.learned.arch}, {"local", a.learned.local}, {"weights", a.learned.weights},
+                      {"pose_estimator", !a.learned.no_pose_estimator},
+                      {"network_ms", learned_timing(ans).network_ms}};
   nlohmann::json j = {{"run", run}, {"overall", summary["overall"]}, {"per_size_class", summary["per_size_class"]},
                       {"episodes", nlohmann::json::array()}};
   for (const auto& m : metrics) j["episodes"].push_back(eval::to_json(m));
@@ -178,9 +189,10 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--scenes", args->scenes, "the split folder the server was started with");
   cmd->add_option("--episodes", args->episodes, "episodes to run (k-th of every scene in turn); 0 = one per scene")
       ->capture_default_str();
-  cmd->add_option("--policy", args->policy, "fbe|random|pointgoal")
-      ->check(CLI::IsMember({"fbe", "random", "pointgoal"}))
+  cmd->add_option("--policy", args->policy, "fbe|random|pointgoal|ans (the learned agent, see --arch)")
+      ->check(CLI::IsMember({"fbe", "random", "pointgoal", "ans"}))
       ->capture_default_str();
+  args->learned.add_to(*cmd);
   cmd->add_option("--report", args->report, "output folder (metrics.json, episodes.csv, maps/, index.html)")
       ->required();
   cmd->add_option("--envs", args->envs, "environments to ask the server for (at most 16)")->capture_default_str();

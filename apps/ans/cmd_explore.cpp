@@ -1,4 +1,5 @@
-// `ans explore`: runs exploration (FBE / random) or PointGoal episodes in-process and writes metrics and pictures:
+// `ans explore`: runs exploration (FBE / random / the learned ANS agent) or PointGoal episodes in-process and writes
+// metrics and pictures:
 //   OUT/summary.json        Cov (m2) and %Cov overall and per size class, per-episode rows, the command
 //   OUT/coverage_curve.csv  episode, scene, size class, step, Cov m2, %Cov (every 25 steps)
 //   OUT/maps/<episode>.png  Figure-4-style maps; OUT/video/<episode>.avi with --video (RGB + map side by side)
@@ -21,6 +22,7 @@
 #include "agent/policies/planner_policy.h"
 #include "agent/viz/figure.h"
 #include "agent/viz/image.h"
+#include "apps/ans/agent_setup.h"
 #include "apps/ans/commands.h"
 #include "common/error.h"
 #include "common/files.h"
@@ -41,6 +43,7 @@ struct ExploreArgs {
   uint64_t seed = 1;
   double noise_multiplier = 1.0;
   bool video = false;
+  LearnedOptions learned;
   std::string command_line;
 };
 
@@ -103,8 +106,11 @@ void run_explore(const ExploreArgs& a) {
   config.threads = a.threads;
   config.mapper.map_size = a.map_size;
   const size_t envs = std::min(episodes.size(), static_cast<size_t>(a.envs > 0 ? a.envs : 4));
-  const std::unique_ptr<policies::Policy> policy = policies::make_policy(a.policy, envs);
-  policies::Explorer explorer(config, model, *policy);
+  LearnedAgent ans;
+  if (a.policy == "ans") ans = make_learned_agent(a.learned, /*train=*/false, envs, config.mapper, a.threads);
+  const std::unique_ptr<policies::Policy> classical = ans.policy ? nullptr : policies::make_policy(a.policy, envs);
+  policies::Policy& policy = ans.policy ? *ans.policy : *classical;
+  policies::Explorer explorer(config, model, policy, ans.perception);
 
   const fs::path out(a.out);
   fs::create_directories(out / "maps");
@@ -140,7 +146,9 @@ void run_explore(const ExploreArgs& a) {
     viz::write_png(out / "maps" / (safe_name(r.episode_id) + ".png"), episode_figure(ex, env, r));
     videos[env].reset();  // closes the file; the env's next episode opens a new one
   });
+  const auto run_start = std::chrono::steady_clock::now();
   const std::vector<policies::EpisodeRecord> records = explorer.run(episodes);
+  const double run_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - run_start).count();
   std::fprintf(stderr, "\n");
 
   // Metrics: per episode, overall and per size class (means over episodes, as the paper reports).
@@ -206,6 +214,23 @@ void run_explore(const ExploreArgs& a) {
                             {"wall_seconds", seconds},
                             {"env_steps_per_s", total_steps / seconds}};
   for (const auto& [cls, t] : per_class) summary["per_size_class"][cls] = t.json();
+  summary["run_seconds"] = run_seconds;
+  summary["env_steps_per_s_running"] = total_steps / run_seconds;
+  if (ans.ans != nullptr) {
+    // Where the worker's time goes: network math vs the whole run (rendering, mapping, planning, bookkeeping).
+    const learned::AnsTiming t = learned_timing(ans);
+    summary["learned"] = {{"arch", a.learned.arch},
+                          {"local", a.learned.local},
+                          {"pose_estimator", !a.learned.no_pose_estimator},
+                          {"weights", a.learned.weights},
+                          {"network_ms", t.network_ms},
+                          {"agent_ms", t.agent_ms},
+                          {"network_share", t.network_ms / (1000.0 * run_seconds)},
+                          {"agent_share", t.agent_ms / (1000.0 * run_seconds)}};
+    std::printf("learned agent (%s): %.1f frames/s, network math %.0f%% of the run, agent %.0f%%\n",
+                a.learned.arch.c_str(), total_steps / run_seconds, 100.0 * t.network_ms / (1000.0 * run_seconds),
+                100.0 * t.agent_ms / (1000.0 * run_seconds));
+  }
   if (pointgoal)
     summary["pointgoal"] = {{"success", successes / records.size()}, {"spl", spl_sum / records.size()}};
   write_json_file(out / "summary.json", summary, 1);
@@ -229,9 +254,10 @@ void add_explore_command(CLI::App& app) {
   cmd->add_option("--scene", args->scene, "one scene file (.glb, .obj, ...; see --up, --scale)");
   cmd->add_option("--up", args->up_axis, "the --scene file's up axis: y (glTF, habitat) or z")->capture_default_str();
   cmd->add_option("--scale", args->unit_scale, "the --scene file's units in metres")->capture_default_str();
-  cmd->add_option("--policy", args->policy, "fbe|random|pointgoal")
-      ->check(CLI::IsMember({"fbe", "random", "pointgoal"}))
+  cmd->add_option("--policy", args->policy, "fbe|random|pointgoal|ans (the learned agent, see --arch)")
+      ->check(CLI::IsMember({"fbe", "random", "pointgoal", "ans"}))
       ->capture_default_str();
+  args->learned.add_to(*cmd);
   cmd->add_option("--episodes", args->episodes, "episodes per scene")->capture_default_str();
   cmd->add_option("--steps", args->steps, "steps per episode")->capture_default_str();
   cmd->add_option("--out", args->out, "output folder")->required();
@@ -251,7 +277,13 @@ void add_explore_command(CLI::App& app) {
                      " --policy " + a.policy + " --episodes " + std::to_string(a.episodes) + " --steps " +
                      std::to_string(a.steps) + " --out " + a.out + " --seed " + std::to_string(a.seed) +
                      " --noise-multiplier " + std::to_string(a.noise_multiplier) + " --motion-model " +
-                     a.motion_model + (a.video ? " --video" : "");
+                     a.motion_model + (a.video ? " --video" : "") +
+                     (a.policy == "ans" ? " --arch " + a.learned.arch + " --local " + a.learned.local +
+                                              (a.learned.weights.empty() ? "" : " --weights " + a.learned.weights) +
+                                              (a.learned.no_pose_estimator ? " --no-pose-estimator" : "") +
+                                              " --envs " + std::to_string(a.envs) + " --map-size " +
+                                              std::to_string(a.map_size)
+                                        : "");
     run_explore(a);
   });
 }
