@@ -5,3 +5,5 @@ ans_add_test(worker_test
   TIMEOUT 60)
 target_compile_definitions(worker_test PRIVATE ANS_BIN="$<TARGET_FILE:ans>" ANS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(worker_test ans)
+# DdsEnvs against an in-process DdsService (domain 166).
+ans_add_test(dds_envs_test SOURCES dds_envs_test.cpp DEPS ans_worker TIMEOUT 60)
