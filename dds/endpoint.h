@@ -27,6 +27,16 @@ namespace ans::dds {
 // 24 hex digits of the participant GUID prefix behind an instance handle of a remote writer/reader.
 std::string participant_of(const eprosima::fastdds::dds::InstanceHandle_t& handle);
 
+// When a sample was written (the writer's clock) and when it reached the reader, in seconds of the system clock
+// (std::chrono::system_clock): comparable between processes on one host. See wall_clock_s().
+struct SampleTimes {
+  double source_s = 0.0;
+  double reception_s = 0.0;
+};
+inline double wall_clock_s() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
 enum class PeerEvent { kMatched, kUnmatched, kLivelinessLost };
 // Called on a Fast DDS thread: keep it short and thread-safe. `peer` is participant_of(remote endpoint).
 using PeerCallback = std::function<void(const std::string& peer, PeerEvent event)>;
@@ -150,11 +160,17 @@ class Reader {
   Reader& operator=(const Reader&) = delete;
 
   // Takes the next valid sample; `sender` gets the writer's participant (participant_of). false when empty.
-  bool take(Msg& out, std::string* sender = nullptr) {
+  bool take(Msg& out, std::string* sender = nullptr) { return take(out, sender, nullptr); }
+  // Same, and `times` gets when the writer wrote the sample and when it reached this reader (stage timing).
+  bool take(Msg& out, std::string* sender, SampleTimes* times) {
     eprosima::fastdds::dds::SampleInfo info;
     while (reader_->take_next_sample(&out, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;  // instance state changes (disposed / no writers)
       if (sender != nullptr) *sender = participant_of(info.publication_handle);
+      if (times != nullptr) {
+        times->source_s = info.source_timestamp.to_ns() * 1e-9;
+        times->reception_s = info.reception_timestamp.to_ns() * 1e-9;
+      }
       return true;
     }
     return false;

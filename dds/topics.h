@@ -1,5 +1,7 @@
 #pragma once
 // Topic names and the QoS profile (dds/qos/ans_profiles.xml) each one uses. Plain constants, no Fast DDS headers.
+#include <string>
+
 namespace ans::dds::topics {
 
 inline constexpr const char* kStepRequest = "ans_step_request";    // StepRequest, worker -> server
@@ -10,6 +12,11 @@ inline constexpr const char* kError = "ans_error";                 // ErrorReply
 inline constexpr const char* kStatus = "ans_status";               // ServerStatus, server -> anyone
 inline constexpr const char* kMetrics = "ans_metrics";             // Metrics, anyone -> anyone
 inline constexpr const char* kWeights = "ans_weights";             // WeightsChunk, trainer -> workers
+
+// The server answers each joined worker on a topic of its own (ObservationBatch, profile ans_observation_*), so
+// a worker's transport carries only its own batches (a content filter on one shared topic acted at the reader in
+// Fast DDS 2.9: docs/DDS.md). `worker` is the worker's participant GUID prefix (24 hex digits).
+inline std::string observation_for(const std::string& worker) { return std::string(kObservation) + "_" + worker; }
 
 }  // namespace ans::dds::topics
 

@@ -1,5 +1,6 @@
 #include "dds/worker_filter.h"
 
+#include <atomic>
 #include <cstring>
 
 namespace ans::dds::detail {
@@ -8,12 +9,16 @@ using eprosima::fastrtps::types::ReturnCode_t;
 
 namespace {
 
+std::atomic<std::uint64_t> filtered_out{0};
+
 class WorkerFilter final : public fdds::IContentFilter {
  public:
   explicit WorkerFilter(std::string worker) : worker_(std::move(worker)) {}
   void set(std::string worker) { worker_ = std::move(worker); }
   bool evaluate(const SerializedPayload& payload, const FilterSampleInfo&, const GUID_t&) const override {
-    return payload_addressed_to(payload, worker_);
+    const bool mine = payload_addressed_to(payload, worker_);
+    if (!mine) filtered_out.fetch_add(1, std::memory_order_relaxed);
+    return mine;
   }
 
  private:
@@ -21,6 +26,8 @@ class WorkerFilter final : public fdds::IContentFilter {
 };
 
 }  // namespace
+
+std::uint64_t filtered_out_count() { return filtered_out.load(std::memory_order_relaxed); }
 
 bool payload_addressed_to(const eprosima::fastrtps::rtps::SerializedPayload_t& payload, const std::string& worker) {
   // CDR: 4-byte encapsulation header (byte 1: 0 big endian, 1 little endian), then the string as a uint32

@@ -4,6 +4,7 @@
 // that they get only their own samples; the writer evaluates it per reader (writer-side filtering) where the
 // transport allows, so other workers' batches are not even sent. It reads the key from the serialized CDR,
 // without deserialising the (up to 1.8 MB) batch. Internal to dds/ (Fast DDS headers).
+#include <cstdint>
 #include <string>
 
 #include <fastdds/dds/topic/IContentFilter.hpp>
@@ -12,6 +13,11 @@
 namespace ans::dds::detail {
 
 inline constexpr const char* kWorkerFilterClass = "ANS_WORKER";
+
+// Samples this process's worker filters turned away (addressed to someone else, or malformed), over all readers
+// and writers. Where the writer filters, a worker's reader never sees another worker's batch, so in a worker
+// process this stays 0 (tests/dds/worker_filter_test.cpp counts it).
+std::uint64_t filtered_out_count();
 
 // True when the payload's leading CDR string equals `worker`. Malformed payloads do not pass.
 bool payload_addressed_to(const eprosima::fastrtps::rtps::SerializedPayload_t& payload, const std::string& worker);

@@ -25,16 +25,19 @@ command -v openssl >/dev/null || { echo "$0: openssl not found (apt-get install 
 mkdir -p "$DIR"
 umask 077
 
-# Every role may use every ans topic it needs (docs/DDS.md "Topics"); anything else is denied.
+# Every role may use every ans topic it needs (docs/DDS.md "Topics"); anything else is denied. Learning workers
+# (`ans agent --train`, identity worker) publish rollouts to `ans trainer` (identity trainer), which publishes the
+# weights they read (docs/LEARNING.md "Trainer"); eval clients may read weights but never feed the trainer.
 declare -A PUBLISH SUBSCRIBE
-PUBLISH[server]="ans_observation ans_assignment ans_error ans_status ans_metrics"
+ROLLOUT="ans_rollout_steps ans_rollout_globals ans_rollout_episodes"
+PUBLISH[server]="ans_observation ans_observation_* ans_assignment ans_error ans_status ans_metrics"
 SUBSCRIBE[server]="ans_step_request ans_control ans_metrics ans_weights"
-PUBLISH[worker]="ans_step_request ans_control ans_metrics"
-SUBSCRIBE[worker]="ans_observation ans_assignment ans_error ans_status ans_weights"
+PUBLISH[worker]="ans_step_request ans_control ans_metrics $ROLLOUT"
+SUBSCRIBE[worker]="ans_observation ans_observation_* ans_assignment ans_error ans_status ans_weights"
 PUBLISH[eval]="ans_step_request ans_control ans_metrics"
-SUBSCRIBE[eval]="ans_observation ans_assignment ans_error ans_status ans_weights"
-PUBLISH[trainer]="ans_step_request ans_control ans_metrics ans_weights"
-SUBSCRIBE[trainer]="ans_observation ans_assignment ans_error ans_status ans_metrics"
+SUBSCRIBE[eval]="ans_observation ans_observation_* ans_assignment ans_error ans_status ans_weights"
+PUBLISH[trainer]="ans_weights ans_metrics"
+SUBSCRIBE[trainer]="$ROLLOUT ans_metrics"
 ROLES="server worker eval trainer"
 
 # ECDSA P-256 / SHA-256: what the builtin PKI-DH plugin supports (RSA 2048 works too, slower handshakes).
@@ -80,7 +83,8 @@ cat >"$DIR/governance.xml" <<'EOF'
 EOF
 sign "$DIR/governance.xml" "$DIR/governance.smime"
 
-topics_xml() { for t in $1; do printf '            <topic>%s</topic>\n' "$t"; done; }
+# set -f: topic names may be wildcards (ans_observation_*), never file globs.
+topics_xml() { local t; set -f; for t in $1; do printf '            <topic>%s</topic>\n' "$t"; done; set +f; }
 
 for role in $ROLES; do
   d=$DIR/$role

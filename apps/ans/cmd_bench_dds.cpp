@@ -37,6 +37,7 @@ struct BenchDdsArgs {
   int workers = 4, envs_per_worker = 4, steps = 200, threads = 0;
   std::string scenes = "data/scenes/val";
   DdsOptions dds;
+  ServerTransportOption transport;
 };
 
 double now_s() { return std::chrono::duration<double>(Clock::now().time_since_epoch()).count(); }
@@ -47,7 +48,12 @@ double percentile(std::vector<double> v, double q) {
   return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5)];
 }
 
-// Child: join, reset, `steps` random steps; writes "steps t_begin t_end" then "rtt_us server_us" per step.
+// Per step, as the worker sees it (us): round trip, the server's step time, and the worker-side stages.
+struct StepSample {
+  double rtt = 0, server = 0, request_write = 0, batch_transit = 0, batch_take = 0;
+};
+
+// Child: join, reset, `steps` random steps; writes "steps t_begin t_end" then one StepSample per step.
 [[noreturn]] void worker_main(const BenchDdsArgs& a, int index, int fd) {
   int rc = 0;
   try {
@@ -61,18 +67,23 @@ double percentile(std::vector<double> v, double q) {
     Rng rng = make_rng(7, static_cast<std::uint64_t>(index));
     std::vector<std::uint8_t> actions(envs.size());
     std::ostringstream out;
-    std::vector<std::pair<double, double>> rtt;
-    rtt.reserve(static_cast<std::size_t>(a.steps));
+    std::vector<StepSample> samples;
+    samples.reserve(static_cast<std::size_t>(a.steps));
     const double t0 = now_s();
     for (int k = 0; k < a.steps; ++k) {
       for (auto& x : actions) x = static_cast<std::uint8_t>(rng() % 3);
       const auto s = Clock::now();
       require(!client.step(envs, actions, batch, std::chrono::seconds(10)), "bench worker: step refused");
-      rtt.emplace_back(std::chrono::duration<double, std::micro>(Clock::now() - s).count(), batch.step_time_us());
+      const service::StepTiming& t = client.last_step_timing();
+      samples.push_back({std::chrono::duration<double, std::micro>(Clock::now() - s).count(),
+                         static_cast<double>(batch.step_time_us()), 1e6 * (t.request_sent_s - t.request_write_s),
+                         1e6 * (t.batch_received_s - t.batch_source_s), 1e6 * (t.batch_taken_s - t.batch_received_s)});
     }
     const double t1 = now_s();
     out << a.steps * static_cast<long long>(envs.size()) << " " << std::fixed << t0 << " " << t1 << "\n";
-    for (const auto& [r, s] : rtt) out << r << " " << s << "\n";
+    for (const StepSample& x : samples)
+      out << x.rtt << " " << x.server << " " << x.request_write << " " << x.batch_transit << " " << x.batch_take
+          << "\n";
     const std::string text = out.str();
     for (std::size_t off = 0; off < text.size();) {
       const ssize_t n = ::write(fd, text.data() + off, text.size() - off);
@@ -86,6 +97,8 @@ double percentile(std::vector<double> v, double q) {
   ::close(fd);
   std::_Exit(rc);
 }
+
+std::string config_transport(const BenchDdsArgs& a) { return a.transport.shm() && !a.dds.no_shm ? "shm" : "udp"; }
 
 void run_bench_dds(const BenchDdsArgs& a) {
   require(a.workers >= 1 && a.envs_per_worker >= 1 && a.steps >= 1,
@@ -141,6 +154,8 @@ void run_bench_dds(const BenchDdsArgs& a) {
   double subset_before = 0, full_before = 0, subset_after = 0, full_after = 0;
   in_process(subset_before, full_before);
   std::vector<double> rtt, transport;
+  StepSample worker_sums;
+  service::StageTotals server_stages;
   double t_begin = 1e300, t_end = 0.0;
   long long dds_steps = 0;
   {
@@ -150,6 +165,7 @@ void run_bench_dds(const BenchDdsArgs& a) {
     config.dds = a.dds.config(config.name, "server");
     config.pool.num_envs = total_envs;
     config.pool.scenes = catalog.scene_ids();
+    config.shm_to_workers = a.transport.shm() && !a.dds.no_shm;
     service::DdsService service(config, &host);
     service.start();
     for (std::size_t w = 0; w < pids.size(); ++w) {
@@ -167,14 +183,23 @@ void run_bench_dds(const BenchDdsArgs& a) {
       dds_steps += steps;
       t_begin = std::min(t_begin, t0);
       t_end = std::max(t_end, t1);
-      for (double r, s; in >> r >> s;) rtt.push_back(r), transport.push_back(r - s);
+      for (StepSample x; in >> x.rtt >> x.server >> x.request_write >> x.batch_transit >> x.batch_take;) {
+        rtt.push_back(x.rtt);
+        transport.push_back(x.rtt - x.server);
+        worker_sums.request_write += x.request_write;
+        worker_sums.batch_transit += x.batch_transit;
+        worker_sums.batch_take += x.batch_take;
+      }
     }
     service.stop();
+    server_stages = service.stats().stages;
   }
   const double dds_rate = static_cast<double>(dds_steps) / (t_end - t_begin);
   in_process(subset_after, full_after);
   const double subset_rate = 0.5 * (subset_before + subset_after), full_rate = 0.5 * (full_before + full_after);
 
+  const double n_worker = std::max<double>(1.0, static_cast<double>(rtt.size()));
+  const double n_server = std::max<double>(1.0, static_cast<double>(server_stages.requests));
   double load1 = 0.0;
   std::ifstream("/proc/loadavg") >> load1;
   const nlohmann::json j = {
@@ -192,6 +217,16 @@ void run_bench_dds(const BenchDdsArgs& a) {
       // Minus the server's step time of that batch: DDS transport plus, with several workers, queueing behind
       // the other workers' batches.
       {"dds_round_trip_us", {{"p50", percentile(transport, 0.5)}, {"p99", percentile(transport, 0.99)}}},
+      // Mean per step request, in order along its way (system clock timestamps, SampleInfo).
+      {"transport", config_transport(a)},
+      {"stages_mean_us",
+       {{"1_request_write", worker_sums.request_write / n_worker},
+        {"2_request_transit", server_stages.request_transit_us / n_server},
+        {"3_server_queued", server_stages.queued_us / n_server},
+        {"4_step_render_fill", server_stages.step_us / n_server},
+        {"5_publish_write", server_stages.publish_us / n_server},
+        {"6_batch_transit_from_write", worker_sums.batch_transit / n_worker},
+        {"7_worker_wake_take", worker_sums.batch_take / n_worker}}},
       {"machine", {{"hardware_threads", std::thread::hardware_concurrency()}, {"load_1min", load1}}}};
   std::printf("%s\n", j.dump(1).c_str());
 }
@@ -209,6 +244,7 @@ void add_bench_dds_command(CLI::App& app) {
   cmd->add_option("--scenes", args->scenes, "split folder with manifest.json")->capture_default_str();
   cmd->add_option("--threads", args->threads, "server render threads, 0 = all cores")->capture_default_str();
   args->dds.add_to(*cmd);
+  args->transport.add_to(*cmd);
   cmd->callback([args] { run_bench_dds(*args); });
 }
 

@@ -23,6 +23,7 @@ struct ServerArgs {
   std::uint64_t seed = 1;
   double noise_multiplier = 1.0;
   DdsOptions dds;
+  ServerTransportOption transport;
 };
 
 void run_server(const ServerArgs& a) {
@@ -43,10 +44,12 @@ void run_server(const ServerArgs& a) {
   config.dds = a.dds.config(a.name, "server");
   config.pool.num_envs = static_cast<std::size_t>(a.envs);
   config.pool.scenes = catalog.scene_ids();
+  config.shm_to_workers = a.transport.shm() && !a.dds.no_shm;
   service::DdsService service(config, &host);
   service.start();
-  std::printf("server %s ready: %d envs over %zu scenes, domain %d, participant %s\n", a.name.c_str(), a.envs,
-              catalog.scenes().size(), a.dds.domain, service.participant_id().c_str());
+  std::printf("server %s ready: %d envs over %zu scenes, domain %d, participant %s, %s to workers\n", a.name.c_str(),
+              a.envs, catalog.scenes().size(), a.dds.domain, service.participant_id().c_str(),
+              config.shm_to_workers ? "shm" : "udp");
   std::fflush(stdout);
 
   // Progress every 5 s on stderr; the service thread does the work.
@@ -84,6 +87,7 @@ void add_server_command(CLI::App& app) {
   cmd->add_option("--threads", args->threads, "render threads, 0 = all cores")->capture_default_str();
   cmd->add_option("--name", args->name, "server name (status, participant)")->capture_default_str();
   args->dds.add_to(*cmd);
+  args->transport.add_to(*cmd);
   cmd->callback([args] { run_server(*args); });
 }
 

@@ -41,4 +41,17 @@ struct DdsOptions {
   }
 };
 
+// `--transport` of the processes that host a DdsService (server, bench dds): how the server reaches workers and
+// eval clients. "udp": UDP only, also on one host. "shm": shared memory to local peers (UDP to remote ones).
+// See docs/DDS.md (Transports) for the measurements behind the default.
+struct ServerTransportOption {
+  std::string kind = "shm";
+  void add_to(CLI::App& cmd) {
+    cmd.add_option("--transport", kind, "server <-> worker transport on one host: udp|shm (shm: UDP to remote peers)")
+        ->check(CLI::IsMember({"udp", "shm"}))
+        ->capture_default_str();
+  }
+  bool shm() const { return kind == "shm"; }
+};
+
 }  // namespace ans::cli

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <deque>
+#include <map>
 #include <mutex>
 #include <thread>
 
@@ -75,7 +76,6 @@ struct DdsService::Impl {
         }),
         requests(participant, dds::topics::kStepRequest, dds::profiles::kRequestReader, &wakeup, on_peer),
         controls(participant, dds::topics::kControl, dds::profiles::kControlReader, &wakeup, on_peer),
-        observations(participant, dds::topics::kObservation, dds::profiles::kObservationWriter, &wakeup),
         assignments(participant, dds::topics::kAssignment, dds::profiles::kControlWriter, &wakeup),
         errors(participant, dds::topics::kError, dds::profiles::kErrorWriter, &wakeup),
         status(participant, dds::topics::kStatus, dds::profiles::kStatusWriter) {
@@ -90,7 +90,10 @@ struct DdsService::Impl {
       handle_peer_notes();
       while (controls.take(control_in, &sender)) handle_control();
       handle_pending_joins();
-      while (requests.take(request_in, &sender)) handle_step();
+      while (requests.take(request_in, &sender, &request_times)) {
+        taken_s = dds::wall_clock_s();
+        handle_step();
+      }
       if (Clock::now() >= next_status) {
         publish_status();
         next_status = Clock::now() + config.status_period;
@@ -109,6 +112,7 @@ struct DdsService::Impl {
       std::erase_if(pending_joins, [&](const PendingJoin& j) { return j.worker == n.peer; });
       sessions.leave(n.peer, n.event == dds::PeerEvent::kLivelinessLost ? LeaveReason::kLivelinessLost
                                                                           : LeaveReason::kUnmatched);
+      observations.erase(n.peer);
     }
   }
 
@@ -139,8 +143,13 @@ struct DdsService::Impl {
     }
     switch (c.kind()) {
       case msg::CONTROL_JOIN:
-        // A newcomer's readers may have matched our writers before our writers know them; an answer written
-        // then is lost (VOLATILE). Hold the join until they match (or the deadline passes).
+        // Its observation topic's writer, then hold the join until it and the answer writers have matched the
+        // newcomer's readers (an answer written before is lost: VOLATILE), or the deadline passes.
+        if (observations.find(sender) == observations.end()) {
+          observations.emplace(sender, std::make_unique<ObservationWriter>(
+                                           participant, dds::topics::observation_for(sender),
+                                           dds::profiles::kObservationWriter, &wakeup));
+        }
         pending_joins.push_back({sender, rid, c.count(), Clock::now() + kJoinMatchWait});
         return;
       case msg::CONTROL_RESET: return handle_reset();
@@ -152,7 +161,10 @@ struct DdsService::Impl {
           }
         }
         return;
-      case msg::CONTROL_GOODBYE: sessions.leave(sender, LeaveReason::kGoodbye); return;
+      case msg::CONTROL_GOODBYE:
+        sessions.leave(sender, LeaveReason::kGoodbye);
+        observations.erase(sender);
+        return;
       case msg::CONTROL_ASSIGN: break;
     }
     reject(sender, rid, {RejectCode::kMalformed, who + ": control kind " + std::to_string(c.kind()) +
@@ -160,8 +172,9 @@ struct DdsService::Impl {
   }
 
   bool answers_reach(const std::string& worker) const {
+    const auto obs = observations.find(worker);
     return assignments.matched_participant(worker) && errors.matched_participant(worker) &&
-           observations.matched_participant(worker);
+           obs != observations.end() && obs->second->matched_participant(worker);
   }
 
   void handle_pending_joins() {
@@ -180,7 +193,10 @@ struct DdsService::Impl {
 
   void join(const PendingJoin& j) {
     const SessionManager::JoinResult r = sessions.join(j.worker, j.count);
-    if (r.rejection) return reject(j.worker, j.request_id, *r.rejection);
+    if (r.rejection) {
+      if (sessions.find(j.worker) == nullptr) observations.erase(j.worker);
+      return reject(j.worker, j.request_id, *r.rejection);
+    }
     msg::EpisodeControl a;
     a.worker(j.worker);
     a.request_id(j.request_id);
@@ -254,7 +270,13 @@ struct DdsService::Impl {
     }
     s->steps += r.env_ids().size();
     steps += r.env_ids().size();
-    finish_batch(t0);
+    const double step_us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+    const double publish_us = finish_batch(t0);
+    ++stages.requests;
+    stages.request_transit_us += 1e6 * (request_times.reception_s - request_times.source_s);
+    stages.queued_us += 1e6 * (taken_s - request_times.reception_s);
+    stages.step_us += step_us;
+    stages.publish_us += publish_us;
   }
 
   void begin_batch(std::uint64_t rid, std::uint64_t seq) {
@@ -264,12 +286,19 @@ struct DdsService::Impl {
     batch->envs().clear();
   }
 
-  void finish_batch(Clock::time_point t0) {
+  // Sends the batch; returns how long write() took (us).
+  double finish_batch(Clock::time_point t0) {
     const auto us = std::chrono::duration_cast<std::chrono::microseconds>(Clock::now() - t0).count();
     busy_us += static_cast<std::uint64_t>(us);
     batch->step_time_us(static_cast<std::uint32_t>(us));
     refresh_stats();
-    if (!observations.write(*batch)) log::warn("service", "could not send observations to ", sender);
+    const auto w0 = Clock::now();
+    // Step and reset requests come only from joined workers (validated), which have their writer.
+    const auto it = observations.find(sender);
+    if (it == observations.end() || !it->second->write(*batch)) {
+      log::warn("service", "could not send observations to ", sender);
+    }
+    return std::chrono::duration<double, std::micro>(Clock::now() - w0).count();
   }
 
   void publish_status() {
@@ -297,6 +326,10 @@ struct DdsService::Impl {
     stats.workers = sessions.num_workers();
     stats.steps = steps;
     stats.rejections = rejections;
+    stats.stages = stages;
+    stats.observation_writers = observations.size();
+    stats.observation_readers = 0;
+    for (const auto& [worker, w] : observations) stats.observation_readers += static_cast<std::size_t>(w->matched());
   }
 
   ServiceConfig config;
@@ -310,13 +343,17 @@ struct DdsService::Impl {
   dds::PeerCallback on_peer;
   dds::Reader<msg::StepRequestPubSubType> requests;
   dds::Reader<msg::EpisodeControlPubSubType> controls;
-  dds::Writer<msg::ObservationBatchPubSubType> observations;
   dds::Writer<msg::EpisodeControlPubSubType> assignments;
   dds::Writer<msg::ErrorReplyPubSubType> errors;
   dds::Writer<msg::ServerStatusPubSubType> status;
 
-  // Service-thread state.
+  // Service-thread state. One observation writer per joined worker, on its own topic (dds/topics.h).
+  using ObservationWriter = dds::Writer<msg::ObservationBatchPubSubType>;
+  std::map<std::string, std::unique_ptr<ObservationWriter>> observations;
   std::string sender;
+  dds::SampleTimes request_times;
+  double taken_s = 0.0;
+  StageTotals stages;
   std::vector<PendingJoin> pending_joins;
   msg::StepRequest request_in;
   msg::EpisodeControl control_in;

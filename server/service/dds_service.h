@@ -29,6 +29,16 @@ struct ServiceConfig {
   void validate() const;                          // throws ans::Error
 };
 
+// Where a step request's time goes on the server, summed over the step requests served (microseconds). Transit
+// uses the SampleInfo timestamps (system clock: meaningful on one host).
+struct StageTotals {
+  std::uint64_t requests = 0;
+  double request_transit_us = 0;  // worker's write() -> the server's reader has it
+  double queued_us = 0;           // in the reader -> taken by the service thread
+  double step_us = 0;             // simulate + render + fill the batch (= the batch's step_time_us)
+  double publish_us = 0;          // observations write(): serialize + hand to the transport
+};
+
 struct ServiceStats {
   std::size_t envs_total = 0;
   std::size_t envs_free = 0;
@@ -36,6 +46,11 @@ struct ServiceStats {
   std::size_t workers = 0;
   std::uint64_t steps = 0;       // environment steps served
   std::uint64_t rejections = 0;  // requests answered with an ErrorReply
+  StageTotals stages;
+  // One ObservationBatch writer per joined worker, on the worker's own topic; the readers they matched (one per
+  // worker: nobody else is sent a worker's batches).
+  std::size_t observation_writers = 0;
+  std::size_t observation_readers = 0;
 };
 
 class DdsService {

@@ -18,10 +18,9 @@ struct WorkerClient::Impl {
       : participant(config),
         requests(participant, dds::topics::kStepRequest, dds::profiles::kRequestWriter),
         controls(participant, dds::topics::kControl, dds::profiles::kControlWriter),
-        // Only samples addressed to this worker (content filter on the leading `worker` member): another
-        // worker's batches are filtered out at the writer, or at least before they reach this reader's history.
-        observations(participant, dds::topics::kObservation, dds::profiles::kObservationReader, &wakeup, {},
-                     participant.guid_prefix()),
+        // This worker's own observation topic: no other worker's batch is ever sent here.
+        observations(participant, dds::topics::observation_for(participant.guid_prefix()),
+                     dds::profiles::kObservationReader, &wakeup),
         assignments(participant, dds::topics::kAssignment, dds::profiles::kControlReader, &wakeup, {},
                     participant.guid_prefix()),
         errors(participant, dds::topics::kError, dds::profiles::kErrorReader, &wakeup, {}, participant.guid_prefix()),
@@ -42,8 +41,14 @@ struct WorkerClient::Impl {
         }
       }
       if (out != nullptr) {
-        while (observations.take(*out)) {
-          if (out->worker() == me && out->request_id() == rid) return std::nullopt;
+        dds::SampleTimes times;
+        while (observations.take(*out, nullptr, &times)) {
+          if (out->worker() == me && out->request_id() == rid) {
+            timing.batch_source_s = times.source_s;
+            timing.batch_received_s = times.reception_s;
+            timing.batch_taken_s = dds::wall_clock_s();
+            return std::nullopt;
+          }
         }
       }
       if (assignment != nullptr) {
@@ -68,6 +73,7 @@ struct WorkerClient::Impl {
   dds::Reader<msg::EpisodeControlPubSubType> assignments;
   dds::Reader<msg::ErrorReplyPubSubType> errors;
   dds::Reader<msg::ServerStatusPubSubType> status;
+  StepTiming timing;
 };
 
 WorkerClient::WorkerClient(const dds::DdsConfig& config) : impl_(std::make_unique<Impl>(config)) {}
@@ -89,9 +95,9 @@ bool WorkerClient::wait_for_server(std::chrono::milliseconds timeout) {
   auto left = [&] {
     return std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
   };
+  // Not the observation reader: the server makes this worker's observation writer when it joins (join()).
   return impl_->requests.wait_for_matched(1, left()) && impl_->controls.wait_for_matched(1, left()) &&
-         impl_->observations.wait_for_matched(1, left()) && impl_->assignments.wait_for_matched(1, left()) &&
-         impl_->errors.wait_for_matched(1, left());
+         impl_->assignments.wait_for_matched(1, left()) && impl_->errors.wait_for_matched(1, left());
 }
 
 std::vector<EnvId> WorkerClient::join(std::size_t count, std::chrono::milliseconds timeout) {
@@ -106,6 +112,9 @@ std::vector<EnvId> WorkerClient::join(std::size_t count, std::chrono::millisecon
     throw Error("worker " + id() + ": join refused: " + rej->reason);
   }
   joined_ = true;
+  // The server answered once its observation writer for us matched our reader; our side matches it about then.
+  // A batch that comes before is repaired by RELIABLE, so this wait only avoids that delay.
+  impl_->observations.wait_for_matched(1, std::min<std::chrono::milliseconds>(timeout, std::chrono::seconds(2)));
   return {assignment.env_ids().begin(), assignment.env_ids().end()};
 }
 
@@ -138,10 +147,15 @@ std::optional<Rejection> WorkerClient::step(std::span<const EnvId> envs, std::sp
 
 std::optional<Rejection> WorkerClient::send_step(const msg::StepRequest& request, msg::ObservationBatch& out,
                                                  std::chrono::milliseconds timeout) {
+  impl_->timing = StepTiming{};
+  impl_->timing.request_write_s = dds::wall_clock_s();
   require(impl_->requests.write(request),
           "worker " + id() + ": step request " + std::to_string(request.request_id()) + " could not be sent");
+  impl_->timing.request_sent_s = dds::wall_clock_s();
   return impl_->await(request.request_id(), &out, nullptr, timeout);
 }
+
+const StepTiming& WorkerClient::last_step_timing() const { return impl_->timing; }
 
 std::optional<ServerInfo> WorkerClient::status(std::chrono::milliseconds timeout) {
   msg::ServerStatus st;

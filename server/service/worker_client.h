@@ -29,6 +29,16 @@ struct ServerInfo {
   std::uint64_t steps_total = 0;
 };
 
+// Where the time of the last step() / send_step() / reset() went: seconds of the system clock, which the server's
+// stage times (ServiceStats::stages) and SampleInfo timestamps share on one host.
+struct StepTiming {
+  double request_write_s = 0.0;    // before the request's write()
+  double request_sent_s = 0.0;     // write() returned (serialized, handed to the transport)
+  double batch_source_s = 0.0;     // the server wrote the answer
+  double batch_received_s = 0.0;   // the answer reached this worker's reader
+  double batch_taken_s = 0.0;      // taken (deserialized) by this worker
+};
+
 class WorkerClient {
  public:
   explicit WorkerClient(const dds::DdsConfig& config);  // throws ans::Error
@@ -60,6 +70,7 @@ class WorkerClient {
   void goodbye();
 
   std::uint64_t next_request_id() { return ++last_request_id_; }
+  const StepTiming& last_step_timing() const;
 
  private:
   struct Impl;

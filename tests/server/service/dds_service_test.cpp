@@ -1,4 +1,4 @@
-// The DDS adapter over real Fast DDS participants in one process. Domain ids 110-112 (docs/DDS.md).
+// The DDS adapter over real Fast DDS participants in one process. Domain ids 110-112, 174 (docs/DDS.md).
 #include "server/service/dds_service.h"
 
 #include <gtest/gtest.h>
@@ -148,6 +148,35 @@ TEST(DdsService, WithoutSimulatorAnswersNotServing) {
   ASSERT_TRUE(rej.has_value());
   EXPECT_EQ(rej->code, RejectCode::kNotServing);
   EXPECT_THROW(worker.join(5, 5s), Error);  // over the per-worker cap: refused with the server's reason
+}
+
+// Each worker is answered on its own observation topic: the server has one writer per joined worker, each matched
+// by exactly one reader (its worker's), so no worker's transport carries another's batches; goodbye removes it.
+TEST(DdsService, EachWorkerIsSentOnlyItsOwnBatches) {
+  RecordingSeam seam;
+  DdsService service(service_config(174, 4), &seam);
+  service.start();
+  WorkerClient w1(worker_config(174));
+  WorkerClient w2(worker_config(174));
+  ASSERT_TRUE(w1.wait_for_server(10s));
+  ASSERT_TRUE(w2.wait_for_server(10s));
+  const std::vector<EnvId> e1 = w1.join(2, 5s);
+  const std::vector<EnvId> e2 = w2.join(2, 5s);
+  msg::ObservationBatch batch;
+  for (int i = 0; i < 5; ++i) {
+    ASSERT_EQ(w1.step(e1, std::vector<std::uint8_t>{0, 1}, batch, 5s), std::nullopt);
+    EXPECT_EQ(batch.worker(), w1.id());
+    ASSERT_EQ(w2.step(e2, std::vector<std::uint8_t>{2, 2}, batch, 5s), std::nullopt);
+    EXPECT_EQ(batch.worker(), w2.id());
+    EXPECT_EQ(batch.envs()[0].env_id(), e2[0]);
+  }
+  for (int i = 0; i < 100 && service.stats().steps != 20; ++i) std::this_thread::sleep_for(10ms);
+  EXPECT_EQ(service.stats().observation_writers, 2u);
+  EXPECT_EQ(service.stats().observation_readers, 2u);  // not 4: neither worker reads the other's
+  w1.goodbye();
+  for (int i = 0; i < 100 && service.stats().observation_writers != 1; ++i) std::this_thread::sleep_for(10ms);
+  EXPECT_EQ(service.stats().observation_writers, 1u);
+  ASSERT_EQ(w2.step(e2, std::vector<std::uint8_t>{0, 0}, batch, 5s), std::nullopt);
 }
 
 }  // namespace
