@@ -27,9 +27,10 @@ TEST(PointGoalEval, SuccessAndSplOverDdsEqualTheInProcessRun) {
   // In-process, the eval's order: the k-th file episode of every scene in turn.
   const service::EpisodeCatalog catalog = service::EpisodeCatalog::load(split, kSeed);
   std::vector<service::NamedEpisode> named;
+  std::vector<std::string> scene_ids;  // pool ids, as the eval names them
   for (std::uint64_t k = 0; named.size() < kEpisodes; ++k)
     for (const auto& s : catalog.scenes())
-      if (named.size() < kEpisodes) named.push_back(catalog.episode(s.id, k));
+      if (named.size() < kEpisodes) named.push_back(catalog.episode(s.id, k)), scene_ids.push_back(s.id);
   std::vector<sim::EpisodeSpec> specs;
   for (const auto& n : named) {
     ASSERT_TRUE(n.spec.goal.has_value()) << n.spec.id << " has no goal";
@@ -45,7 +46,7 @@ TEST(PointGoalEval, SuccessAndSplOverDdsEqualTheInProcessRun) {
   const std::vector<policies::EpisodeRecord> records = explorer.run(specs);
   std::vector<eval::EpisodeMetrics> expected;
   for (std::size_t i = 0; i < records.size(); ++i) {
-    const sim::SceneEntry& entry = catalog.scene(named[i].spec.scene->id());
+    const sim::SceneEntry& entry = catalog.scene(scene_ids[i]);
     expected.push_back(
         eval::episode_metrics(records[i], *entry.model, entry.size_class, true, named[i].geodesic_distance));
   }
