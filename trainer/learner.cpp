@@ -306,6 +306,13 @@ Learner::~Learner() = default;
 
 std::optional<std::string> Learner::add_step(const std::string& worker, learned::StepSample s) {
   Impl& m = *impl_;
+  // A wider ground truth than the arch's (the server's V = 64 for tiny's V = 32): its near part, same cells.
+  const std::size_t V = m.arch.vision_range, cells = s.proj_bits.size() * 4;  // Vs^2 = bits / 2
+  if (s.has_supervision && cells > V * V) {
+    const auto Vs = static_cast<std::size_t>(std::lround(std::sqrt(static_cast<double>(cells))));
+    if (Vs * Vs == cells && (Vs - V) % 2 == 0)
+      s.proj_bits = crop_projection_bits(s.proj_bits, static_cast<int>(Vs), static_cast<int>(V));
+  }
   if (auto why = m.check_step(s)) {
     ++m.counters.rejected;
     return why;

@@ -86,9 +86,95 @@ std::string plot(const std::string& title, const std::vector<Series>& series) {
   return o.str();
 }
 
+std::string fixed(const nlohmann::json& v, int digits) {
+  if (!v.is_number()) return "-";
+  std::ostringstream o;
+  o.setf(std::ios::fixed);
+  o.precision(digits);
+  o << v.get<double>();
+  return o.str();
+}
+
+// The comparison of `ans eval` reports: one row per eval (overall and per size class), then one row per episode
+// with every eval's Cov side by side (episodes matched by id, so the evals should share episodes and seed).
+std::string eval_tables(const std::filesystem::path& run_dir, const std::vector<EvalLink>& evals) {
+  std::vector<nlohmann::json> m;
+  for (const auto& e : evals) {
+    const auto file = e.dir / "metrics.json";
+    std::ifstream in(file);
+    require(in.good(), "trainer report: eval '" + e.name + "': no '" + file.string() + "'");
+    try {
+      m.push_back(nlohmann::json::parse(in));
+    } catch (const nlohmann::json::exception& x) {
+      throw Error("trainer report: eval '" + e.name + "': '" + file.string() + "' is not JSON (" + x.what() + ")");
+    }
+    require(m.back().contains("overall") && m.back().contains("episodes"),
+            "trainer report: eval '" + e.name + "': '" + file.string() + "' has no overall / episodes");
+  }
+  std::ostringstream h;
+  h << "<h2>Evaluation</h2><table><tr><td>eval</td><td>policy</td><td>episodes</td><td>steps</td><td>Cov (m2)</td>"
+       "<td>%Cov</td>";
+  std::vector<std::string> classes;
+  for (const auto& j : m)
+    for (const auto& [cls, v] : j.value("per_size_class", nlohmann::json::object()).items())
+      if (std::find(classes.begin(), classes.end(), cls) == classes.end()) classes.push_back(cls);
+  for (const auto& c : classes) h << "<td>%Cov " << html_escape(c) << "</td>";
+  h << "</tr>";
+  for (std::size_t i = 0; i < evals.size(); ++i) {
+    std::error_code ec;
+    auto link = std::filesystem::relative(evals[i].dir / "index.html", run_dir, ec);
+    if (ec || link.empty()) link = std::filesystem::absolute(evals[i].dir / "index.html");
+    const auto& run = m[i].value("run", nlohmann::json::object());
+    const auto& o = m[i]["overall"];
+    h << "<tr><td><a href='" << html_escape(link.string()) << "'>" << html_escape(evals[i].name) << "</a></td><td>"
+      << html_escape(run.value("policy", std::string("?")))
+      << (run.contains("learned") ? " (" + html_escape(run["learned"].value("arch", std::string())) + ")" : "")
+      << "</td><td>" << m[i]["episodes"].size() << "</td><td>" << run.value("steps", 0) << "</td><td>"
+      << fixed(o.value("cov_m2", nlohmann::json()), 2) << "</td><td>" << fixed(o.value("pct_cov", nlohmann::json()), 3)
+      << "</td>";
+    for (const auto& c : classes) {
+      const auto& per = m[i].value("per_size_class", nlohmann::json::object());
+      h << "<td>" << (per.contains(c) ? fixed(per[c].value("pct_cov", nlohmann::json()), 3) : "-") << "</td>";
+    }
+    h << "</tr>";
+  }
+  h << "</table><h3>Per episode: Cov (m2) / %Cov</h3><table><tr><td>episode</td><td>scene</td>";
+  for (const auto& e : evals) h << "<td>" << html_escape(e.name) << "</td>";
+  h << "</tr>";
+  std::vector<std::string> ids;  // first eval's order, then any others
+  std::map<std::string, std::vector<const nlohmann::json*>> by_id;
+  for (std::size_t i = 0; i < m.size(); ++i)
+    for (const auto& ep : m[i]["episodes"]) {
+      const std::string id = ep.value("episode_id", std::string());
+      auto& row = by_id[id];
+      if (row.empty()) row.resize(m.size(), nullptr), ids.push_back(id);
+      row[i] = &ep;
+    }
+  for (const auto& id : ids) {
+    const auto& row = by_id[id];
+    const nlohmann::json* any = *std::find_if(row.begin(), row.end(), [](auto* p) { return p != nullptr; });
+    h << "<tr><td>" << html_escape(id) << "</td><td>" << html_escape(any->value("scene_id", std::string())) << "</td>";
+    for (const auto* ep : row)
+      h << "<td>" << (ep ? fixed(ep->value("cov_m2", nlohmann::json()), 2) + " / " +
+                               fixed(ep->value("pct_cov", nlohmann::json()), 3)
+                         : "-")
+        << "</td>";
+    h << "</tr>";
+  }
+  h << "</table>";
+  return h.str();
+}
+
 }  // namespace
 
-std::filesystem::path write_html_report(const std::filesystem::path& run_dir) {
+EvalLink parse_eval_link(const std::string& text) {
+  const auto eq = text.find('=');
+  require(eq != std::string::npos && eq > 0 && eq + 1 < text.size(),
+          "trainer report: --eval '" + text + "' is not NAME=DIR");
+  return {text.substr(0, eq), text.substr(eq + 1)};
+}
+
+std::filesystem::path write_html_report(const std::filesystem::path& run_dir, const std::vector<EvalLink>& evals) {
   const auto log = run_dir / "metrics.jsonl";
   std::ifstream in(log);
   require(in.good(), "trainer report: no metrics log '" + log.string() + "'");
@@ -132,6 +218,7 @@ std::filesystem::path write_html_report(const std::filesystem::path& run_dir) {
     }
     h << "</table>";
   }
+  if (!evals.empty()) h << eval_tables(run_dir, evals);
   h << "<h2>Plots</h2>";
   h << plot("SLAM loss (train, held-out)", pick({"slam_loss", "heldout_slam_loss"}));
   h << plot("SLAM pose loss (MSE of the correction)", pick({"slam_pose_loss", "heldout_pose_loss"}));

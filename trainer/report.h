@@ -23,9 +23,18 @@ class CsvLog {
   std::vector<std::string> columns_;
 };
 
+// An `ans eval --report DIR` folder (metrics.json, index.html) to compare in the trainer's report, e.g. the trained
+// agent and FBE on the same episodes.
+struct EvalLink {
+  std::string name;
+  std::filesystem::path dir;
+};
+EvalLink parse_eval_link(const std::string& text);  // "NAME=DIR"; throws ans::Error naming the text
+
 // Reads RUN/metrics.jsonl and writes RUN/report.html: one plot per metric group (losses, map IoU/F1, pose error vs
-// odometry error, coverage, throughput, network-math share). Returns the report's path. Throws ans::Error when
-// the log is missing.
-std::filesystem::path write_html_report(const std::filesystem::path& run_dir);
+// odometry error, coverage, throughput, network-math share), then, with `evals`, a table comparing their Cov /
+// %Cov (overall, per size class, per episode) with links to their own reports. Returns the report's path. Throws
+// ans::Error when the log or an eval's metrics.json is missing or unreadable.
+std::filesystem::path write_html_report(const std::filesystem::path& run_dir, const std::vector<EvalLink>& evals = {});
 
 }  // namespace ans::trainer

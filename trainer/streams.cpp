@@ -6,6 +6,23 @@
 
 namespace ans::trainer {
 
+std::vector<std::uint8_t> crop_projection_bits(const std::vector<std::uint8_t>& bits, int Vs, int V) {
+  require(V > 0 && V <= Vs && (Vs - V) % 2 == 0, "crop_projection_bits: cannot crop " + std::to_string(Vs) + " to " +
+                                                      std::to_string(V));
+  require(bits.size() * 8 == 2 * static_cast<std::size_t>(Vs) * Vs, "crop_projection_bits: wrong input size");
+  std::vector<std::uint8_t> out((2 * static_cast<std::size_t>(V) * V + 7) / 8, 0);
+  const int row0 = Vs - V, col0 = (Vs - V) / 2;
+  std::size_t o = 0;
+  for (int c = 0; c < 2; ++c)
+    for (int i = 0; i < V; ++i)
+      for (int j = 0; j < V; ++j, ++o) {
+        const std::size_t k = (static_cast<std::size_t>(c) * Vs + row0 + i) * Vs + col0 + j;
+        if ((bits[k >> 3] >> (k & 7)) & 1) out[o >> 3] |= static_cast<std::uint8_t>(1u << (o & 7));
+      }
+  return out;
+}
+
+
 StepStreams::StepStreams(int sequence_length, std::size_t max_queued_sequences, std::size_t max_streams)
     : T_(sequence_length), max_queued_(max_queued_sequences), max_streams_(max_streams) {
   require(T_ >= 1 && max_queued_ >= 1 && max_streams_ >= 1, "step streams: T, queue and stream limits must be >= 1");

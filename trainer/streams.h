@@ -21,6 +21,12 @@
 
 namespace ans::trainer {
 
+// The near V x V part of a 2 x Vs x Vs ground-truth projection (bit-packed, LSB first, server/nav/projection.h
+// layout: row 0 farthest, the agent at the bottom centre): rows Vs - V .. Vs - 1, columns (Vs - V) / 2 onward.
+// At the same cell size this is exactly the V-cell projection, so a worker may send the server's V = 64 ground
+// truth to a V = 32 (tiny) trainer. Requires V <= Vs, Vs - V even and bits.size() * 8 == 2 Vs Vs.
+std::vector<std::uint8_t> crop_projection_bits(const std::vector<std::uint8_t>& bits, int Vs, int V);
+
 struct StreamKey {
   std::string worker;  // sender participant (GUID prefix)
   std::uint32_t env = 0;

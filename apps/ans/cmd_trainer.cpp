@@ -1,10 +1,12 @@
 // `ans trainer`: collects rollouts from learning workers over DDS and trains the Neural SLAM module (supervised),
 // the global policy (PPO) and the local policy (imitation); broadcasts versioned weights back and exports
 // slam.pt / global.pt / local.pt into the run folder (docs/LEARNING.md "Trainer"). `ans trainer report --run DIR`
-// rewrites the HTML report of a run. SIGINT/SIGTERM: checkpoint, report, clean exit.
+// rewrites the HTML report of a run (with `--eval NAME=DIR`: a comparison of `ans eval` reports).
+// SIGINT/SIGTERM: checkpoint, report, clean exit.
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "apps/ans/commands.h"
 #include "apps/ans/dds_options.h"
@@ -99,10 +101,15 @@ void add_trainer_command(CLI::App& app) {
   a->dds.add_to(*cmd);
 
   auto report_dir = std::make_shared<std::string>();
+  auto report_evals = std::make_shared<std::vector<std::string>>();
   auto* report = cmd->add_subcommand("report", "Write RUN/report.html from RUN/metrics.jsonl");
   report->add_option("--run", *report_dir, "run folder")->required();
-  report->callback([report_dir] {
-    std::printf("%s\n", trainer::write_html_report(*report_dir).string().c_str());
+  report->add_option("--eval", *report_evals,
+                     "NAME=DIR: an `ans eval --report DIR` to compare (repeatable; e.g. ans=out/eval-ans fbe=...)");
+  report->callback([report_dir, report_evals] {
+    std::vector<trainer::EvalLink> evals;
+    for (const auto& e : *report_evals) evals.push_back(trainer::parse_eval_link(e));
+    std::printf("%s\n", trainer::write_html_report(*report_dir, evals).string().c_str());
   });
   cmd->require_subcommand(0, 1);
   cmd->callback([a, cmd, report] {

@@ -5,13 +5,21 @@ ans_add_test(trainer_test
   SOURCES slam_memory_test.cpp metrics_test.cpp ppo_test.cpp training_test.cpp
   DEPS ans_trainer
   TIMEOUT 120)
-# The trainer service: streams, wire form, DDS traffic (domains 155-158), learner and process loop.
+# The trainer service: streams, wire form, DDS traffic (domains 155-158), security (159), learner and process loop.
 add_executable(trainer_peer trainer_peer.cpp)
 target_compile_options(trainer_peer PRIVATE ${ANS_WARNINGS})
 target_link_libraries(trainer_peer PRIVATE ans_trainer_service)
 ans_add_test(trainer_service_test
-  SOURCES streams_test.cpp wire_test.cpp trainer_dds_test.cpp learner_test.cpp
+  SOURCES streams_test.cpp wire_test.cpp trainer_dds_test.cpp learner_test.cpp trainer_security_test.cpp
   DEPS ans_trainer_service ans_sim ans_motion nlohmann_json::nlohmann_json
   TIMEOUT 120)
-target_compile_definitions(trainer_service_test PRIVATE ANS_TRAINER_PEER="$<TARGET_FILE:trainer_peer>")
+target_compile_definitions(trainer_service_test PRIVATE ANS_TRAINER_PEER="$<TARGET_FILE:trainer_peer>"
+  ANS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(trainer_service_test trainer_peer)
+# Learning over DDS with the real processes: ans server + ans agent --train + ans trainer (domain 160).
+ans_add_test(trainer_process_test
+  SOURCES trainer_processes_test.cpp
+  DEPS ans_common nlohmann_json::nlohmann_json
+  TIMEOUT 120)
+target_compile_definitions(trainer_process_test PRIVATE ANS_BIN="$<TARGET_FILE:ans>")
+add_dependencies(trainer_process_test ans)

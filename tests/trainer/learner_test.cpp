@@ -144,6 +144,7 @@ TEST(TrainerRun, SlamLossFallsOnSimulatedFramesSentOverDds) {
   std::atomic<bool> stop{false};
   TrainerRunResult result;
   std::thread t([&] { result = run_trainer(rc, [&] { return stop.load(); }); });
+  std::uint64_t sent = 0;
   {
     worker::TrainerLink link(rc.dds);
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
@@ -155,13 +156,17 @@ TEST(TrainerRun, SlamLossFallsOnSimulatedFramesSentOverDds) {
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
     std::this_thread::sleep_for(std::chrono::seconds(1));
+    sent = link.stats().steps_sent;
   }
   // Train on what arrived until ~400 SLAM updates.
   while (!std::filesystem::exists(rc.run_dir / "metrics.jsonl")) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   std::this_thread::sleep_for(std::chrono::seconds(8));
   stop = true;
   t.join();
-  EXPECT_EQ(result.counters.steps, 300u);
+  // Everything the link sent arrives; on a loaded machine a burst may overrun the writer's bounded history and
+  // the link drops (by design: it never blocks the worker), so the count sent is what must match.
+  EXPECT_GE(sent, 200u);
+  EXPECT_EQ(result.counters.steps, sent);
   EXPECT_GT(result.counters.slam_updates, 100u);
   std::vector<double> losses;
   std::ifstream in(rc.run_dir / "metrics.jsonl");

@@ -2,6 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
+#include "common/error.h"
+#include "server/nav/projection.h"
 #include "tests/trainer/samples.h"
 
 namespace ans::trainer {
@@ -9,6 +14,36 @@ namespace {
 
 using test::global_sample;
 using test::step_sample;
+
+std::vector<std::uint8_t> pack(const std::vector<float>& cells) {
+  std::vector<std::uint8_t> bits((cells.size() + 7) / 8, 0);
+  for (std::size_t k = 0; k < cells.size(); ++k)
+    if (cells[k] > 0.5f) bits[k >> 3] |= static_cast<std::uint8_t>(1u << (k & 7));
+  return bits;
+}
+
+// A room-like depth image: a wall 1.2-3 m away that varies across the view, a floor below it.
+std::vector<float> depth_image(int W, int H) {
+  std::vector<float> d(static_cast<std::size_t>(W) * H);
+  for (int r = 0; r < H; ++r)
+    for (int c = 0; c < W; ++c)
+      d[r * W + c] = r > H * 3 / 4 ? 0.8f + 0.01f * (H - r) : 1.2f + 1.8f * static_cast<float>(std::abs(std::sin(c * 0.07)));
+  return d;
+}
+
+TEST(CropProjectionBits, TheNearPartOfTheServersProjectionIsTheSmallerProjection) {
+  nav::ProjectionConfig wide, narrow;
+  narrow.vision_range = 32;
+  const auto depth = depth_image(wide.width, wide.height);
+  std::vector<float> a(2 * 64 * 64), b(2 * 32 * 32);
+  nav::DepthProjector(wide).project(depth, a);
+  nav::DepthProjector(narrow).project(depth, b);
+  const auto want = pack(b);
+  ASSERT_GT(std::count(b.begin(), b.end(), 1.0f), 50) << "the scene must fill part of the near patch";
+  EXPECT_EQ(crop_projection_bits(pack(a), 64, 32), want);
+  EXPECT_EQ(crop_projection_bits(want, 32, 32), want);
+  EXPECT_THROW(crop_projection_bits(pack(a), 64, 31), Error);
+}
 
 TEST(StepStreams, PairsConsecutiveStepsOfOneEpisode) {
   StepStreams s(5, 16);

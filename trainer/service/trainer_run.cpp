@@ -96,6 +96,7 @@ TrainerRunResult run_trainer(const TrainerRunConfig& config, const std::function
 
   LearnerCounters prev = learner.counters();
   double prev_net = learner.network_seconds();
+  std::uint64_t prev_bytes = 0;
   auto record = [&] {
     const double dt = std::max(1e-9, since(last_metrics));
     last_metrics = Clock::now();
@@ -108,6 +109,10 @@ TrainerRunResult run_trainer(const TrainerRunConfig& config, const std::function
         {"wall_s", wall0 + since(t0)},
         {"frames_received_per_s", static_cast<double>(c.steps - prev.steps) / dt},
         {"frames_trained_per_s", static_cast<double>(c.frames_trained - prev.frames_trained) / dt},
+        {"bytes_received", static_cast<double>(is.bytes)},  // sample payload since the start (this process)
+        {"bytes_received_per_s", static_cast<double>(is.bytes - prev_bytes) / dt},
+        {"bytes_per_env_step", c.steps > prev.steps ? static_cast<double>(is.bytes - prev_bytes) /
+                                                          static_cast<double>(c.steps - prev.steps) : 0.0},
         {"updates_per_s", static_cast<double>((c.slam_updates + c.local_updates + c.ppo_updates) -
                                               (prev.slam_updates + prev.local_updates + prev.ppo_updates)) / dt},
         {"network_share", (net - prev_net) / dt},
@@ -131,6 +136,7 @@ TrainerRunResult run_trainer(const TrainerRunConfig& config, const std::function
     csv.write(static_cast<int64_t>(total_updates()), v);
     prev = c;
     prev_net = net;
+    prev_bytes = is.bytes;
   };
 
   std::vector<FromWorker<learned::StepSample>> steps;
