@@ -1,5 +1,6 @@
 #include "agent/networks/runtime.h"
 
+#include <ATen/Context.h>
 #include <ATen/Parallel.h>
 #include <malloc.h>
 #include <torch/cuda.h>
@@ -22,6 +23,8 @@ RuntimeInfo init_runtime(const RuntimeConfig& config) {
   RuntimeInfo info;
   info.threads = config.threads > 0 ? config.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   at::set_num_threads(info.threads);
+  // Denormal floats (e.g. a GRU state decaying toward 0) can make CPU math much slower: flush them to zero.
+  at::globalContext().setFlushDenormal(true);
   info.cuda = torch::cuda::is_available();
   log::info("runtime", "torch threads ", info.threads, ", device ", info.cuda ? "cuda" : "cpu",
             config.tune_malloc ? ", malloc tuned" : "");

@@ -55,6 +55,10 @@ inline std::vector<service::EnvId> join_server(service::WorkerClient& client, in
 struct LearnedOptions {
   std::string arch = "small", weights, local = "network";
   bool no_pose_estimator = false;
+  // LibTorch intra-op threads. 1 by default: the renderer and the agent pool share the cores, and OpenMP's
+  // spinning threads collapse when oversubscribed (docs/BENCHMARKS.md, learned agent: tiny 250 -> 11-44 frames/s
+  // with 2 threads on a loaded 2-core machine).
+  int torch_threads = 1;
   std::uint64_t seed = 1;  // initial random weights (when --weights has none)
   void add_to(CLI::App& cmd) {
     cmd.add_option("--arch", arch, "--policy ans: network sizes paper|small|tiny")
@@ -65,6 +69,9 @@ struct LearnedOptions {
         ->check(CLI::IsMember({"network", "deterministic"}))
         ->capture_default_str();
     cmd.add_flag("--no-pose-estimator", no_pose_estimator, "--policy ans: raw odometry (the paper's ablation)");
+    cmd.add_option("--torch-threads", torch_threads, "--policy ans: LibTorch threads (0 = all cores)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
   }
 };
 
@@ -77,10 +84,11 @@ struct LearnedAgent {
   std::shared_ptr<void> trainer;  // the trainer link and its sample adapter, when connected
 };
 
-// Sets up LibTorch (threads, malloc) once and builds the agent for `envs` envs on maps of `map`. train: goals
-// sampled from the global policy's Gaussian, else its mean. Throws ans::Error when built without LibTorch.
+// Sets up LibTorch (options.torch_threads, malloc) once and builds the agent for `envs` envs on maps of `map`.
+// train: goals sampled from the global policy's Gaussian, else its mean. Throws ans::Error when built without
+// LibTorch.
 LearnedAgent make_learned_agent(const LearnedOptions& options, bool train, std::size_t envs,
-                                const mapping::MapperConfig& map, int threads);
+                                const mapping::MapperConfig& map);
 // Connects a learning worker to the trainer: the round's samples are published, broadcast weights applied at the
 // next round.
 void connect_trainer(LearnedAgent& agent, const dds::DdsConfig& config);

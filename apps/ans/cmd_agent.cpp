@@ -54,7 +54,7 @@ void run_agent(const AgentArgs& a) {
   const policies::AgentStackConfig stack_config = agent_stack_config(a.map_size, a.steps, a.threads);
   LearnedAgent ans;
   if (a.policy == "ans") {
-    ans = make_learned_agent(a.learned, a.train, envs.size(), stack_config.mapper, a.threads);
+    ans = make_learned_agent(a.learned, a.train, envs.size(), stack_config.mapper);
     if (a.train) connect_trainer(ans, a.dds.config("ans-agent-trainer-link", "worker"));
   }
   const std::unique_ptr<policies::Policy> classical =

@@ -86,7 +86,7 @@ void run_eval(const EvalArgs& a) {
   const policies::AgentStackConfig stack_config = agent_stack_config(a.map_size, a.steps, a.threads);
   LearnedAgent ans;  // --policy ans: deterministic global goals (the Gaussian's mean)
   if (a.policy == "ans")
-    ans = make_learned_agent(a.learned, /*train=*/false, envs.size(), stack_config.mapper, a.threads);
+    ans = make_learned_agent(a.learned, /*train=*/false, envs.size(), stack_config.mapper);
   const std::unique_ptr<policies::Policy> classical =
       ans.policy ? nullptr : policies::make_policy(a.policy, envs.size());
   policies::Policy& policy = ans.policy ? *ans.policy : *classical;

@@ -107,7 +107,7 @@ void run_explore(const ExploreArgs& a) {
   config.mapper.map_size = a.map_size;
   const size_t envs = std::min(episodes.size(), static_cast<size_t>(a.envs > 0 ? a.envs : 4));
   LearnedAgent ans;
-  if (a.policy == "ans") ans = make_learned_agent(a.learned, /*train=*/false, envs, config.mapper, a.threads);
+  if (a.policy == "ans") ans = make_learned_agent(a.learned, /*train=*/false, envs, config.mapper);
   const std::unique_ptr<policies::Policy> classical = ans.policy ? nullptr : policies::make_policy(a.policy, envs);
   policies::Policy& policy = ans.policy ? *ans.policy : *classical;
   policies::Explorer explorer(config, model, policy, ans.perception);
@@ -223,6 +223,7 @@ void run_explore(const ExploreArgs& a) {
                           {"local", a.learned.local},
                           {"pose_estimator", !a.learned.no_pose_estimator},
                           {"weights", a.learned.weights},
+                          {"torch_threads", a.learned.torch_threads},
                           {"network_ms", t.network_ms},
                           {"agent_ms", t.agent_ms},
                           {"network_share", t.network_ms / (1000.0 * run_seconds)},
@@ -281,6 +282,7 @@ void add_explore_command(CLI::App& app) {
                      (a.policy == "ans" ? " --arch " + a.learned.arch + " --local " + a.learned.local +
                                               (a.learned.weights.empty() ? "" : " --weights " + a.learned.weights) +
                                               (a.learned.no_pose_estimator ? " --no-pose-estimator" : "") +
+                                              " --torch-threads " + std::to_string(a.learned.torch_threads) +
                                               " --envs " + std::to_string(a.envs) + " --map-size " +
                                               std::to_string(a.map_size)
                                         : "");

@@ -31,11 +31,11 @@ class TrainerSink final : public learned::SampleSink {
 }  // namespace
 
 LearnedAgent make_learned_agent(const LearnedOptions& o, bool train, std::size_t envs,
-                                const mapping::MapperConfig& map, int threads) {
+                                const mapping::MapperConfig& map) {
   static std::once_flag runtime_once;
   std::call_once(runtime_once, [&] {
     networks::RuntimeConfig rc;
-    rc.threads = threads;
+    rc.threads = o.torch_threads;
     networks::init_runtime(rc);
   });
   learned::AnsConfig c;
@@ -85,7 +85,7 @@ namespace {
 }
 }  // namespace
 
-LearnedAgent make_learned_agent(const LearnedOptions&, bool, std::size_t, const mapping::MapperConfig&, int) {
+LearnedAgent make_learned_agent(const LearnedOptions&, bool, std::size_t, const mapping::MapperConfig&) {
   no_torch();
 }
 void connect_trainer(LearnedAgent&, const dds::DdsConfig&) { no_torch(); }
