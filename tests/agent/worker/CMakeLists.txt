@@ -7,9 +7,10 @@ target_compile_definitions(worker_test PRIVATE ANS_BIN="$<TARGET_FILE:ans>" ANS_
 add_dependencies(worker_test ans)
 # DdsEnvs against an in-process DdsService (domain 166).
 ans_add_test(dds_envs_test SOURCES dds_envs_test.cpp DEPS ans_worker TIMEOUT 60)
-# `ans agent --policy ans` against `ans server` (domain 167); needs the learned agent (LibTorch).
+# `ans agent --policy ans` against `ans server` (domain 167), `ans eval --policy ans` vs explore (169); needs the
+# learned agent (LibTorch).
 if(TORCH_FOUND)
-  ans_add_test(learned_worker_test SOURCES learned_worker_test.cpp DEPS ans_common TIMEOUT 120)
+  ans_add_test(learned_worker_test SOURCES learned_worker_test.cpp DEPS ans_common nlohmann_json::nlohmann_json TIMEOUT 120)
   target_compile_definitions(learned_worker_test PRIVATE ANS_BIN="$<TARGET_FILE:ans>")
   add_dependencies(learned_worker_test ans)
 endif()
