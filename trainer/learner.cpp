@@ -295,6 +295,7 @@ struct Learner::Impl {
   Rng rng;
   SlamBatch batch;
   LearnerCounters counters;
+  bool last_local = false;  // the last update was an imitation update (train_once alternates when behind)
   double net_s = 0;
   Mean m_slam_total, m_slam_obstacle, m_slam_explored, m_slam_pose, m_local_loss, m_local_acc, m_ppo_value,
       m_ppo_action, m_ppo_entropy, m_ppo_return;
@@ -370,16 +371,22 @@ std::string Learner::train_once() {
     m.ppo_update();
     return "ppo";
   }
-  if (m.cfg.train_local && m.steps.ready_streams() > 0 &&
-      (m.steps.ready_streams() >= static_cast<std::size_t>(m.cfg.local_batch) || m.steps.backlog())) {
+  const bool slam_due = m.cfg.train_slam && m.counters.credit >= 1.0 &&
+                        m.memory.size() >= static_cast<std::size_t>(m.cfg.slam_min_samples);
+  const bool local_due = m.cfg.train_local && m.steps.ready_streams() > 0 &&
+                         (m.steps.ready_streams() >= static_cast<std::size_t>(m.cfg.local_batch) || m.steps.backlog());
+  // Both due means the trainer is behind: alternate. With fewer streams than local_batch a stream is always
+  // backlogged then, and local updates first would take every turn (measured: 0 SLAM updates in 30 s, 2 workers).
+  if (local_due && !(slam_due && m.last_local)) {
     m.local_update();
+    m.last_local = true;
     return "local";
   }
   if (!m.cfg.train_local && m.steps.ready_streams() > 0) m.steps.take(m.steps.ready_streams());
-  if (m.cfg.train_slam && m.counters.credit >= 1.0 &&
-      m.memory.size() >= static_cast<std::size_t>(m.cfg.slam_min_samples)) {
+  if (slam_due) {
     m.counters.credit -= 1.0;
     m.slam_update();
+    m.last_local = false;
     return "slam";
   }
   return "";

@@ -12,6 +12,8 @@
 //   weights more than `max_staleness` versions older than the current ones are dropped: PPO's ratio
 //   pi_new / pi_old uses the acting policy's log-probs, which the worker computed with its (older) weights; a
 //   column far off-policy makes the clipped ratio meaningless (it clips everything or nothing).
+// - Order: a due PPO update first; when an imitation and a SLAM update are both due (the trainer is behind), they
+//   alternate, so neither takes every turn.
 #include <cstdint>
 #include <filesystem>
 #include <memory>

@@ -63,8 +63,11 @@ TEST(Learner, ResumeContinuesExactly) {
   {
     Learner a(c);
     for (int k = 0; k < 20; ++k) ASSERT_FALSE(a.add_step("w", test::step_sample(0, 1, k)));
-    for (int k = 0; k < 3; ++k) ASSERT_EQ(a.train_once(), "local");  // 20 steps = 4 sequences of 5, one stream
-    for (int k = 0; k < 3; ++k) ASSERT_EQ(a.train_once(), "slam");
+    // 20 steps = 4 sequences of 5 of one stream (a backlog) and SLAM credit: both due, so they alternate.
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_EQ(a.train_once(), "local");
+      ASSERT_EQ(a.train_once(), "slam");
+    }
     a.take_metrics();  // the losses before the checkpoint are not part of the comparison
     a.save(dir);
     for (int k = 0; k < 4; ++k) {
