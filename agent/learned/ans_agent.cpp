@@ -234,7 +234,9 @@ void AnsAgent::Impl::perceive(std::span<const std::size_t> env_ids, std::span<co
     for (std::size_t r = 0; r < round_k; ++r)
       std::memcpy(pred(env_ids[r]).data(), p + r * 2 * V * V, sizeof(float) * 2 * V * V);
   }
-  round_net_ms += ms_since(t_net);
+  const double slam_ms = ms_since(t_net);
+  round_net_ms += slam_ms;
+  timing.slam_ms += slam_ms;
 
   const std::uint64_t version = weights.max_version();
   const nav::GridSpec spec = aggregator.map_spec();
@@ -340,7 +342,9 @@ void AnsAgent::Impl::act(std::span<const std::size_t> env_ids, std::span<const p
       value = g.value.to(torch::kCPU).contiguous();
       log_std = g.log_std.to(torch::kCPU).contiguous();
     }
-    round_net_ms += ms_since(t_net);
+    const double global_ms = ms_since(t_net);
+    round_net_ms += global_ms;
+    timing.global_ms += global_ms;
     const float* m = mean.data_ptr<float>();
     const float* v = value.data_ptr<float>();
     const float* ls = log_std.data_ptr<float>();
@@ -410,7 +414,9 @@ void AnsAgent::Impl::act(std::span<const std::size_t> env_ids, std::span<const p
     const torch::Tensor choice = lo.logits.argmax(1).to(torch::kCPU).contiguous();
     const std::int64_t* c = choice.data_ptr<std::int64_t>();
     for (std::size_t j = 0; j < k; ++j) out[j] = static_cast<motion::Action>(std::clamp<std::int64_t>(c[j], 0, 2));
-    round_net_ms += ms_since(t_net);
+    const double local_ms = ms_since(t_net);
+    round_net_ms += local_ms;
+    timing.local_ms += local_ms;
   } else {
     for (std::size_t j = 0; j < k; ++j) out[j] = static_cast<motion::Action>(expert[j]);
   }

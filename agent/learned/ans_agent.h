@@ -41,7 +41,8 @@ LocalMode parse_local_mode(std::string_view s);  // "network" | "deterministic"
 
 // Per-episode / per-run timing of the agent side (for benchmarks and EpisodeSummary).
 struct AnsTiming {
-  double network_ms = 0.0;  // in network math (forward passes, tensor copies)
+  double network_ms = 0.0;  // in network math (forward passes, tensor copies): slam + global + local
+  double slam_ms = 0.0, global_ms = 0.0, local_ms = 0.0;
   double agent_ms = 0.0;    // in the agent's rounds (network + aggregation + planning)
   std::uint64_t rounds = 0, env_steps = 0;
 };

@@ -225,6 +225,9 @@ void run_explore(const ExploreArgs& a) {
                           {"weights", a.learned.weights},
                           {"torch_threads", a.learned.torch_threads},
                           {"network_ms", t.network_ms},
+                          {"slam_ms", t.slam_ms},
+                          {"global_ms", t.global_ms},
+                          {"local_ms", t.local_ms},
                           {"agent_ms", t.agent_ms},
                           {"network_share", t.network_ms / (1000.0 * run_seconds)},
                           {"agent_share", t.agent_ms / (1000.0 * run_seconds)}};
