@@ -11,9 +11,12 @@ namespace ans::learned {
 
 void GlobalInputSpec::validate() const {
   require(G >= 1 && L >= G && M >= L, "global input: need 1 <= G <= L <= M");
-  if (L % G != 0 || M % G != 0)
-    throw Error("global input: map " + std::to_string(M) + " and window " + std::to_string(L) +
-                " cells must be multiples of G = " + std::to_string(G));
+  if (M % G != 0)
+    throw Error("global input: the map side (" + std::to_string(M) + " cells, --map-size) must be a multiple of the "
+                "global policy's G = " + std::to_string(G));
+  if (L % G != 0)
+    throw Error("global input: the local window (" + std::to_string(L) + " cells) must be a multiple of G = " +
+                std::to_string(G));
 }
 
 GlobalInputSpec GlobalInputSpec::for_map(int M, int G) {
