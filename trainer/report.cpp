@@ -115,9 +115,11 @@ std::string eval_tables(const std::filesystem::path& run_dir, const std::vector<
   h << "<h2>Evaluation</h2><table><tr><td>eval</td><td>policy</td><td>episodes</td><td>steps</td><td>Cov (m2)</td>"
        "<td>%Cov</td>";
   std::vector<std::string> classes;
-  for (const auto& j : m)
-    for (const auto& [cls, v] : j.value("per_size_class", nlohmann::json::object()).items())
+  for (const auto& j : m) {
+    const nlohmann::json per = j.value("per_size_class", nlohmann::json::object());  // items() must not outlive it
+    for (const auto& [cls, v] : per.items())
       if (std::find(classes.begin(), classes.end(), cls) == classes.end()) classes.push_back(cls);
+  }
   for (const auto& c : classes) h << "<td>%Cov " << html_escape(c) << "</td>";
   h << "</tr>";
   for (std::size_t i = 0; i < evals.size(); ++i) {

@@ -2,7 +2,7 @@ if(NOT TORCH_FOUND)
   return()
 endif()
 ans_add_test(trainer_test
-  SOURCES slam_memory_test.cpp metrics_test.cpp ppo_test.cpp training_test.cpp
+  SOURCES slam_memory_test.cpp metrics_test.cpp ppo_test.cpp training_test.cpp report_test.cpp
   DEPS ans_trainer
   TIMEOUT 120)
 # The trainer service: streams, wire form, DDS traffic (domains 155-158), security (159), learner and process loop.
