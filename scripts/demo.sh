@@ -1,11 +1,16 @@
 #!/usr/bin/env bash
 # End-to-end demo from a clean clone: dependencies, build, a small generated dataset (train + val scenes with
-# PointNav episodes), then the main job on localhost over DDS: an `ans server` hosting the val scenes, two
-# `ans agent` workers exploring with FBE, and an `ans eval` client that runs named val episodes through the same
-# server and writes metrics, Figure-4-style maps and an HTML report. MODE=explore runs the in-process explorer
-# instead (same agent stack, no DDS; adds MJPG videos). Idempotent: scenes with the same counts are reused.
-# Knobs (environment): MODE=dds|explore DATA=data/scenes OUT=out/demo TRAIN_COUNT=4 VAL_COUNT=7 EPISODES=1
-#   STEPS=1000 VIDEO=1 SEED=1 DOMAIN=42
+# PointNav episodes), then the main job on localhost over DDS (MODE=train, the default): an `ans server` on the
+# train scenes, two learning workers (`ans agent --policy ans --train`) and `ans trainer`, which trains the Neural
+# SLAM module, the global policy (PPO) and the local policy (imitation) for TRAIN_SECONDS and exports its weights;
+# then an `ans server` on the val scenes evaluates the trained agent and frontier-based exploration (FBE) on the
+# same episodes and seed, and `ans trainer report` compares the two next to the training curves.
+# MODE=dds: only the FBE evaluation over DDS (two FBE workers + `ans eval`, no LibTorch needed). MODE=explore: the
+# in-process explorer (same agent stack, no DDS; adds MJPG videos). Idempotent: scenes with the same counts are
+# reused.
+# Knobs (environment): MODE=train|dds|explore DATA=data/scenes OUT=out/demo TRAIN_COUNT=4 VAL_COUNT=7 EPISODES=1
+#   STEPS=1000 VIDEO=1 SEED=1 DOMAIN=42; MODE=train: TRAIN_SECONDS=600 ARCH=small WORKERS=2 WORKER_ENVS=2
+#   TRAIN_STEPS=250 (steps of a training episode); ANS=path/to/ans skips the install and build (own build dir).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -17,11 +22,20 @@ EPISODES=${EPISODES:-1}       # per val scene
 STEPS=${STEPS:-1000}
 VIDEO=${VIDEO:-1}
 SEED=${SEED:-1}
-MODE=${MODE:-dds}
+MODE=${MODE:-train}
 DOMAIN=${DOMAIN:-42}
+TRAIN_SECONDS=${TRAIN_SECONDS:-600}
+ARCH=${ARCH:-small}
+WORKERS=${WORKERS:-2}
+WORKER_ENVS=${WORKER_ENVS:-2}
+TRAIN_STEPS=${TRAIN_STEPS:-250}  # 10 global decisions an episode: a PPO column of 10 (see --ppo-steps below)
 
-scripts/install-deps.sh
-TARGETS=ans scripts/build.sh
+case $MODE in train|dds|explore) ;; *) echo "demo: MODE must be train, dds or explore, not '$MODE'" >&2; exit 2 ;; esac
+if [ -z "${ANS:-}" ]; then
+  scripts/install-deps.sh
+  TARGETS=ans scripts/build.sh
+  ANS=build/ans
+fi
 
 # Scenes: regenerate a split only when its manifest is missing or lists another number of scenes.
 scene_count() { [ -f "$1/manifest.json" ] && grep -o '"scene_id"' "$1/manifest.json" | wc -l || echo 0; }
@@ -30,33 +44,96 @@ for split_count in "train:$TRAIN_COUNT" "val:$VAL_COUNT"; do
   count=${split_count##*:}
   if [ "$(scene_count "$DATA/$split")" -ne "$count" ]; then
     echo "demo: generating $count $split scenes into $DATA/$split"
-    build/ans scenes generate --split "$split" --count "$count" --seed "$SEED" --out "$DATA"
+    "$ANS" scenes generate --split "$split" --count "$count" --seed "$SEED" --out "$DATA"
   else
     echo "demo: reusing $count $split scenes in $DATA/$split"
   fi
 done
 
+pids=()
+stop_all() {  # SIGINT each background process we started, then wait for them
+  for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null || true; done
+  for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
+  pids=()
+}
+common=(--domain "$DOMAIN")
+n_eval=$((EPISODES * VAL_COUNT))
+
+if [ "$MODE" = "train" ]; then
+  "$ANS" trainer --help >/dev/null 2>&1 || { echo "demo: this ans has no 'trainer' (built without LibTorch?); MODE=dds runs without it" >&2; exit 1; }
+  rm -rf "$OUT"
+  mkdir -p "$OUT/logs"
+  trap stop_all EXIT
+  echo "demo: ans server on the train scenes ($((WORKERS * WORKER_ENVS)) environments, supervision for the SLAM"
+  echo "      samples, DDS domain $DOMAIN); logs in $OUT/logs"
+  "$ANS" --log-level warn server --scenes "$DATA/train" --envs $((WORKERS * WORKER_ENVS)) --seed "$SEED" \
+    --max-steps "$TRAIN_STEPS" --threads 1 "${common[@]}" >"$OUT/logs/server-train.log" 2>&1 &
+  pids+=($!)
+  echo "demo: ans trainer --arch $ARCH for $TRAIN_SECONDS s into $OUT/train"
+  # PPO columns of one training episode's decisions (TRAIN_STEPS / 25), 4 columns an update.
+  "$ANS" --log-level info trainer --arch "$ARCH" --run "$OUT/train" --seconds "$TRAIN_SECONDS" --seed "$SEED" \
+    --ppo-steps $((TRAIN_STEPS / 25)) --ppo-envs 4 --broadcast-every-s 30 --metrics-every-s 10 \
+    --no-checkpoint-memory "${common[@]}" >"$OUT/logs/trainer.log" 2>&1 &
+  trainer_pid=$!
+  pids+=($trainer_pid)
+  for w in $(seq 1 "$WORKERS"); do
+    echo "demo: learning worker $w (ans agent --policy ans --arch $ARCH --train, $WORKER_ENVS environments)"
+    "$ANS" --log-level info agent --policy ans --arch "$ARCH" --train --envs "$WORKER_ENVS" --steps "$TRAIN_STEPS" \
+      --threads 1 --seed $((SEED + w)) "${common[@]}" >"$OUT/logs/worker$w.log" 2>&1 &
+    pids+=($!)
+  done
+  t0=$(date +%s)
+  while kill -0 "$trainer_pid" 2>/dev/null; do
+    sleep 30
+    line=$(grep 'info trainer: .* workers, ' "$OUT/logs/trainer.log" | tail -n 1 | sed 's/^\[ans\] info trainer: //')
+    [ -n "$line" ] && echo "demo: $(( $(date +%s) - t0 )) s: $line"
+  done
+  wait "$trainer_pid" || { echo "demo: the trainer failed, see $OUT/logs/trainer.log" >&2; exit 1; }
+  grep 'trainer done' "$OUT/logs/trainer.log" | sed 's/^/demo: /' || true
+  stop_all
+
+  echo "demo: ans server on the val scenes; evaluating the trained agent and FBE on the same $n_eval episode(s)"
+  "$ANS" --log-level warn server --scenes "$DATA/val" --envs 4 --seed "$SEED" --max-steps "$STEPS" \
+    "${common[@]}" >"$OUT/logs/server-val.log" 2>&1 &
+  pids+=($!)
+  eval_args=(--scenes "$DATA/val" --episodes "$n_eval" --steps "$STEPS" --envs 4 --seed "$SEED" "${common[@]}")
+  echo "demo: ans eval --policy ans --arch $ARCH --weights $OUT/train"
+  "$ANS" --log-level warn eval --policy ans --arch "$ARCH" --weights "$OUT/train" --report "$OUT/eval-ans" \
+    "${eval_args[@]}"
+  echo "demo: ans eval --policy fbe"
+  "$ANS" --log-level warn eval --policy fbe --report "$OUT/eval-fbe" "${eval_args[@]}"
+  stop_all
+  trap - EXIT
+  "$ANS" trainer report --run "$OUT/train" --eval "trained $ARCH=$OUT/eval-ans" --eval "FBE=$OUT/eval-fbe" >/dev/null
+  echo
+  echo "demo: results in $OUT/"
+  echo "  $OUT/train/report.html     training curves (SLAM / local / PPO losses, map IoU, frames/s) and the"
+  echo "                             trained agent vs FBE on the val episodes (Cov, %Cov), with links to:"
+  echo "  $OUT/eval-ans/index.html   the trained agent's eval report (maps like the paper's Figure 4)"
+  echo "  $OUT/eval-fbe/index.html   FBE's eval report"
+  echo "  $OUT/train/{slam,global,local}.pt  the trained weights (ans eval/explore --policy ans --weights DIR)"
+  echo "  $OUT/train/metrics.csv     the training metrics; checkpoint/ resumes with ans trainer --resume"
+  echo "  $OUT/logs/                 server, trainer and worker logs"
+  exit 0
+fi
+
 if [ "$MODE" = "dds" ]; then
   rm -rf "$OUT"
   mkdir -p "$OUT/logs"
-  pids=()
-  cleanup() { for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; }
-  trap cleanup EXIT
-  common=(--domain "$DOMAIN")
+  trap stop_all EXIT
   echo "demo: ans server on the val scenes (8 environments, DDS domain $DOMAIN); logs in $OUT/logs"
-  build/ans --log-level warn server --scenes "$DATA/val" --envs 8 --seed "$SEED" --max-steps "$STEPS" "${common[@]}" \
+  "$ANS" --log-level warn server --scenes "$DATA/val" --envs 8 --seed "$SEED" --max-steps "$STEPS" "${common[@]}" \
     >"$OUT/logs/server.log" 2>&1 &
   pids+=($!)
   for w in 1 2; do
     echo "demo: ans agent worker $w (FBE, 2 environments)"
-    build/ans --log-level warn agent --policy fbe --envs 2 --steps "$STEPS" "${common[@]}" >"$OUT/logs/worker$w.log" 2>&1 &
+    "$ANS" --log-level warn agent --policy fbe --envs 2 --steps "$STEPS" "${common[@]}" >"$OUT/logs/worker$w.log" 2>&1 &
     pids+=($!)
   done
-  n_eval=$((EPISODES * VAL_COUNT))
   echo "demo: ans eval: $n_eval FBE episode(s) of $STEPS steps through the server, while the workers keep running"
-  build/ans --log-level warn eval --scenes "$DATA/val" --episodes "$n_eval" --steps "$STEPS" --policy fbe --envs 4 \
+  "$ANS" --log-level warn eval --scenes "$DATA/val" --episodes "$n_eval" --steps "$STEPS" --policy fbe --envs 4 \
     --seed "$SEED" --report "$OUT/eval" "${common[@]}"
-  cleanup
+  stop_all
   trap - EXIT
   echo
   echo "demo: results in $OUT/"
@@ -66,13 +143,12 @@ if [ "$MODE" = "dds" ]; then
   echo "  $OUT/logs/              server and worker logs"
   exit 0
 fi
-[ "$MODE" = "explore" ] || { echo "demo: MODE must be dds or explore, not '$MODE'" >&2; exit 2; }
 
 video_flag=()
 [ "$VIDEO" = "1" ] && video_flag=(--video)
 rm -rf "$OUT"
 echo "demo: FBE exploration, $EPISODES episode(s) per val scene, $STEPS steps"
-build/ans --log-level warn explore --scenes "$DATA/val" --policy fbe --episodes "$EPISODES" --steps "$STEPS" \
+"$ANS" --log-level warn explore --scenes "$DATA/val" --policy fbe --episodes "$EPISODES" --steps "$STEPS" \
   --seed "$SEED" --out "$OUT" "${video_flag[@]}"
 
 echo
