@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <deque>
 #include <fstream>
 #include <map>
 
@@ -241,10 +242,12 @@ struct Learner::Impl {
     counters.frames_trained += static_cast<std::uint64_t>(T * N);
   }
 
+  // Stale: the global policy changed more than max_staleness times after the oldest weights that acted in it.
   void drop_stale() {
-    const std::uint64_t v = counters.version;
+    if (global_changes.size() <= static_cast<std::size_t>(cfg.max_staleness)) return;
+    const std::uint64_t oldest_change = global_changes.front();
     for (auto it = ready.begin(); it != ready.end();) {
-      if (v > it->min_version + static_cast<std::uint64_t>(cfg.max_staleness)) {
+      if (it->min_version < oldest_change) {
         ++counters.columns_stale;
         it = ready.erase(it);
       } else {
@@ -291,6 +294,11 @@ struct Learner::Impl {
   StepStreams steps;
   GlobalColumns columns;
   std::vector<PpoColumn> ready;
+  // Broadcast versions whose global policy differed from the one before (the first broadcast after a PPO update),
+  // newest last, at most max_staleness + 1. SLAM and local updates bump the shared version too, but only these
+  // changes make a column off-policy.
+  std::deque<std::uint64_t> global_changes;
+  std::uint64_t ppo_at_broadcast = 0;
   std::map<StreamKey, torch::Tensor> hidden;  // the trainer's GRU state per stream
   Rng rng;
   SlamBatch batch;
@@ -396,6 +404,11 @@ std::vector<std::pair<std::string, std::string>> Learner::next_weights() {
   Impl& m = *impl_;
   Timed t(m.net_s);
   ++m.counters.version;
+  if (m.counters.ppo_updates > m.ppo_at_broadcast) {
+    m.ppo_at_broadcast = m.counters.ppo_updates;
+    m.global_changes.push_back(m.counters.version);
+    while (m.global_changes.size() > static_cast<std::size_t>(m.cfg.max_staleness) + 1) m.global_changes.pop_front();
+  }
   return {{"slam", networks::weights_to_bytes(*m.slam_net)},
           {"global", networks::weights_to_bytes(*m.global_net)},
           {"local", networks::weights_to_bytes(*m.local_net)}};

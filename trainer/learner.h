@@ -8,8 +8,9 @@
 //   steps); credit above max_credit is dropped and counted, so a slow trainer trains less, never later.
 // - Local policy: one imitation update per `local_batch` streams with a complete T-step sequence (or earlier when a
 //   stream has two waiting, since its next sequence needs the GRU state this update produces).
-// - Global policy: one PPO update per `ppo_envs` complete columns of `ppo_steps` decisions. Columns acted by
-//   weights more than `max_staleness` versions older than the current ones are dropped: PPO's ratio
+// - Global policy: one PPO update per `ppo_envs` complete columns of `ppo_steps` decisions. Columns acted before
+//   more than `max_staleness` changes of the global policy (PPO updates that reached a broadcast; SLAM and local
+//   updates bump the shared version without changing it) are dropped: PPO's ratio
 //   pi_new / pi_old uses the acting policy's log-probs, which the worker computed with its (older) weights; a
 //   column far off-policy makes the clipped ratio meaningless (it clips everything or nothing).
 // - Order: a due PPO update first; when an imitation and a SLAM update are both due (the trainer is behind), they
@@ -42,7 +43,7 @@ struct TrainerConfig {
   double local_lr = 1e-4;
   int ppo_steps = 40;             // decisions per column (one 1000-step episode, a goal every 25 steps)
   int ppo_envs = 4;               // columns per PPO update
-  int max_staleness = 2;          // versions
+  int max_staleness = 2;          // global-policy changes
   double ppo_lr = 2.5e-5;
   int ppo_epochs = 4;
   int heldout_every = 50;         // every k-th SLAM pair goes to the held-out set instead of the memory

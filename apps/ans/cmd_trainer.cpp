@@ -83,7 +83,7 @@ void add_trainer_command(CLI::App& app) {
   cmd->add_option("--ppo-steps", l.ppo_steps, "global decisions per PPO column")->capture_default_str();
   cmd->add_option("--ppo-envs", l.ppo_envs, "columns per PPO update")->capture_default_str();
   cmd->add_option("--ppo-epochs", l.ppo_epochs, "PPO epochs per update")->capture_default_str();
-  cmd->add_option("--max-staleness", l.max_staleness, "drop PPO columns acted by weights older than this many versions")
+  cmd->add_option("--max-staleness", l.max_staleness, "drop PPO columns acted before more than this many global-policy changes")
       ->capture_default_str();
   cmd->add_option("--heldout-every", l.heldout_every, "every k-th SLAM pair is held out for IoU/F1 (0: none)")
       ->capture_default_str();

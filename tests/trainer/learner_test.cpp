@@ -38,20 +38,33 @@ TEST(Learner, RejectsSamplesOfAnotherArch) {
   EXPECT_EQ(l.counters().rejected, 2u);
 }
 
-TEST(Learner, DropsStalePpoColumns) {
+// Staleness counts changes of the global policy (PPO updates reaching a broadcast), not versions: SLAM and local
+// updates bump the shared version every broadcast, and a 1000-step episode spans many broadcasts.
+TEST(Learner, DropsPpoColumnsActedBeforeTooManyGlobalPolicyChanges) {
   TrainerConfig c = tiny();
   c.ppo_steps = 2, c.ppo_envs = 2, c.max_staleness = 1;
   Learner l(c);
-  for (int k = 0; k < 3; ++k) l.next_weights();  // version 3
-  for (std::uint32_t env = 0; env < 2; ++env)
-    for (int d = 0; d < 3; ++d) l.add_global("w", test::global_sample(env, 1, d, false, /*version=*/1));
-  EXPECT_EQ(l.counters().columns, 2u);
-  EXPECT_EQ(l.counters().columns_stale, 2u);  // acted by v1, now v3: more than 1 version old
+  auto add_columns = [&](std::uint32_t first_env, std::uint64_t version) {
+    for (std::uint32_t env = first_env; env < first_env + 2; ++env)
+      for (int d = 0; d < 3; ++d) l.add_global("w", test::global_sample(env, 1, d, false, version));
+  };
+  for (int k = 0; k < 3; ++k) l.next_weights();  // v3; the global policy never changed
+  add_columns(0, 1);
+  EXPECT_EQ(l.counters().columns_stale, 0u);     // acted by v1: same global policy as v3
+  ASSERT_EQ(l.train_once(), "ppo");
+  l.next_weights();  // v4: the first global change
+  add_columns(2, 3);  // one change after v3: within max_staleness = 1
+  EXPECT_EQ(l.counters().columns_stale, 0u);
+  ASSERT_EQ(l.train_once(), "ppo");
+  l.next_weights();  // v5: the second change
+  l.next_weights();  // v6: no change
+  add_columns(4, 3);  // two changes after v3: stale
+  EXPECT_EQ(l.counters().columns_stale, 2u);
   EXPECT_NE(l.train_once(), "ppo");
-  for (std::uint32_t env = 2; env < 4; ++env)
-    for (int d = 0; d < 3; ++d) l.add_global("w", test::global_sample(env, 1, d, false, /*version=*/2));
+  add_columns(6, 4);  // one change after v4
   EXPECT_EQ(l.train_once(), "ppo");
-  EXPECT_EQ(l.counters().ppo_updates, 1u);
+  EXPECT_EQ(l.counters().ppo_updates, 3u);
+  EXPECT_EQ(l.counters().columns_stale, 2u);
 }
 
 TEST(Learner, ResumeContinuesExactly) {
