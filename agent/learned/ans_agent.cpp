@@ -12,6 +12,7 @@
 #include <mutex>
 #include <random>
 
+#include "agent/learned/expert.h"
 #include "agent/learned/inputs.h"
 #include "agent/learned/weights_slot.h"
 #include "agent/networks/binning.h"
@@ -81,6 +82,9 @@ struct AnsAgent::Impl {
     double net_ms = 0.0, step_ms = 0.0;
     Clock::time_point last_round;
     bool timed = false;
+    motion::Action last_action = motion::Action::TurnLeft;  // the action that led to the next observation
+    std::unique_ptr<GroundTruthExpert> expert;  // made at the env's first supervised observation, then reused
+    double expert_ms = 0.0;                     // this round's ground-truth map + expert planning
   };
 
   AnsConfig config;
@@ -114,7 +118,8 @@ struct AnsAgent::Impl {
   std::vector<float> odo, bins_f, correction;
   std::vector<std::int64_t> bins, orient;
   std::vector<std::size_t> dec;
-  std::vector<std::int32_t> expert;
+  std::vector<std::int32_t> expert, act_code;  // imitation target, deterministic action on the predicted plan
+  mapping::MapperConfig map_config;            // the stack's (the server's vision range of the supervision)
 
   Impl(std::size_t num_envs, const AnsConfig& c, const mapping::MapperConfig& map)
       : config((c.validate(), c)),
@@ -134,7 +139,8 @@ struct AnsAgent::Impl {
         V(arch.vision_range),
         G(arch.global.G),
         H(arch.local.hidden),
-        weights(arch, device, c.seed) {
+        weights(arch, device, c.seed),
+        map_config(map) {
     require(n >= 1, "ans: no environments");
     const auto f = torch::TensorOptions().dtype(torch::kFloat32).device(device);
     const std::int64_t N = static_cast<std::int64_t>(n);
@@ -153,6 +159,7 @@ struct AnsAgent::Impl {
     bins_f.reserve(n);
     dec.reserve(n);
     expert.resize(n);
+    act_code.resize(n);
     for (Env& e : envs) e.pending.maps.assign(8 * static_cast<size_t>(G) * G, 0);
   }
 
@@ -258,6 +265,14 @@ void AnsAgent::Impl::perceive(std::span<const std::size_t> env_ids, std::span<co
     }
     e.step = o.step;
     aggregator.aggregate(maps[env], pred(env), T[env]);
+    if (o.has_supervision) {
+      const auto t_expert = Clock::now();
+      if (!e.expert) e.expert = std::make_unique<GroundTruthExpert>(map_config, config.planner);
+      e.expert->observe(env, o.step, o.proj_bits, e.T_world_map, o.T_world_agent, e.last_action);
+      e.expert_ms = ms_since(t_expert);
+    } else if (e.expert) {
+      e.expert->invalidate();
+    }
     const Eigen::Vector2i c = spec.cell_of(T[env].x, T[env].y);
     if (spec.contains(c.x(), c.y())) e.visited.data[spec.index(c.x(), c.y())] = 1;
     const auto now = Clock::now();
@@ -381,12 +396,19 @@ void AnsAgent::Impl::act(std::span<const std::size_t> env_ids, std::span<const p
     }
   }
 
-  // Planner to the short-term goal (the expert), per env.
+  // Planner to the short-term goal on the predicted map (the local policy's inputs, the deterministic policy's
+  // action); the imitation target plans toward it on the ground truth from the true pose (expert.h), per env.
   bins.assign(3 * k, 0);
   parallel(k, [&](std::size_t j) {
     Env& e = envs[env_ids[j]];
     const planning::PlanResult plan = planner.plan(e.planner, in[j].map->obstacle.data, in[j].T_map_agent, e.goal);
-    expert[j] = to_code(planning::deterministic_action(plan, planner.config()));
+    act_code[j] = to_code(planning::deterministic_action(plan, planner.config()));
+    expert[j] = -1;
+    if (e.expert && e.expert->valid()) {
+      const auto t_expert = Clock::now();
+      expert[j] = e.expert->action(plan.short_term_goal);
+      e.expert_ms += ms_since(t_expert);
+    }
     bins[3 * j] = networks::angle_bin(plan.angle_deg) % arch.local.angle_bins;
     bins[3 * j + 1] = std::min(networks::distance_bin(plan.distance_m), arch.local.distance_bins - 1);
     bins[3 * j + 2] = arch.local.time_bins > 0 ? networks::time_bin(e.steps_since_goal, arch.local.time_bins) : 0;
@@ -418,11 +440,14 @@ void AnsAgent::Impl::act(std::span<const std::size_t> env_ids, std::span<const p
     round_net_ms += local_ms;
     timing.local_ms += local_ms;
   } else {
-    for (std::size_t j = 0; j < k; ++j) out[j] = static_cast<motion::Action>(expert[j]);
+    for (std::size_t j = 0; j < k; ++j) out[j] = static_cast<motion::Action>(act_code[j]);
   }
   for (std::size_t j = 0; j < k; ++j) {
     Env& e = envs[env_ids[j]];
     ++e.steps_since_goal;
+    e.last_action = out[j];
+    timing.expert_ms += e.expert_ms;
+    e.expert_ms = 0.0;
     if (sink != nullptr) {
       StepSample& s = steps_out[round_row[env_ids[j]]];
       s.local_bins = {static_cast<std::int32_t>(bins[3 * j]), static_cast<std::int32_t>(bins[3 * j + 1]),
@@ -482,6 +507,8 @@ void AnsAgent::reset(std::size_t env, const policies::EpisodeStart& episode) {
   e.T_map_odom = Pose2{};
   e.net_ms = e.step_ms = 0.0;
   e.timed = false;
+  e.last_action = motion::Action::TurnLeft;
+  if (e.expert) e.expert->reset();
   torch::NoGradGuard no_grad;
   impl_->ego_prev[static_cast<std::int64_t>(env)].zero_();
   impl_->hidden[static_cast<std::int64_t>(env)].zero_();

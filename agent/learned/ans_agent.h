@@ -44,6 +44,7 @@ struct AnsTiming {
   double network_ms = 0.0;  // in network math (forward passes, tensor copies): slam + global + local
   double slam_ms = 0.0, global_ms = 0.0, local_ms = 0.0;
   double agent_ms = 0.0;    // in the agent's rounds (network + aggregation + planning)
+  double expert_ms = 0.0;   // part of agent_ms: the ground-truth map and expert planning (training only)
   std::uint64_t rounds = 0, env_steps = 0;
 };
 

@@ -261,6 +261,81 @@ TEST(AnsAgent, WeightsDirRoundTripsAndMissingFilesKeepTheInitialWeights) {
   EXPECT_THROW(a.load_weights_dir(dir + "/nope"), Error);
 }
 
+// Training: the imitation target plans on the ground truth from the true pose toward the predicted plan's
+// short-term goal. An untrained mapper predicts a wrong map, so the expert disagrees with the acting (predicted
+// map) deterministic policy, and it varies over the episode (the old target, planned on the predicted map, was a
+// constant). Eval (no supervision): no target.
+TEST(AnsAgent, ExpertFollowsTheGroundTruthInTrainingAndIsAbsentInEval) {
+  const auto scene = sim::SceneModel::build(sim::testing::box_room(6.0f, 1.2f));  // a corridor
+  for (const bool supervision : {true, false}) {
+    const policies::ExploreConfig c = explore_config(60, supervision);
+    AnsConfig ac = tiny(supervision ? Mode::Train : Mode::Eval, LocalMode::Deterministic);
+    ac.pose_estimator = false;
+    AnsAgent agent(1, ac, c.mapper);
+    policies::Explorer ex(c, motion::MotionModel::builtin("locobot"), agent, &agent);
+    Recorder rec;
+    std::vector<int> acted;  // acted[t] = the action taken after step t (seen in the next round)
+    rec.hook = [&](std::span<const StepSample> s) {
+      if (s[0].step > 0) acted.push_back(static_cast<int>(ex.stack().action(0)));
+    };
+    agent.set_sink(&rec);
+    ex.run(std::vector<sim::EpisodeSpec>{episode(scene, {0.6, 0.6, 0.2}, 3)});
+    ASSERT_EQ(rec.steps.size(), 61u);
+    ASSERT_EQ(acted.size(), 60u);
+    int counts[3] = {0, 0, 0}, disagree = 0;
+    for (std::size_t t = 0; t + 1 < rec.steps.size(); ++t) {
+      const int a = rec.steps[t].expert_action;
+      if (!supervision) {
+        EXPECT_EQ(a, -1) << t;
+        continue;
+      }
+      ASSERT_GE(a, 0) << t;
+      ASSERT_LE(a, 2) << t;
+      ++counts[a];
+      disagree += a != acted[t];
+    }
+    EXPECT_EQ(rec.steps.back().expert_action, -1);
+    if (!supervision) continue;
+    EXPECT_GE((counts[0] > 0) + (counts[1] > 0) + (counts[2] > 0), 2);
+    EXPECT_GT(disagree, 0);
+    EXPECT_GE(agent.timing().expert_ms, 0.0);
+  }
+}
+
+// Weights from a folder drive the networks: an agent with seed 1 that loads seed 3's folder predicts what seed 3
+// predicts, not what seed 1 does.
+TEST(AnsAgent, WeightsFromADirChangeThePredictions) {
+  const auto scene = sim::SceneModel::build(sim::testing::box_room(5.0f, 4.0f));
+  const policies::ExploreConfig c = explore_config(3);
+  auto first_prediction = [&](std::uint64_t seed, const std::string& dir) {
+    AnsConfig ac = tiny();
+    ac.seed = seed;
+    AnsAgent agent(1, ac, c.mapper);
+    if (!dir.empty()) agent.load_weights_dir(dir);
+    policies::Explorer ex(c, motion::MotionModel::builtin("locobot"), agent, &agent);
+    Recorder rec;
+    std::vector<float> pred;
+    rec.hook = [&](std::span<const StepSample> s) {
+      if (s[0].step == 0) pred.assign(agent.prediction(0).begin(), agent.prediction(0).end());
+    };
+    agent.set_sink(&rec);
+    ex.run(std::vector<sim::EpisodeSpec>{episode(scene, {1.0, 1.0, 0.3}, 4)});
+    return pred;
+  };
+  const std::string dir = ::testing::TempDir() + "/ans_weights_seed3";
+  {
+    AnsConfig ac = tiny();
+    ac.seed = 3;
+    AnsAgent(1, ac, c.mapper).save_weights_dir(dir);
+  }
+  const std::vector<float> seed1 = first_prediction(1, ""), seed3 = first_prediction(3, ""),
+                           loaded = first_prediction(1, dir);
+  ASSERT_EQ(seed1.size(), seed3.size());
+  EXPECT_GT(max_diff(seed1, seed3), 1e-3f);
+  EXPECT_LT(max_diff(loaded, seed3), 1e-5f);
+  EXPECT_GT(max_diff(loaded, seed1), 1e-3f);
+}
+
 TEST(AnsAgent, DeterministicLocalPolicyExploresARoom) {
   const auto scene = sim::SceneModel::build(sim::testing::box_room(5.0f, 4.0f));
   const policies::ExploreConfig c = explore_config(100);
