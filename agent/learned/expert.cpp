@@ -1,5 +1,6 @@
 #include "agent/learned/expert.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -18,6 +19,11 @@ mapping::MapperConfig ground_truth_mapper(mapping::MapperConfig m) {
 GroundTruthExpert::GroundTruthExpert(const mapping::MapperConfig& map, const planning::PlannerConfig& planner)
     : mapper_(ground_truth_mapper(map)), planner_(planner) {
   bytes_ = (2 * static_cast<std::size_t>(mapper_.config().projection.patch_cells()) + 7) / 8;
+  const nav::GridSpec full = mapper_.map_spec();
+  nav::GridSpec w = full;
+  w.width = w.height = std::min(full.width, kWindowCells);
+  planner_.reset(window_, w);  // sized once; action() only moves its origin (its collision grid stays empty)
+  window_obstacle_.assign(static_cast<std::size_t>(w.size()), 0.0f);
   reset();
 }
 
@@ -46,16 +52,30 @@ void GroundTruthExpert::observe(std::size_t env, int step, std::span<const std::
 
 std::int32_t GroundTruthExpert::action(const Eigen::Vector2d& short_term_goal) {
   if (!valid_) return -1;
-  const nav::GridSpec& g = plan_state_.collision.spec;
+  const nav::GridSpec& full = plan_state_.collision.spec;
+  const Eigen::Vector2i at = full.cell_of(T_map_true_.x, T_map_true_.y);
+  if (!full.contains(at.x(), at.y())) return -1;
+  // Plan in a window around the true pose (the short-term goal is within step_m of the estimate, so near unless
+  // the estimate drifted; a goal outside is clamped to the window's edge): a full-map FMM per step would cost
+  // several times the acting planner's work. The window holds the ground truth and the collision cells.
+  nav::GridSpec& g = window_.collision.spec;
+  const int x0 = std::clamp(at.x() - g.width / 2, 0, full.width - g.width);
+  const int y0 = std::clamp(at.y() - g.height / 2, 0, full.height - g.height);
+  g.origin = full.origin + Eigen::Vector2d(x0, y0) * full.cell_m;
+  for (int iy = 0; iy < g.height; ++iy)
+    for (int ix = 0; ix < g.width; ++ix) {
+      const std::int64_t k = full.index(x0 + ix, y0 + iy);
+      window_obstacle_[static_cast<std::size_t>(g.index(ix, iy))] =
+          plan_state_.collision.data[static_cast<std::size_t>(k)] ? 1.0f : map_.obstacle.data[static_cast<std::size_t>(k)];
+    }
   const Eigen::Vector2i a = g.cell_of(T_map_true_.x, T_map_true_.y);
-  if (!g.contains(a.x(), a.y())) return -1;
-  const planning::PlanResult plan = planner_.plan(plan_state_, map_.obstacle.data, T_map_true_, short_term_goal);
+  const planning::PlanResult plan = planner_.plan(window_, window_obstacle_, T_map_true_, short_term_goal);
   // The waypoint: the cell within step_m of the true pose nearest to the goal along the ground-truth FMM field,
   // also when the goal itself is within step_m (plan() then aims straight at it, through a wall if one is between;
   // the FMM field goes around). The agent's own cell when nothing is nearer: the goal is reached.
   const planning::PlannerConfig& c = planner_.config();
   const Eigen::Vector2d agent(T_map_true_.x, T_map_true_.y);
-  const nav::FastMarching& f = plan_state_.to_goal;
+  const nav::FastMarching& f = window_.to_goal;
   const int k = static_cast<int>(std::ceil(c.step_m / g.cell_m)) + 1;
   float best = f.at(a.x(), a.y());
   Eigen::Vector2d waypoint = agent;

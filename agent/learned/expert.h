@@ -45,7 +45,10 @@ class GroundTruthExpert {
   mapping::Mapper mapper_;
   planning::Planner planner_;
   mapping::MapState map_;
-  planning::PlannerState plan_state_;
+  static constexpr int kWindowCells = 128;  // the expert's planning window (6.4 m at 5 cm)
+  planning::PlannerState plan_state_;        // full map: the episode's collision cells only
+  planning::PlannerState window_;            // the planning window around the true pose
+  std::vector<float> window_obstacle_;
   std::vector<float> ego_;  // 2 x V x V unpacked projection
   std::size_t bytes_ = 0;   // expected proj_bits size
   Pose2 T_map_true_;
