@@ -4,7 +4,8 @@
 # train scenes, two learning workers (`ans agent --policy ans --train`) and `ans trainer`, which trains the Neural
 # SLAM module, the global policy (PPO) and the local policy (imitation) for TRAIN_SECONDS and exports its weights;
 # then an `ans server` on the val scenes evaluates the trained agent and frontier-based exploration (FBE) on the
-# same episodes and seed, and `ans trainer report` compares the two next to the training curves.
+# same episodes and seed (the trained agent also with the deterministic local policy, the paper's ablation), and
+# `ans trainer report` compares them next to the training curves.
 # MODE=dds: only the FBE evaluation over DDS (two FBE workers + `ans eval`, no LibTorch needed). MODE=explore: the
 # in-process explorer (same agent stack, no DDS; adds MJPG videos). Idempotent: scenes with the same counts are
 # reused.
@@ -100,16 +101,23 @@ if [ "$MODE" = "train" ]; then
   echo "demo: ans eval --policy ans --arch $ARCH --weights $OUT/train"
   "$ANS" --log-level warn eval --policy ans --arch "$ARCH" --weights "$OUT/train" --report "$OUT/eval-ans" \
     "${eval_args[@]}"
+  # The paper's ablation "ANS w/o local policy + deterministic planner": the trained SLAM and global policy with the
+  # planner's turn-or-forward rule, which separates what the mapper/global policy learnt from the local policy.
+  echo "demo: ans eval --policy ans --arch $ARCH --weights $OUT/train --local deterministic"
+  "$ANS" --log-level warn eval --policy ans --arch "$ARCH" --weights "$OUT/train" --local deterministic \
+    --report "$OUT/eval-ans-det" "${eval_args[@]}"
   echo "demo: ans eval --policy fbe"
   "$ANS" --log-level warn eval --policy fbe --report "$OUT/eval-fbe" "${eval_args[@]}"
   stop_all
   trap - EXIT
-  "$ANS" trainer report --run "$OUT/train" --eval "trained $ARCH=$OUT/eval-ans" --eval "FBE=$OUT/eval-fbe" >/dev/null
+  "$ANS" trainer report --run "$OUT/train" --eval "trained $ARCH=$OUT/eval-ans" \
+    --eval "trained $ARCH, deterministic local=$OUT/eval-ans-det" --eval "FBE=$OUT/eval-fbe" >/dev/null
   echo
   echo "demo: results in $OUT/"
   echo "  $OUT/train/report.html     training curves (SLAM / local / PPO losses, map IoU, frames/s) and the"
   echo "                             trained agent vs FBE on the val episodes (Cov, %Cov), with links to:"
   echo "  $OUT/eval-ans/index.html   the trained agent's eval report (maps like the paper's Figure 4)"
+  echo "  $OUT/eval-ans-det/index.html  the trained SLAM + global policy with the deterministic local policy"
   echo "  $OUT/eval-fbe/index.html   FBE's eval report"
   echo "  $OUT/train/{slam,global,local}.pt  the trained weights (ans eval/explore --policy ans --weights DIR)"
   echo "  $OUT/train/metrics.csv     the training metrics; checkpoint/ resumes with ans trainer --resume"
