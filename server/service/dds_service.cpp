@@ -34,6 +34,12 @@ void ServiceConfig::validate() const {
           "service: max_envs_per_worker " + std::to_string(sessions.max_envs_per_worker) + " exceeds the " +
               std::to_string(msg::kMaxEnvsPerBatch) + " environments one ObservationBatch can carry");
   require(status_period.count() > 0, "service: status period must be positive");
+  require(coalesce_window.count() >= 0 && coalesce_window <= std::chrono::seconds(1),
+          "service: coalesce window " + std::to_string(coalesce_window.count()) + " us is outside 0..1 s");
+  require(max_envs_per_round >= sessions.max_envs_per_worker,
+          "service: max_envs_per_round " + std::to_string(max_envs_per_round) +
+              " is below max_envs_per_worker " + std::to_string(sessions.max_envs_per_worker) +
+              " (one request must fit a round)");
 }
 
 namespace {
@@ -54,6 +60,13 @@ struct DdsService::Impl {
   struct PeerNote {
     std::string peer;
     dds::PeerEvent event;
+  };
+  // A step request taken from the reader, with who sent it and its timestamps.
+  struct Inbound {
+    msg::StepRequest request;
+    std::string sender;
+    dds::SampleTimes times;
+    double taken_s = 0.0;
   };
   struct PendingJoin {
     std::string worker;
@@ -90,10 +103,9 @@ struct DdsService::Impl {
       handle_peer_notes();
       while (controls.take(control_in, &sender)) handle_control();
       handle_pending_joins();
-      while (requests.take(request_in, &sender, &request_times)) {
-        taken_s = dds::wall_clock_s();
-        handle_step();
-      }
+      take_requests();
+      if (inbox_size > 0 && config.coalesce_window.count() > 0) wait_for_other_workers(seen);
+      serve_requests();
       if (Clock::now() >= next_status) {
         publish_status();
         next_status = Clock::now() + config.status_period;
@@ -241,42 +253,156 @@ struct DdsService::Impl {
     finish_batch(t0);
   }
 
-  void handle_step() {
-    const msg::StepRequest& r = request_in;
+  // Everything the reader holds now, in arrival order (never waits for more: a lone worker's latency stays).
+  void take_requests() {
+    for (;;) {
+      if (inbox_size == inbox.size()) inbox.emplace_back();
+      Inbound& in = inbox[inbox_size];
+      if (!requests.take(in.request, &in.sender, &in.times)) return;
+      in.taken_s = dds::wall_clock_s();
+      ++inbox_size;
+    }
+  }
+
+  // ServiceConfig::coalesce_window: takes more requests until every joined worker has one queued or time is up.
+  void wait_for_other_workers(std::uint64_t& seen) {
+    const auto deadline = Clock::now() + config.coalesce_window;
+    for (;;) {
+      std::size_t senders = 0;
+      for (std::size_t i = 0; i < inbox_size; ++i) {
+        bool first = true;
+        for (std::size_t j = 0; j < i && first; ++j) first = inbox[j].sender != inbox[i].sender;
+        senders += first ? 1 : 0;
+      }
+      const auto now = Clock::now();
+      if (senders >= sessions.num_workers() || now >= deadline) return;
+      seen = wakeup.wait_for(seen, std::chrono::duration_cast<std::chrono::microseconds>(deadline - now));
+      take_requests();
+    }
+  }
+
+  bool in_round(const std::string& worker) const {
+    return std::any_of(round.begin(), round.end(), [&](std::size_t i) { return inbox[i].sender == worker; });
+  }
+
+  // Validates each queued request on its own (a rejection answers only that request) and steps the accepted ones
+  // in rounds: a round holds at most one request per worker (its next one waits for the next round, so each
+  // worker's requests keep their order) and at most max_envs_per_round environments.
+  void serve_requests() {
+    for (std::size_t i = 0; i < inbox_size; ++i) {
+      const Inbound& in = inbox[i];
+      if (in_round(in.sender)) step_round();
+      if (!admit(in)) continue;
+      if (round_envs + in.request.env_ids().size() > config.max_envs_per_round) step_round();
+      round.push_back(i);
+      round_envs += in.request.env_ids().size();
+    }
+    step_round();
+    inbox_size = 0;
+  }
+
+  bool admit(const Inbound& in) {
+    const msg::StepRequest& r = in.request;
     StepRequestView view;
-    view.sender = sender;
+    view.sender = in.sender;
     const std::string claimed = r.worker().to_string();
     view.claimed = claimed;
     view.request_id = r.request_id();
     view.seq = r.seq();
     view.env_ids = r.env_ids();
     view.actions = r.actions();
-    if (auto rej = validate_step(view, sessions)) return reject(sender, r.request_id(), *rej);
-    if (sim == nullptr) {
-      return reject(sender, r.request_id(),
-                    {RejectCode::kNotServing,
-                     "step request " + std::to_string(r.request_id()) + " from " + sender + ": no simulator connected"});
+    if (auto rej = validate_step(view, sessions)) {
+      reject(in.sender, r.request_id(), *rej);
+      return false;
     }
-    Session* s = sessions.find(sender);
-    s->last_seq = r.seq();
-    begin_batch(r.request_id(), r.seq());
+    if (sim == nullptr) {
+      reject(in.sender, r.request_id(),
+             {RejectCode::kNotServing,
+              "step request " + std::to_string(r.request_id()) + " from " + in.sender + ": no simulator connected"});
+      return false;
+    }
+    sessions.find(in.sender)->last_seq = r.seq();
+    return true;
+  }
+
+  // Steps the round's requests in one simulator step when the seam can (else one step per request), then
+  // publishes each worker's batch on its own topic.
+  void step_round() {
+    if (round.empty()) return;
+    while (round_batches.size() < round.size()) round_batches.push_back(std::make_unique<msg::ObservationBatch>());
+    slices.clear();
+    for (std::size_t k = 0; k < round.size(); ++k) {
+      const Inbound& in = inbox[round[k]];
+      msg::ObservationBatch& b = *round_batches[k];
+      b.worker(in.sender);
+      b.request_id(in.request.request_id());
+      b.seq(in.request.seq());
+      b.envs().clear();
+      slices.push_back({in.request.env_ids(), in.request.actions(), in.request.want_supervision(), &b});
+    }
+    bool coalesced = false;
+    const auto t0 = Clock::now();
+    if (round.size() > 1) {
+      try {
+        coalesced = sim->step_coalesced(slices);
+      } catch (const Error& e) {  // nothing was stepped: step each request alone so only the bad one fails
+        log::warn("service", "coalesced step of ", round.size(), " requests failed (", e.what(),
+                  "); stepping them one by one");
+      }
+    }
+    if (coalesced) {
+      const double step_us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+      busy_us += static_cast<std::uint64_t>(step_us);
+      ++step_rounds;
+      ++coalesced_rounds;
+      coalesced_requests += round.size();
+      for (std::size_t k = 0; k < round.size(); ++k) count_stepped(inbox[round[k]], step_us);
+      refresh_stats();  // before the replies, so a client that saw its batch sees the counts
+      for (std::size_t k = 0; k < round.size(); ++k) publish(inbox[round[k]], *round_batches[k], step_us);
+    } else {
+      for (std::size_t k = 0; k < round.size(); ++k) step_alone(inbox[round[k]], *round_batches[k]);
+    }
+    round.clear();
+    round_envs = 0;
+  }
+
+  void step_alone(const Inbound& in, msg::ObservationBatch& b) {
+    const msg::StepRequest& r = in.request;
+    b.envs().clear();
     const auto t0 = Clock::now();
     try {
-      sim->step(r.env_ids(), r.actions(), r.want_supervision(), *batch);
+      sim->step(r.env_ids(), r.actions(), r.want_supervision(), b);
     } catch (const Error& e) {
-      return reject(sender, r.request_id(),
+      return reject(in.sender, r.request_id(),
                     {RejectCode::kNotServing,
-                     "step request " + std::to_string(r.request_id()) + " from " + sender + ": " + e.what()});
+                     "step request " + std::to_string(r.request_id()) + " from " + in.sender + ": " + e.what()});
     }
-    s->steps += r.env_ids().size();
-    steps += r.env_ids().size();
     const double step_us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
-    const double publish_us = finish_batch(t0);
+    busy_us += static_cast<std::uint64_t>(step_us);
+    ++step_rounds;
+    count_stepped(in, step_us);
+    refresh_stats();
+    publish(in, b, step_us);
+  }
+
+  void count_stepped(const Inbound& in, double step_us) {
+    const std::size_t n = in.request.env_ids().size();
+    if (Session* s = sessions.find(in.sender)) s->steps += n;
+    steps += n;
     ++stages.requests;
-    stages.request_transit_us += 1e6 * (request_times.reception_s - request_times.source_s);
-    stages.queued_us += 1e6 * (taken_s - request_times.reception_s);
+    stages.request_transit_us += 1e6 * (in.times.reception_s - in.times.source_s);
+    stages.queued_us += 1e6 * (in.taken_s - in.times.reception_s);
     stages.step_us += step_us;
-    stages.publish_us += publish_us;
+  }
+
+  void publish(const Inbound& in, msg::ObservationBatch& b, double step_us) {
+    b.step_time_us(static_cast<std::uint32_t>(step_us));
+    const auto w0 = Clock::now();
+    const auto it = observations.find(in.sender);  // validated requests come from joined workers
+    if (it == observations.end() || !it->second->write(b)) {
+      log::warn("service", "could not send observations to ", in.sender);
+    }
+    stages.publish_us += std::chrono::duration<double, std::micro>(Clock::now() - w0).count();
   }
 
   void begin_batch(std::uint64_t rid, std::uint64_t seq) {
@@ -327,6 +453,9 @@ struct DdsService::Impl {
     stats.steps = steps;
     stats.rejections = rejections;
     stats.stages = stages;
+    stats.step_rounds = step_rounds;
+    stats.coalesced_rounds = coalesced_rounds;
+    stats.coalesced_requests = coalesced_requests;
     stats.observation_writers = observations.size();
     stats.observation_readers = 0;
     for (const auto& [worker, w] : observations) stats.observation_readers += static_cast<std::size_t>(w->matched());
@@ -350,12 +479,19 @@ struct DdsService::Impl {
   // Service-thread state. One observation writer per joined worker, on its own topic (dds/topics.h).
   using ObservationWriter = dds::Writer<msg::ObservationBatchPubSubType>;
   std::map<std::string, std::unique_ptr<ObservationWriter>> observations;
-  std::string sender;
-  dds::SampleTimes request_times;
-  double taken_s = 0.0;
+  std::string sender;  // of the control being handled
   StageTotals stages;
+  // Step requests taken at this wake-up (slots reused) and the current round (indices into inbox).
+  std::vector<Inbound> inbox;
+  std::size_t inbox_size = 0;
+  std::vector<std::size_t> round;
+  std::size_t round_envs = 0;
+  std::vector<std::unique_ptr<msg::ObservationBatch>> round_batches;
+  std::vector<SimulatorSeam::StepSlice> slices;
+  std::uint64_t step_rounds = 0;
+  std::uint64_t coalesced_rounds = 0;
+  std::uint64_t coalesced_requests = 0;
   std::vector<PendingJoin> pending_joins;
-  msg::StepRequest request_in;
   msg::EpisodeControl control_in;
   std::unique_ptr<msg::ObservationBatch> batch = std::make_unique<msg::ObservationBatch>();
   std::uint64_t steps = 0;

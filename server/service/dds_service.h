@@ -1,6 +1,8 @@
 #pragma once
 // The server side of the ans DDS protocol: applies sessions, the env pool and request validation to the DDS
 // traffic, and hands valid batches to the simulator seam. One service thread; DDS listener threads only queue.
+// The service thread steps every step request queued at a wake-up together (one simulator step over all their
+// environments, SimulatorSeam::step_coalesced), then sends each worker its own batch.
 // No Fast DDS or generated headers here (pimpl).
 #include <chrono>
 #include <cstdint>
@@ -26,6 +28,12 @@ struct ServiceConfig {
   // only drops its own packets (RELIABLE repairs them), so nobody waits on it. So server <-> worker / eval
   // traffic is UDP, also on one host; true restores SHM + data-sharing (only where no reader can stall or die).
   bool shm_to_workers = false;
+  // Step requests already queued from several workers are stepped together in one simulator step (one render
+  // batch) of at most this many environments; more wait for the next round. Never waits for requests to arrive.
+  std::size_t max_envs_per_round = 64;
+  // Optional: after the first step request of a round, wait up to this long for the other joined workers' requests
+  // (stops early once every worker has one queued). 0 (default) = never wait: a lone worker's latency is unchanged.
+  std::chrono::microseconds coalesce_window{0};
   void validate() const;                          // throws ans::Error
 };
 
@@ -47,6 +55,11 @@ struct ServiceStats {
   std::uint64_t steps = 0;       // environment steps served
   std::uint64_t rejections = 0;  // requests answered with an ErrorReply
   StageTotals stages;
+  // Simulator steps that served step requests, and those of them that served several workers' requests at once
+  // (coalesced: one Simulator::step for all of them), with the requests they served.
+  std::uint64_t step_rounds = 0;
+  std::uint64_t coalesced_rounds = 0;
+  std::uint64_t coalesced_requests = 0;
   // One ObservationBatch writer per joined worker, on the worker's own topic; the readers they matched (one per
   // worker: nobody else is sent a worker's batches).
   std::size_t observation_writers = 0;

@@ -56,6 +56,20 @@ void SimHost::step(std::span<const EnvId> env_ids, std::span<const std::uint8_t>
   for (EnvId env : env_ids) append(env, want_supervision, out);
 }
 
+bool SimHost::step_coalesced(std::span<const StepSlice> slices) {
+  envs_.clear();
+  actions_.clear();
+  for (const StepSlice& s : slices) {
+    require(s.env_ids.size() == s.actions.size() && s.out != nullptr, "sim host: malformed coalesced slice");
+    envs_.insert(envs_.end(), s.env_ids.begin(), s.env_ids.end());
+    for (std::uint8_t a : s.actions) actions_.push_back(static_cast<motion::Action>(a));
+  }
+  sim_->step(envs_, actions_);  // validates everything (duplicates across slices too) before stepping
+  for (const StepSlice& s : slices)
+    for (EnvId env : s.env_ids) append(env, s.want_supervision, *s.out);
+  return true;
+}
+
 void SimHost::append(EnvId env, bool want_supervision, msg::ObservationBatch& out) const {
   out.envs().emplace_back();
   fill_observation(*sim_, env, episode_ids_[env], want_supervision, out.envs().back());

@@ -32,6 +32,8 @@ class SimHost final : public SimulatorSeam {
   void observe(std::span<const EnvId> env_ids, bool want_supervision, msg::ObservationBatch& out) override;
   void step(std::span<const EnvId> env_ids, std::span<const std::uint8_t> actions, bool want_supervision,
             msg::ObservationBatch& out) override;
+  // All slices' envs in one Simulator::step (one render batch); the Simulator steps a subset exactly as alone.
+  bool step_coalesced(std::span<const StepSlice> slices) override;
 
   std::size_t size() const { return sim_->size(); }
   const sim::Simulator& simulator() const { return *sim_; }

@@ -26,6 +26,23 @@ class SimulatorSeam {
   // out.envs() in the same order (worker / request ids are already set). Called from the service thread only.
   virtual void step(std::span<const EnvId> env_ids, std::span<const std::uint8_t> actions, bool want_supervision,
                     msg::ObservationBatch& out) = 0;
+
+  // One request's share of a coalesced step (see step_coalesced).
+  struct StepSlice {
+    std::span<const EnvId> env_ids;
+    std::span<const std::uint8_t> actions;
+    bool want_supervision = false;
+    msg::ObservationBatch* out = nullptr;  // this request's batch (ids set, envs empty)
+  };
+  // Steps the envs of several requests (disjoint sets) in ONE batched simulator step and render, appending each
+  // slice's observations to its own batch as step() would. Each env's result must equal what step() gives it
+  // alone (per-env state and RNG streams). Throws ans::Error only before anything is stepped. Returns false,
+  // having done nothing, when the implementation does not batch across requests (this default): the service then
+  // calls step() once per request.
+  virtual bool step_coalesced(std::span<const StepSlice> slices) {
+    (void)slices;
+    return false;
+  }
 };
 
 }  // namespace ans::service

@@ -138,6 +138,60 @@ TEST(SimHost, StepsOnlyTheListedEnvsAndFillsWireObservations) {
   EXPECT_THROW(host.reset(1, "nope", 0), Error);
 }
 
+// Two workers' requests stepped in one coalesced call give each env exactly what it gets when its request is
+// stepped alone (per-env state and RNG streams), with each request's supervision choice; a duplicate env across
+// slices fails before anything is stepped.
+TEST(SimHost, CoalescedStepEqualsSteppingEachRequestAlone) {
+  const EpisodeCatalog cat = catalog();
+  const motion::MotionModel model = motion::MotionModel::builtin("locobot");
+  SimHost together(config(), model, cat, 4), alone(config(), model, cat, 4);
+  for (EnvId e = 0; e < 4; ++e) {
+    together.reset(e, e % 2 ? "b" : "a", 3 + e);
+    alone.reset(e, e % 2 ? "b" : "a", 3 + e);
+  }
+  const std::vector<EnvId> mine{2, 0}, other{3};
+  msg::ObservationBatch t1, t2, a1, a2;
+  for (int k = 0; k < 12; ++k) {
+    const std::vector<std::uint8_t> act1{static_cast<std::uint8_t>(k % 3), static_cast<std::uint8_t>((k + 1) % 3)};
+    const std::vector<std::uint8_t> act2{static_cast<std::uint8_t>(k % 2)};
+    t1.envs().clear();
+    t2.envs().clear();
+    a1.envs().clear();
+    a2.envs().clear();
+    const SimulatorSeam::StepSlice slices[] = {{mine, act1, true, &t1}, {other, act2, false, &t2}};
+    ASSERT_TRUE(together.step_coalesced(slices));
+    alone.step(mine, act1, true, a1);
+    alone.step(other, act2, false, a2);
+    for (const auto& [t, a] : {std::pair{&t1, &a1}, std::pair{&t2, &a2}}) {
+      ASSERT_EQ(t->envs().size(), a->envs().size());
+      for (std::size_t i = 0; i < t->envs().size(); ++i) {
+        const msg::EnvObservation &x = t->envs()[i], &y = a->envs()[i];
+        EXPECT_EQ(x.env_id(), y.env_id());
+        EXPECT_EQ(x.step(), y.step());
+        EXPECT_EQ(x.world_x_m(), y.world_x_m()) << "env " << x.env_id() << " step " << k;
+        EXPECT_EQ(x.world_theta_rad(), y.world_theta_rad());
+        EXPECT_EQ(x.odom_dx_m(), y.odom_dx_m());
+        EXPECT_EQ(x.collided(), y.collided());
+        EXPECT_EQ(x.has_supervision(), y.has_supervision());
+        EXPECT_TRUE(x.rgb() == y.rgb());
+        EXPECT_TRUE(x.depth_mm() == y.depth_mm());
+        EXPECT_TRUE(x.proj_bits() == y.proj_bits());
+        EXPECT_EQ(x.covered_m2(), y.covered_m2());
+      }
+    }
+    EXPECT_TRUE(t1.envs()[0].has_supervision());
+    EXPECT_FALSE(t2.envs()[0].has_supervision());
+  }
+  // Env 1 untouched by both.
+  EXPECT_EQ(together.simulator().state(1).step, 0);
+  const std::vector<std::uint8_t> one{0};
+  const std::vector<EnvId> dup{2};
+  const SimulatorSeam::StepSlice bad[] = {{dup, one, false, &t1}, {dup, one, false, &t2}};
+  const int before = together.simulator().state(2).step;
+  EXPECT_THROW(together.step_coalesced(bad), Error);
+  EXPECT_EQ(together.simulator().state(2).step, before);
+}
+
 TEST(ObservationCodec, DepthAndBitsRoundTrip) {
   EXPECT_EQ(codec::depth_to_mm(0.0f), 0);
   EXPECT_EQ(codec::depth_to_mm(-1.0f), 0);
