@@ -45,7 +45,7 @@ struct DdsOptions {
 // eval clients. "udp": UDP only, also on one host. "shm": shared memory to local peers (UDP to remote ones).
 // See docs/DDS.md (Transports) for the measurements behind the default.
 struct ServerTransportOption {
-  std::string kind = "shm";
+  std::string kind = "udp";
   void add_to(CLI::App& cmd) {
     cmd.add_option("--transport", kind, "server <-> worker transport on one host: udp|shm (shm: UDP to remote peers)")
         ->check(CLI::IsMember({"udp", "shm"}))
