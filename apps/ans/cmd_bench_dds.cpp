@@ -34,7 +34,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 struct BenchDdsArgs {
-  int workers = 4, envs_per_worker = 4, steps = 200, threads = 0;
+  int workers = 4, envs_per_worker = 4, steps = 200, threads = 0, coalesce_window_us = 0;
   std::string scenes = "data/scenes/val";
   DdsOptions dds;
   ServerTransportOption transport;
@@ -156,6 +156,7 @@ void run_bench_dds(const BenchDdsArgs& a) {
   std::vector<double> rtt, transport;
   StepSample worker_sums;
   service::StageTotals server_stages;
+  service::ServiceStats server_stats;
   double t_begin = 1e300, t_end = 0.0;
   long long dds_steps = 0;
   {
@@ -166,6 +167,7 @@ void run_bench_dds(const BenchDdsArgs& a) {
     config.pool.num_envs = total_envs;
     config.pool.scenes = catalog.scene_ids();
     config.shm_to_workers = a.transport.shm() && !a.dds.no_shm;
+    config.coalesce_window = std::chrono::microseconds(a.coalesce_window_us);
     service::DdsService service(config, &host);
     service.start();
     for (std::size_t w = 0; w < pids.size(); ++w) {
@@ -192,7 +194,8 @@ void run_bench_dds(const BenchDdsArgs& a) {
       }
     }
     service.stop();
-    server_stages = service.stats().stages;
+    server_stats = service.stats();
+    server_stages = server_stats.stages;
   }
   const double dds_rate = static_cast<double>(dds_steps) / (t_end - t_begin);
   in_process(subset_after, full_after);
@@ -219,6 +222,12 @@ void run_bench_dds(const BenchDdsArgs& a) {
       {"dds_round_trip_us", {{"p50", percentile(transport, 0.5)}, {"p99", percentile(transport, 0.99)}}},
       // Mean per step request, in order along its way (system clock timestamps, SampleInfo).
       {"transport", config_transport(a)},
+      // Simulator steps that served step requests; coalesced = one step for several workers' requests.
+      {"server_rounds",
+       {{"step_rounds", server_stats.step_rounds},
+        {"coalesced_rounds", server_stats.coalesced_rounds},
+        {"coalesced_requests", server_stats.coalesced_requests},
+        {"coalesce_window_us", a.coalesce_window_us}}},
       {"stages_mean_us",
        {{"1_request_write", worker_sums.request_write / n_worker},
         {"2_request_transit", server_stages.request_transit_us / n_server},
@@ -243,6 +252,10 @@ void add_bench_dds_command(CLI::App& app) {
   cmd->add_option("--steps", args->steps, "step requests per worker (N)")->capture_default_str();
   cmd->add_option("--scenes", args->scenes, "split folder with manifest.json")->capture_default_str();
   cmd->add_option("--threads", args->threads, "server render threads, 0 = all cores")->capture_default_str();
+  cmd->add_option("--coalesce-window-us", args->coalesce_window_us,
+                  "server waits up to this long for the other workers' requests before stepping (0 = never)")
+      ->check(CLI::Range(0, 1000000))
+      ->capture_default_str();
   args->dds.add_to(*cmd);
   args->transport.add_to(*cmd);
   cmd->callback([args] { run_bench_dds(*args); });

@@ -6,4 +6,5 @@ ans_add_library(ans_service
 # The simulator behind the service (SimulatorSeam on ans::sim::Simulator) and the named episodes both ends share.
 ans_add_library(ans_sim_host
   SOURCES episode_catalog.cpp sim_host.cpp
-  DEPS ans_service ans_sim ans_scene)
+  DEPS ans_service ans_sim ans_scene
+  PRIVATE_DEPS TBB::tbb)

@@ -3,11 +3,21 @@
 #include <algorithm>
 #include <cstring>
 
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
 #include "common/error.h"
 #include "idl/step.h"
 #include "server/service/observation_codec.h"
 
 namespace ans::service {
+
+// Filling a 128x128 observation (copy RGB, encode depth, pack the projection) is ~30 us per env; on the service
+// thread alone that is a serial tail of every step where the render threads idle. Same size as the render pool.
+struct SimHost::Pool {
+  explicit Pool(int threads) : arena(threads > 0 ? threads : tbb::task_arena::automatic) {}
+  tbb::task_arena arena;
+};
 
 SimHost::SimHost(const sim::SimConfig& config, const motion::MotionModel& model, const EpisodeCatalog& catalog,
                  std::size_t num_envs)
@@ -19,6 +29,8 @@ SimHost::SimHost(const sim::SimConfig& config, const motion::MotionModel& model,
               std::to_string(msg::kImageSide) + " (the ObservationBatch frame size)");
   require(config.ground_truth, "sim host: observations carry coverage, so ground_truth must be on");
   sim_ = std::make_unique<sim::Simulator>(config, model, num_envs);
+  pool_ = std::make_unique<Pool>(config.render_threads);
+  fills_.reserve(num_envs);
   require(2 * config.projection.vision_range * config.projection.vision_range <= 8 * static_cast<int>(msg::kProjBytes),
           "sim host: a vision range of " + std::to_string(config.projection.vision_range) +
               " cells does not fit the observation's egocentric projection");
@@ -53,7 +65,14 @@ void SimHost::step(std::span<const EnvId> env_ids, std::span<const std::uint8_t>
   actions_.clear();
   for (std::uint8_t a : actions) actions_.push_back(static_cast<motion::Action>(a));
   sim_->step(envs_, actions_);
-  for (EnvId env : env_ids) append(env, want_supervision, out);
+  fills_.clear();
+  for (EnvId env : env_ids) {
+    out.envs().emplace_back();
+    fills_.push_back({env, want_supervision, nullptr});
+  }
+  const std::size_t first = out.envs().size() - env_ids.size();
+  for (std::size_t k = 0; k < fills_.size(); ++k) fills_[k].out = &out.envs()[first + k];
+  fill_queued();
 }
 
 bool SimHost::step_coalesced(std::span<const StepSlice> slices) {
@@ -65,9 +84,26 @@ bool SimHost::step_coalesced(std::span<const StepSlice> slices) {
     for (std::uint8_t a : s.actions) actions_.push_back(static_cast<motion::Action>(a));
   }
   sim_->step(envs_, actions_);  // validates everything (duplicates across slices too) before stepping
-  for (const StepSlice& s : slices)
-    for (EnvId env : s.env_ids) append(env, s.want_supervision, *s.out);
+  fills_.clear();
+  for (const StepSlice& s : slices) {
+    const std::size_t first = s.out->envs().size();
+    s.out->envs().resize(first + s.env_ids.size());  // no reallocation after this: pointers below stay valid
+    for (std::size_t k = 0; k < s.env_ids.size(); ++k)
+      fills_.push_back({s.env_ids[k], s.want_supervision, &s.out->envs()[first + k]});
+  }
+  fill_queued();
   return true;
+}
+
+void SimHost::fill_queued() {
+  const auto fill = [this](const Fill& f) { fill_observation(*sim_, f.env, episode_ids_[f.env], f.want_supervision, *f.out); };
+  if (fills_.size() < 4) {  // not worth waking the pool
+    for (const Fill& f : fills_) fill(f);
+    return;
+  }
+  pool_->arena.execute([&] {
+    tbb::parallel_for(std::size_t{0}, fills_.size(), [&](std::size_t k) { fill(fills_[k]); });
+  });
 }
 
 void SimHost::append(EnvId env, bool want_supervision, msg::ObservationBatch& out) const {

@@ -42,6 +42,17 @@ class SimHost final : public SimulatorSeam {
 
  private:
   void append(EnvId env, bool want_supervision, msg::ObservationBatch& out) const;
+  // Fills the observations queued in fills_ (one per stepped env, entries already in their batches) in parallel.
+  void fill_queued();
+
+  struct Fill {
+    EnvId env;
+    bool want_supervision;
+    msg::EnvObservation* out;
+  };
+  struct Pool;  // TBB arena for the fills (kept out of this header)
+  std::unique_ptr<Pool> pool_;
+  std::vector<Fill> fills_;
 
   const EpisodeCatalog& catalog_;
   std::unique_ptr<sim::Simulator> sim_;

@@ -144,16 +144,16 @@ TEST(SimHost, StepsOnlyTheListedEnvsAndFillsWireObservations) {
 TEST(SimHost, CoalescedStepEqualsSteppingEachRequestAlone) {
   const EpisodeCatalog cat = catalog();
   const motion::MotionModel model = motion::MotionModel::builtin("locobot");
-  SimHost together(config(), model, cat, 4), alone(config(), model, cat, 4);
-  for (EnvId e = 0; e < 4; ++e) {
+  SimHost together(config(), model, cat, 6), alone(config(), model, cat, 6);  // >= 4 fills: the parallel fill
+  for (EnvId e = 0; e < 6; ++e) {
     together.reset(e, e % 2 ? "b" : "a", 3 + e);
     alone.reset(e, e % 2 ? "b" : "a", 3 + e);
   }
-  const std::vector<EnvId> mine{2, 0}, other{3};
+  const std::vector<EnvId> mine{2, 0, 4}, other{5, 3};
   msg::ObservationBatch t1, t2, a1, a2;
   for (int k = 0; k < 12; ++k) {
-    const std::vector<std::uint8_t> act1{static_cast<std::uint8_t>(k % 3), static_cast<std::uint8_t>((k + 1) % 3)};
-    const std::vector<std::uint8_t> act2{static_cast<std::uint8_t>(k % 2)};
+    const auto act = [k](int d) { return static_cast<std::uint8_t>((k + d) % 3); };
+    const std::vector<std::uint8_t> act1{act(0), act(1), act(2)}, act2{act(1), static_cast<std::uint8_t>(k % 2)};
     t1.envs().clear();
     t2.envs().clear();
     a1.envs().clear();
