@@ -19,7 +19,7 @@ namespace {
 
 struct ServerArgs {
   std::string scenes, name = "ans-server", motion_model = "locobot";
-  int envs = 8, max_steps = 1000, threads = 0;
+  int envs = 8, max_steps = 1000, threads = 0, max_envs_per_round = 64, coalesce_window_us = 0;
   std::uint64_t seed = 1;
   double noise_multiplier = 1.0;
   DdsOptions dds;
@@ -30,6 +30,7 @@ void run_server(const ServerArgs& a) {
   require(a.envs >= 1, "server: --envs must be >= 1");
   require(a.max_steps >= 1, "server: --max-steps must be >= 1");
   require(a.threads >= 0, "server: --threads must be >= 0");
+  require(a.max_envs_per_round >= 1, "server: --max-envs-per-round must be >= 1");
   dds::ShutdownSignal signals;
   const motion::MotionModel model = motion::MotionModel::resolve(a.motion_model);
   const service::EpisodeCatalog catalog = service::EpisodeCatalog::load(a.scenes, a.seed);
@@ -45,6 +46,8 @@ void run_server(const ServerArgs& a) {
   config.pool.num_envs = static_cast<std::size_t>(a.envs);
   config.pool.scenes = catalog.scene_ids();
   config.shm_to_workers = a.transport.shm() && !a.dds.no_shm;
+  config.max_envs_per_round = static_cast<std::size_t>(a.max_envs_per_round);
+  config.coalesce_window = std::chrono::microseconds(a.coalesce_window_us);
   service::DdsService service(config, &host);
   service.start();
   std::printf("server %s ready: %d envs over %zu scenes, domain %d, participant %s, %s to workers\n", a.name.c_str(),
@@ -62,7 +65,7 @@ void run_server(const ServerArgs& a) {
     const double dt = std::chrono::duration<double>(now - last).count();
     log::info("server", st.workers, " workers, ", st.envs_assigned, "/", st.envs_total, " envs assigned, ", st.steps,
               " env steps (", static_cast<long long>((st.steps - last_steps) / dt), "/s), ", st.rejections,
-              " rejected");
+              " rejected, ", st.coalesced_rounds, " of ", st.step_rounds, " steps coalesced");
     last = now;
     last_steps = st.steps;
   }
@@ -86,6 +89,13 @@ void add_server_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--threads", args->threads, "render threads, 0 = all cores")->capture_default_str();
   cmd->add_option("--name", args->name, "server name (status, participant)")->capture_default_str();
+  cmd->add_option("--max-envs-per-round", args->max_envs_per_round,
+                  "queued step requests of several workers are stepped together, up to this many envs per step")
+      ->capture_default_str();
+  cmd->add_option("--coalesce-window-us", args->coalesce_window_us,
+                  "wait up to this long for the other workers' requests before stepping (0 = never wait)")
+      ->check(CLI::Range(0, 1000000))
+      ->capture_default_str();
   args->dds.add_to(*cmd);
   args->transport.add_to(*cmd);
   cmd->callback([args] { run_server(*args); });
