@@ -12,6 +12,10 @@ PKGS=(
   zlib1g-dev iproute2
   chromium
   libtorch-dev
+  # OpenBLAS on libgomp (LibTorch's OpenMP pool, so no thread oversubscription) instead of the reference BLAS that
+  # libtorch-dev pulls in: LibTorch's Linear layers and transposed convolutions go through BLAS sgemm
+  # (docs/BENCHMARKS.md "Training throughput").
+  libopenblas0-openmp
 )
 
 missing=()

@@ -6,6 +6,7 @@
 #include "apps/ans/commands.h"
 #include "common/error.h"
 #include "common/log.h"
+#include "common/process.h"
 
 namespace ans::cli {
 
@@ -17,6 +18,7 @@ void add_version_command(CLI::App& app) {
 }  // namespace ans::cli
 
 int main(int argc, char** argv) {
+  ans::reexec_with_passive_omp(argv);
   CLI::App app{"ans: headless simulation-plus-training server for embodied exploration and navigation"};
   app.require_subcommand(1);
   std::string log_level = "info";
