@@ -1,4 +1,4 @@
-# server/service tests: plain session/pool/validator logic, and the DDS adapter on domain ids 110-113, 174-177.
+# server/service tests: plain session/pool/validator logic, and the DDS adapter on domain ids 110-113, 174-178.
 add_executable(service_worker_peer worker_peer.cpp)
 target_compile_options(service_worker_peer PRIVATE ${ANS_WARNINGS})
 target_link_libraries(service_worker_peer PRIVATE ans_service)
@@ -13,5 +13,6 @@ add_dependencies(service_test service_worker_peer)
 
 # SimHost on the real simulator, the Simulator's subset step, the episode catalog, the observation codec.
 ans_add_test(sim_host_test
-  SOURCES sim_host_test.cpp
-  DEPS ans_sim_host)
+  SOURCES sim_host_test.cpp coalesced_dds_test.cpp
+  DEPS ans_sim_host
+  TIMEOUT 60)
