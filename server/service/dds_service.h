@@ -33,6 +33,7 @@ struct ServiceConfig {
   std::size_t max_envs_per_round = 64;
   // Optional: after the first step request of a round, wait up to this long for the other joined workers' requests
   // (stops early once every worker has one queued). 0 (default) = never wait: a lone worker's latency is unchanged.
+  // An idle or stopped worker makes every round wait the full window, so keep it 0 unless all workers step.
   std::chrono::microseconds coalesce_window{0};
   void validate() const;                          // throws ans::Error
 };
