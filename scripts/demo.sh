@@ -67,7 +67,9 @@ if [ "$MODE" = "train" ]; then
   trap stop_all EXIT
   echo "demo: ans server on the train scenes ($((WORKERS * WORKER_ENVS)) environments, supervision for the SLAM"
   echo "      samples, DDS domain $DOMAIN); logs in $OUT/logs"
-  "$ANS" --log-level warn server --scenes "$DATA/train" --envs $((WORKERS * WORKER_ENVS)) --seed "$SEED" \
+  # Server and workers run niced: on a small machine the trainer is the bottleneck (it trains on a fraction of what
+  # arrives, docs/BENCHMARKS.md "Training throughput"), so the cores go to it first and the workers use the rest.
+  nice -n 10 "$ANS" --log-level warn server --scenes "$DATA/train" --envs $((WORKERS * WORKER_ENVS)) --seed "$SEED" \
     --max-steps "$TRAIN_STEPS" --threads 1 "${common[@]}" >"$OUT/logs/server-train.log" 2>&1 &
   pids+=($!)
   echo "demo: ans trainer --arch $ARCH for $TRAIN_SECONDS s into $OUT/train"
@@ -79,7 +81,7 @@ if [ "$MODE" = "train" ]; then
   pids+=($trainer_pid)
   for w in $(seq 1 "$WORKERS"); do
     echo "demo: learning worker $w (ans agent --policy ans --arch $ARCH --train, $WORKER_ENVS environments)"
-    "$ANS" --log-level info agent --policy ans --arch "$ARCH" --train --envs "$WORKER_ENVS" --steps "$TRAIN_STEPS" \
+    nice -n 10 "$ANS" --log-level info agent --policy ans --arch "$ARCH" --train --envs "$WORKER_ENVS" --steps "$TRAIN_STEPS" \
       --threads 1 --seed $((SEED + w)) "${common[@]}" >"$OUT/logs/worker$w.log" 2>&1 &
     pids+=($!)
   done
