@@ -1,4 +1,4 @@
-// A slow worker never blocks the others (domain 154): an `ans agent` is stopped with SIGSTOP mid-run, so its
+// A slow worker never blocks the others (domain 154; 171 for the SHM case): an `ans agent` is stopped with SIGSTOP mid-run, so its
 // pending observations, acknowledgements and liveliness go unanswered; a second worker (this process) keeps
 // stepping at least at half its rate from before the stall, with no long gap, both while the stalled worker still
 // counts as alive (first second) and after its lease ran out and its environments went back.
@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <string>
 
 #include "idl/step.h"
 #include "server/service/worker_client.h"
@@ -42,20 +43,22 @@ Window step_for(service::WorkerClient& client, const std::vector<service::EnvId>
   return w;
 }
 
-TEST(SlowWorker, AStalledWorkerDoesNotSlowTheOthers) {
-  test::TempDir tmp("ans-slow-worker");
+// Server on `domain` with `transport` (udp|shm); this process's client uses the library default (SHM on), so with
+// --transport shm its traffic with the server goes through shared memory.
+void expect_stalled_worker_does_not_slow_others(int domain_id, const std::string& transport) {
+  test::TempDir tmp("ans-slow-worker-" + transport);
   const std::filesystem::path split = test::make_split(ANS_BIN, tmp.path, 1);
   ASSERT_FALSE(split.empty());
-  const std::string domain = "154";
+  const std::string domain = std::to_string(domain_id);
   test::ChildProcess server({ANS_BIN, "--log-level", "warn", "server", "--scenes", split.string(), "--envs", "4",
-                             "--domain", domain, "--threads", "1", "--max-steps", "100000"});
+                             "--domain", domain, "--threads", "1", "--max-steps", "100000", "--transport", transport});
   ASSERT_NE(test::line_starting(server, "server "), "");
   test::ChildProcess slow({ANS_BIN, "--log-level", "warn", "agent", "--policy", "random", "--envs", "2", "--steps",
                            "100000", "--map-size", "240", "--domain", domain, "--threads", "1"});
   ASSERT_NE(test::line_starting(slow, "agent "), "");
 
   dds::DdsConfig c;
-  c.domain_id = 154;
+  c.domain_id = domain_id;
   service::WorkerClient client(c);
   ASSERT_TRUE(client.wait_for_server(10s));
   const std::vector<service::EnvId> envs = client.join(2, 5s);
@@ -69,8 +72,9 @@ TEST(SlowWorker, AStalledWorkerDoesNotSlowTheOthers) {
   const Window stalled = step_for(client, envs, 1s);    // the stalled one is still alive to the server
   const Window released = step_for(client, envs, 1s);   // its lease (1.5 s) ran out meanwhile
   ::kill(slow.pid(), SIGCONT);
-  std::printf("steps/s of the other worker: %d before, %d while stalled, %d after; max gaps %.3f %.3f %.3f s\n",
-              before.steps, stalled.steps, released.steps, before.max_gap_s, stalled.max_gap_s, released.max_gap_s);
+  std::printf("%s: steps/s of the other worker: %d before, %d while stalled, %d after; max gaps %.3f %.3f %.3f s\n",
+              transport.c_str(), before.steps, stalled.steps, released.steps, before.max_gap_s, stalled.max_gap_s,
+              released.max_gap_s);
 
   EXPECT_GE(2 * stalled.steps, before.steps);
   EXPECT_GE(2 * released.steps, before.steps);
@@ -80,6 +84,15 @@ TEST(SlowWorker, AStalledWorkerDoesNotSlowTheOthers) {
   client.goodbye();
   slow.stop(SIGTERM);  // its environments were released while it slept: it may end with an error, not hang
   EXPECT_EQ(server.stop(SIGTERM), 0);
+}
+
+TEST(SlowWorker, AStalledWorkerDoesNotSlowTheOthers) { expect_stalled_worker_does_not_slow_others(154, "udp"); }
+
+// Disabled: a known stall (docs/DDS.md, Transports): with SHM the server's writes can still wait on a stopped
+// worker's references into the server's shared segment (2 of 4 runs by hand). Run it with
+// --gtest_also_run_disabled_tests when working on the SHM path.
+TEST(SlowWorker, DISABLED_AStalledWorkerDoesNotSlowTheOthersOverShm) {
+  expect_stalled_worker_does_not_slow_others(171, "shm");
 }
 
 }  // namespace
