@@ -181,7 +181,7 @@ std::filesystem::path write_html_report(const std::filesystem::path& run_dir, co
   std::ifstream in(log);
   require(in.good(), "trainer report: no metrics log '" + log.string() + "'");
   std::map<std::string, Series> all;
-  nlohmann::json last;
+  nlohmann::json last = nlohmann::json::object();  // per metric, its newest value (records carry what changed)
   int records = 0;
   for (std::string line; std::getline(in, line);) {
     if (line.empty()) continue;
@@ -199,7 +199,8 @@ std::filesystem::path write_html_report(const std::filesystem::path& run_dir, co
       s.name = it.key();
       s.points.emplace_back(x, it.value().get<double>());
     }
-    last = j;
+    for (auto it = j.begin(); it != j.end(); ++it)
+      if (!it.value().is_null()) last[it.key()] = it.value();
     ++records;
   }
   auto pick = [&](std::initializer_list<const char*> names) {
@@ -213,8 +214,8 @@ std::filesystem::path write_html_report(const std::filesystem::path& run_dir, co
     << "</title><style>body{font-family:sans-serif;margin:20px} .plot{display:inline-block;margin:8px}"
        " table{border-collapse:collapse} td{border:1px solid #ccc;padding:2px 8px}</style></head><body>";
   h << "<h1>ans trainer run " << html_escape(run_dir.string()) << "</h1><p>" << records << " records</p>";
-  if (!last.is_null()) {
-    h << "<h2>Last record</h2><table>";
+  if (!last.empty()) {
+    h << "<h2>Latest value of each metric</h2><table>";
     for (auto it = last.begin(); it != last.end(); ++it) {
       h << "<tr><td>" << html_escape(it.key()) << "</td><td>" << html_escape(it.value().dump()) << "</td></tr>";
     }

@@ -52,5 +52,20 @@ TEST(TrainerReport, ComparesEvalsEpisodeByEpisodeWithLinks) {
   fs::remove_all(dir);
 }
 
+// Records carry what changed since the previous one (an episode metric only when an episode ended): the table shows
+// each metric's newest value, not the last record's nulls.
+TEST(TrainerReport, ShowsTheNewestValueOfEachMetric) {
+  const fs::path dir = fs::temp_directory_path() / ("ans-report-latest-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  write(dir / "run/metrics.jsonl",
+        "{\"wall_s\": 1, \"slam_loss\": 2, \"episode_covered_m2\": 5.5}\n"
+        "{\"wall_s\": 2, \"slam_loss\": 1, \"episode_covered_m2\": null}\n");
+  const std::string html = read(write_html_report(dir / "run", {}));
+  EXPECT_NE(html.find("<tr><td>episode_covered_m2</td><td>5.5</td></tr>"), std::string::npos);
+  EXPECT_NE(html.find("<tr><td>slam_loss</td><td>1</td></tr>"), std::string::npos);
+  EXPECT_EQ(html.find("null"), std::string::npos);
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace ans::trainer
