@@ -12,6 +12,7 @@
 #include "agent/networks/modules.h"
 #include "common/error.h"
 #include "common/rng.h"
+#include "server/service/observation_codec.h"
 #include "trainer/checkpoint.h"
 #include "trainer/imitation.h"
 #include "trainer/metrics.h"
@@ -38,12 +39,6 @@ struct Mean {
   void add(double v) { sum += v, ++n; }
   double get() const { return n > 0 ? sum / n : std::nan(""); }
 };
-
-std::vector<float> unpack_bits(const std::vector<std::uint8_t>& bits, std::size_t cells) {
-  std::vector<float> out(cells);
-  for (std::size_t k = 0; k < cells; ++k) out[k] = static_cast<float>((bits[k >> 3] >> (k & 7)) & 1u);
-  return out;
-}
 
 }  // namespace
 
@@ -137,8 +132,9 @@ struct Learner::Impl {
 
   void on_pair(const learned::StepSample& prev, const learned::StepSample& curr) {
     const std::size_t cells = 2 * static_cast<std::size_t>(arch.vision_range) * arch.vision_range;
-    const std::vector<float> gt = unpack_bits(curr.proj_bits, cells);
-    SlamSampleView v{prev.rgb, curr.rgb, gt, curr.odometry, curr.true_change};
+    gt_cells.resize(cells);
+    service::codec::unpack_bits(curr.proj_bits, gt_cells);
+    SlamSampleView v{prev.rgb, curr.rgb, gt_cells, curr.odometry, curr.true_change};
     const bool held = cfg.heldout_every > 0 && (counters.slam_pairs + counters.heldout_pairs) % cfg.heldout_every ==
                                                    static_cast<std::uint64_t>(cfg.heldout_every - 1);
     if (held) {
@@ -302,6 +298,7 @@ struct Learner::Impl {
   std::map<StreamKey, torch::Tensor> hidden;  // the trainer's GRU state per stream
   Rng rng;
   SlamBatch batch;
+  std::vector<float> gt_cells;  // a pair's ground truth, unpacked (reused)
   LearnerCounters counters;
   bool last_local = false;  // the last update was an imitation update (train_once alternates when behind)
   double net_s = 0;
