@@ -6,7 +6,8 @@ namespace ans {
 // Its default spins idle threads for a while at every barrier; on a machine whose cores are shared by a server,
 // workers and a trainer, that spinning takes the cores from the others (measured: a SLAM update 2-4x slower in wall
 // time under load, docs/BENCHMARKS.md "Training throughput"). So unless the user chose a policy, re-execute the
-// program once with OMP_WAIT_POLICY=PASSIVE (same pid, same arguments). Returns only if no re-exec happened
+// program once with OMP_WAIT_POLICY=PASSIVE (same pid, same arguments). Call it only for processes that run network
+// math: the re-exec repeats the start-up. Returns only if no re-exec happened
 // (policy already set, or exec failed: then the process runs on with libgomp's default).
 void reexec_with_passive_omp(char** argv);
 

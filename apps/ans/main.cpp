@@ -2,6 +2,7 @@
 #include <cstdio>
 #include <exception>
 #include <string>
+#include <string_view>
 
 #include "apps/ans/commands.h"
 #include "common/error.h"
@@ -15,10 +16,22 @@ void add_version_command(CLI::App& app) {
   cmd->callback([] { std::printf("ans 0.1.0\n"); });
 }
 
+// The processes that run network math (LibTorch / OpenBLAS on libgomp): the trainer and `--policy ans` agents. Only
+// they get the OpenMP wait policy, since the re-exec costs every other command a second start-up (~0.4 s here, most
+// of it loading LibTorch).
+bool runs_networks(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view a = argv[i];
+    if (a == "trainer" || a == "--policy=ans") return true;
+    if (a == "--policy" && i + 1 < argc && std::string_view(argv[i + 1]) == "ans") return true;
+  }
+  return false;
+}
+
 }  // namespace ans::cli
 
 int main(int argc, char** argv) {
-  ans::reexec_with_passive_omp(argv);
+  if (ans::cli::runs_networks(argc, argv)) ans::reexec_with_passive_omp(argv);
   CLI::App app{"ans: headless simulation-plus-training server for embodied exploration and navigation"};
   app.require_subcommand(1);
   std::string log_level = "info";
