@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "agent/networks/modules.h"
+#include "agent/networks/precision.h"
 #include "common/error.h"
 
 namespace ans::networks {
@@ -35,7 +36,11 @@ GlobalPolicyOutput GlobalPolicyNetImpl::forward(const torch::Tensor& maps, const
           "global policy: maps must be [N, 8, G, G] with G = " + std::to_string(G_));
   require(orientation_bin.dim() == 1 && orientation_bin.size(0) == maps.size(0),
           "global policy: orientation bins must be [N]");
-  auto x = conv_->forward(maps).flatten(1);
+  torch::Tensor x;
+  {
+    MixedPrecisionScope mixed(maps.is_cuda());
+    x = conv_->forward(maps).flatten(1).to(torch::kFloat32);
+  }
   x = torch::cat({x, orientation_(orientation_bin)}, 1);
   x = torch::relu(fc2_(torch::relu(fc1_(x))));
   return {critic_(x).squeeze(1), actor_mean_(x), log_std_};
@@ -84,8 +89,13 @@ LocalPolicyOutput LocalPolicyNetImpl::forward(const torch::Tensor& rgb, const to
   require(bins.dim() == 2 && bins.size(0) == N && bins.size(1) == 3, "local policy: bins must be [N, 3]");
   require(hidden.dim() == 2 && hidden.size(0) == N && hidden.size(1) == hidden_, "local policy: hidden must be [N, H]");
   require(masks.dim() == 1 && masks.size(0) == N, "local policy: masks must be [N]");
-  auto x = torch::relu(reduce_(trunk_(rgb))).flatten(1);
-  x = dropout_(torch::relu(proj_(x)));
+  torch::Tensor x;
+  {
+    MixedPrecisionScope mixed(rgb.is_cuda());
+    x = torch::relu(proj_(torch::relu(reduce_(trunk_(rgb))).flatten(1))).to(torch::kFloat32);
+  }
+  // Embeddings, the GRU (a recurrence: rounding would accumulate) and the policy head in float32.
+  x = dropout_(x);
   std::vector<torch::Tensor> parts{x, angle_(bins.select(1, 0)), distance_(bins.select(1, 1))};
   if (time_bins_ > 0) parts.push_back(time_(bins.select(1, 2)));
   x = torch::relu(fc_(torch::cat(parts, 1)));

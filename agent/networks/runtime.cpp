@@ -12,7 +12,10 @@
 
 namespace ans::networks {
 
-void RuntimeConfig::validate() const { require(threads >= 0, "runtime: threads must be >= 0"); }
+void RuntimeConfig::validate() const {
+  require(threads >= 0, "runtime: threads must be >= 0");
+  resolve_precision(precision, false);  // throws on an unknown name
+}
 
 RuntimeInfo init_runtime(const RuntimeConfig& config) {
   config.validate();
@@ -26,8 +29,10 @@ RuntimeInfo init_runtime(const RuntimeConfig& config) {
   // Denormal floats (e.g. a GRU state decaying toward 0) can make CPU math much slower: flush them to zero.
   at::globalContext().setFlushDenormal(true);
   info.cuda = torch::cuda::is_available();
-  log::info("runtime", "torch threads ", info.threads, ", device ", info.cuda ? "cuda" : "cpu",
-            config.tune_malloc ? ", malloc tuned" : "");
+  info.precision = resolve_precision(config.precision, info.cuda);
+  set_precision(info.precision);
+  log::info("runtime", "torch threads ", info.threads, ", device ", info.cuda ? "cuda" : "cpu", ", precision ",
+            precision_name(info.precision), config.tune_malloc ? ", malloc tuned" : "");
   return info;
 }
 

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "agent/networks/modules.h"
+#include "agent/networks/precision.h"
 #include "agent/networks/spatial.h"
 #include "common/error.h"
 
@@ -101,10 +102,16 @@ MapperNetImpl::MapperNetImpl(const Arch& arch) : V_(arch.vision_range), side_(ar
 }
 
 torch::Tensor MapperNetImpl::forward(const torch::Tensor& rgb) {
-  auto x = torch::relu(reduce_(trunk_(rgb))).flatten(1);
-  x = dropout_(torch::relu(fc1_(x)));
-  x = torch::relu(fc2_(x)).view({-1, 64, side_, side_});
-  return torch::sigmoid(deconv_->forward(x));
+  torch::Tensor logits;
+  {
+    MixedPrecisionScope mixed(rgb.is_cuda());
+    auto x = torch::relu(reduce_(trunk_(rgb))).flatten(1);
+    x = dropout_(torch::relu(fc1_(x)));
+    x = torch::relu(fc2_(x)).view({-1, 64, side_, side_});
+    logits = deconv_->forward(x);
+  }
+  // The sigmoid (and the BCE after it) in float32: bf16 resolves probabilities near 0 / 1 only to ~0.004.
+  return torch::sigmoid(logits.to(torch::kFloat32));
 }
 
 PoseEstimatorNetImpl::PoseEstimatorNetImpl(const Arch& arch) {
@@ -126,8 +133,14 @@ PoseEstimatorNetImpl::PoseEstimatorNetImpl(const Arch& arch) {
 }
 
 torch::Tensor PoseEstimatorNetImpl::forward(const torch::Tensor& ego_curr, const torch::Tensor& ego_prev_in_curr) {
-  auto x = conv_->forward(torch::cat({ego_curr, ego_prev_in_curr}, 1)).flatten(1);
-  x = dropout_(torch::relu(fc_(x)));
+  torch::Tensor x;
+  {
+    MixedPrecisionScope mixed(ego_curr.is_cuda());
+    x = conv_->forward(torch::cat({ego_curr, ego_prev_in_curr}, 1)).flatten(1);
+    x = torch::relu(fc_(x)).to(torch::kFloat32);
+  }
+  // The three regression heads stay float32: pose changes are a few cm, bf16 keeps only ~3 significant digits.
+  x = dropout_(x);
   std::vector<torch::Tensor> out;
   for (int k = 0; k < 3; ++k) out.push_back(head_out_[k](torch::relu(head_hidden_[k](x))));
   return torch::cat(out, 1);

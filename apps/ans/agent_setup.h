@@ -59,6 +59,7 @@ struct LearnedOptions {
   // spinning threads collapse when oversubscribed (docs/BENCHMARKS.md, learned agent: tiny 250 -> 11-44 frames/s
   // with 2 threads on a loaded 2-core machine).
   int torch_threads = 1;
+  std::string precision = "auto";  // agent/networks/precision.h
   std::uint64_t seed = 1;  // initial random weights (when --weights has none)
   void add_to(CLI::App& cmd) {
     cmd.add_option("--arch", arch, "--policy ans: network sizes paper|small|tiny")
@@ -71,6 +72,10 @@ struct LearnedOptions {
     cmd.add_flag("--no-pose-estimator", no_pose_estimator, "--policy ans: raw odometry (the paper's ablation)");
     cmd.add_option("--torch-threads", torch_threads, "--policy ans: LibTorch threads (0 = all cores)")
         ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    cmd.add_option("--precision", precision,
+                   "--policy ans: network math fp32|bf16|auto (auto = bf16 mixed precision on CPUs with AMX-BF16)")
+        ->check(CLI::IsMember({"fp32", "bf16", "auto"}))
         ->capture_default_str();
   }
 };

@@ -25,6 +25,7 @@ struct TrainerArgs {
   std::string run_dir, codec = "jpeg";
   double memory_gb = 8.0;
   int threads = 0;
+  std::string precision = "auto";
   bool no_slam = false, no_local = false, no_global = false, no_checkpoint_memory = false;
   DdsOptions dds;
 };
@@ -42,6 +43,7 @@ void run(TrainerArgs& a) {
   dds::ShutdownSignal signals;
   trainer::RuntimeConfig rc;
   rc.threads = a.threads;
+  rc.precision = a.precision;
   trainer::init_runtime(rc);
   std::printf("trainer ready: run %s, arch %s, domain %d\n", c.run_dir.string().c_str(), c.learner.arch.c_str(),
               a.dds.domain);
@@ -66,6 +68,10 @@ void add_trainer_command(CLI::App& app) {
   cmd->add_option("--seconds", a->run.seconds, "stop after S seconds (0: until SIGINT/SIGTERM)")->capture_default_str();
   cmd->add_option("--seed", l.seed, "seed of the networks' initialisation and memory sampling")->capture_default_str();
   cmd->add_option("--threads", a->threads, "LibTorch threads, 0 = all cores")->capture_default_str();
+  cmd->add_option("--precision", a->precision,
+                  "network math fp32|bf16|auto (auto = bf16 mixed precision on CPUs with AMX-BF16; docs/LEARNING.md)")
+      ->check(CLI::IsMember({"fp32", "bf16", "auto"}))
+      ->capture_default_str();
   cmd->add_option("--slam-updates", l.slam_updates, "SLAM updates per --slam-per-steps env steps received")
       ->capture_default_str();
   cmd->add_option("--slam-per-steps", l.slam_per_steps, "see --slam-updates (reference: 10 per 72)")->capture_default_str();

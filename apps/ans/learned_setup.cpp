@@ -36,6 +36,7 @@ LearnedAgent make_learned_agent(const LearnedOptions& o, bool train, std::size_t
   std::call_once(runtime_once, [&] {
     networks::RuntimeConfig rc;
     rc.threads = o.torch_threads;
+    rc.precision = o.precision;
     networks::init_runtime(rc);
   });
   learned::AnsConfig c;

@@ -5,7 +5,8 @@
 // runs it prints the derived frames/s: one env step ("frame") of the reference schedule costs
 //   10/72 SLAM updates + 1/(40 N 25) PPO update + 1/(8 x 5) imitation update        (trainer)
 //   + 1/4 mapper+pose pass + 1/4 local pass + 1/(4 x 25) global pass               (acting, in the workers)
-// ans_trainer_bench [--benchmark_filter=...]; LibTorch threads from ANS_TORCH_THREADS (default 2, the dev box).
+// ans_trainer_bench [--benchmark_filter=...]; LibTorch threads from ANS_TORCH_THREADS (default 2, the dev box),
+// precision from ANS_PRECISION (fp32 | bf16 | auto, the default).
 #include <benchmark/benchmark.h>
 #include <torch/torch.h>
 
@@ -181,6 +182,7 @@ int main(int argc, char** argv) {
   const char* env = std::getenv("ANS_TORCH_THREADS");
   ans::trainer::RuntimeConfig rc;
   rc.threads = env ? std::atoi(env) : 2;
+  if (const char* p = std::getenv("ANS_PRECISION")) rc.precision = p;
   ans::trainer::init_runtime(rc);
   for (const auto& name : {"paper", "small"}) {
     const auto a = ans::networks::Arch::by_name(name);

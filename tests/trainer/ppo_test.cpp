@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "agent/networks/modules.h"
+#include "tests/trainer/precision_param.h"
 #include "trainer/ppo.h"
 
 namespace ans::trainer {
@@ -67,7 +68,7 @@ TEST(Ppo, GaussianLogProbAndEntropy) {
 }
 
 // One-step episodes with reward = the action's first coordinate: PPO must move the mean up.
-TEST(Ppo, UpdateImprovesABandit) {
+TEST_P(BothPrecisions, PpoUpdateImprovesABandit) {
   torch::manual_seed(11);
   const auto arch = networks::Arch::tiny();
   networks::GlobalPolicyNet net(arch);

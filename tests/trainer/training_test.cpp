@@ -5,6 +5,8 @@
 #include <filesystem>
 
 #include "agent/networks/modules.h"
+#include "agent/networks/precision.h"
+#include "tests/trainer/precision_param.h"
 #include "common/error.h"
 #include "trainer/checkpoint.h"
 #include "trainer/imitation.h"
@@ -48,7 +50,10 @@ SlamMemory corridor_memory() {
   return m;
 }
 
-TEST(SlamUpdate, LossFallsOnRenderedStructure) {
+INSTANTIATE_TEST_SUITE_P(Precision, BothPrecisions,
+                         ::testing::Values(networks::Precision::fp32, networks::Precision::bf16), precision_test_name);
+
+TEST_P(BothPrecisions, SlamLossFallsOnRenderedStructure) {
   torch::manual_seed(21);
   SlamMemory memory = corridor_memory();
   SlamUpdateConfig cfg;
@@ -121,7 +126,7 @@ TEST(Checkpoint, ResumingGivesIdenticalTraining) {
 }
 
 // Expert: forward when the goal is within 15 deg ahead, else turn toward it (the deterministic local policy).
-TEST(Imitation, LearnsToTurnTowardTheGoal) {
+TEST_P(BothPrecisions, ImitationLearnsToTurnTowardTheGoal) {
   torch::manual_seed(8);
   networks::LocalPolicyNet net(kArch);
   ImitationConfig cfg;
@@ -150,10 +155,14 @@ TEST(Imitation, LearnsToTurnTowardTheGoal) {
 }
 
 TEST(Runtime, SetsTheThreadCount) {
+  const networks::PrecisionOverride keep(networks::precision());  // init_runtime sets the process precision
   const RuntimeInfo info = init_runtime({2, true});
   EXPECT_EQ(info.threads, 2);
+  EXPECT_EQ(info.precision, networks::resolve_precision("auto", info.cuda));
+  EXPECT_EQ(networks::precision(), info.precision);
   EXPECT_EQ(at::get_num_threads(), 2);
   EXPECT_THROW(init_runtime({-1, true}), Error);
+  EXPECT_THROW(init_runtime({2, true, "half"}), Error);
 }
 
 }  // namespace
