@@ -69,7 +69,6 @@ void DdsEnvs::decode(std::size_t env, const void* p) {
 policies::EpisodeStart DdsEnvs::start(std::size_t env, std::size_t index) {
   DdsEpisode e = episodes_(index);
   const service::EnvId id = envs_.at(env);
-  batch_->envs().clear();
   if (auto rej = client_.reset(std::span<const service::EnvId>(&id, 1), e.scene, e.episode_id, *batch_,
                                config_.timeout)) {
     throw Error("dds envs: reset of environment " + std::to_string(id) + " to " + e.scene + ":" +
@@ -102,7 +101,8 @@ void DdsEnvs::step(std::span<const std::size_t> envs, std::span<const motion::Ac
     step_slots_.push_back(envs[k]);
   }
   if (step_ids_.empty()) return;
-  batch_->envs().clear();
+  // batch_ is not cleared: taking a batch resizes envs() to what arrived and overwrites every field, and a
+  // vector that already has that size constructs (zero-fills, ~83 KB each) nothing.
   const auto t0 = std::chrono::steady_clock::now();
   if (auto rej = client_.step(step_ids_, step_actions_, *batch_, config_.timeout, config_.want_supervision)) {
     throw Error("dds envs: step refused: " + rej->reason);

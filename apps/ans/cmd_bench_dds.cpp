@@ -3,6 +3,7 @@
 // round trip (raw, and minus the server's own step time = the DDS part). Prints one JSON object.
 // Workers are forked before this process starts any thread (they only create a WorkerClient), so they are real
 // separate DDS participants talking over SHM / data-sharing like `ans agent` processes.
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -42,6 +43,15 @@ struct BenchDdsArgs {
 
 double now_s() { return std::chrono::duration<double>(Clock::now().time_since_epoch()).count(); }
 
+// CPU seconds (user + system) of every thread of this process so far. CPU per env step is what the DDS path adds
+// on a machine whose cores are shared with other work; wall-clock rates there swing with the others' load.
+double process_cpu_s() {
+  rusage u{};
+  ::getrusage(RUSAGE_SELF, &u);
+  auto s = [](const timeval& t) { return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec); };
+  return s(u.ru_utime) + s(u.ru_stime);
+}
+
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
@@ -53,7 +63,7 @@ struct StepSample {
   double rtt = 0, server = 0, request_write = 0, batch_transit = 0, batch_take = 0;
 };
 
-// Child: join, reset, `steps` random steps; writes "steps t_begin t_end" then one StepSample per step.
+// Child: join, reset, `steps` random steps; writes "steps t_begin t_end cpu_s" then one StepSample per step.
 [[noreturn]] void worker_main(const BenchDdsArgs& a, int index, int fd) {
   int rc = 0;
   try {
@@ -70,6 +80,7 @@ struct StepSample {
     std::vector<StepSample> samples;
     samples.reserve(static_cast<std::size_t>(a.steps));
     const double t0 = now_s();
+    const double cpu0 = process_cpu_s();
     for (int k = 0; k < a.steps; ++k) {
       for (auto& x : actions) x = static_cast<std::uint8_t>(rng() % 3);
       const auto s = Clock::now();
@@ -80,7 +91,9 @@ struct StepSample {
                          1e6 * (t.batch_received_s - t.batch_source_s), 1e6 * (t.batch_taken_s - t.batch_received_s)});
     }
     const double t1 = now_s();
-    out << a.steps * static_cast<long long>(envs.size()) << " " << std::fixed << t0 << " " << t1 << "\n";
+    const double cpu1 = process_cpu_s();
+    out << a.steps * static_cast<long long>(envs.size()) << " " << std::fixed << t0 << " " << t1 << " "
+        << (cpu1 - cpu0) << "\n";
     for (const StepSample& x : samples)
       out << x.rtt << " " << x.server << " " << x.request_write << " " << x.batch_transit << " " << x.batch_take
           << "\n";
@@ -128,7 +141,7 @@ void run_bench_dds(const BenchDdsArgs& a) {
   const motion::MotionModel model = motion::MotionModel::builtin("locobot");
   // In-process, same envs and episodes: the server's pattern (one worker's envs per step, in turn), and all envs in
   // one batched step. Run before and after the DDS phase (the workers wait meanwhile): the machine is shared.
-  auto in_process = [&](double& subset_rate, double& full_rate) {
+  auto in_process = [&](double& subset_rate, double& full_rate, double& subset_cpu_s) {
     sim::Simulator sim(sim_config, model, total_envs);
     const std::vector<std::string> ids = catalog.scene_ids();
     for (std::size_t i = 0; i < total_envs; ++i)
@@ -138,12 +151,14 @@ void run_bench_dds(const BenchDdsArgs& a) {
     std::vector<std::vector<std::size_t>> groups(static_cast<std::size_t>(a.workers));
     for (std::size_t i = 0; i < total_envs; ++i) groups[i / a.envs_per_worker].push_back(i);
     auto t0 = Clock::now();
+    const double cpu0 = process_cpu_s();
     for (int k = 0; k < a.steps; ++k)
       for (const auto& g : groups) {
         for (auto& x : sub) x = static_cast<motion::Action>(rng() % 3);
         sim.step(g, sub);
       }
     subset_rate = static_cast<double>(a.steps) * total_envs / std::chrono::duration<double>(Clock::now() - t0).count();
+    subset_cpu_s += process_cpu_s() - cpu0;
     t0 = Clock::now();
     for (int k = 0; k < a.steps; ++k) {
       for (auto& x : all) x = static_cast<motion::Action>(rng() % 3);
@@ -151,14 +166,15 @@ void run_bench_dds(const BenchDdsArgs& a) {
     }
     full_rate = static_cast<double>(a.steps) * total_envs / std::chrono::duration<double>(Clock::now() - t0).count();
   };
-  double subset_before = 0, full_before = 0, subset_after = 0, full_after = 0;
-  in_process(subset_before, full_before);
+  double subset_before = 0, full_before = 0, subset_after = 0, full_after = 0, in_process_cpu_s = 0;
+  in_process(subset_before, full_before, in_process_cpu_s);
   std::vector<double> rtt, transport;
   StepSample worker_sums;
   service::StageTotals server_stages;
   service::ServiceStats server_stats;
   double t_begin = 1e300, t_end = 0.0;
   long long dds_steps = 0;
+  double server_cpu_s = 0.0, workers_cpu_s = 0.0;
   {
     service::SimHost host(sim_config, model, catalog, total_envs);
     service::ServiceConfig config;
@@ -170,6 +186,11 @@ void run_bench_dds(const BenchDdsArgs& a) {
     config.coalesce_window = std::chrono::microseconds(a.coalesce_window_us);
     service::DdsService service(config, &host);
     service.start();
+    // The server's CPU from its first step to the last worker's end (startup and discovery excluded).
+    const auto first_step_deadline = Clock::now() + std::chrono::seconds(120);  // a failed worker is reported below
+    while (service.stats().steps == 0 && Clock::now() < first_step_deadline)
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    const double server_cpu0 = process_cpu_s();
     for (std::size_t w = 0; w < pids.size(); ++w) {
       std::string text;
       char buf[65536];
@@ -180,9 +201,10 @@ void run_bench_dds(const BenchDdsArgs& a) {
       require(WIFEXITED(status) && WEXITSTATUS(status) == 0, "bench dds: worker " + std::to_string(w) + " failed");
       std::istringstream in(text);
       long long steps = 0;
-      double t0 = 0, t1 = 0;
-      in >> steps >> t0 >> t1;
+      double t0 = 0, t1 = 0, cpu = 0;
+      in >> steps >> t0 >> t1 >> cpu;
       dds_steps += steps;
+      workers_cpu_s += cpu;
       t_begin = std::min(t_begin, t0);
       t_end = std::max(t_end, t1);
       for (StepSample x; in >> x.rtt >> x.server >> x.request_write >> x.batch_transit >> x.batch_take;) {
@@ -193,12 +215,13 @@ void run_bench_dds(const BenchDdsArgs& a) {
         worker_sums.batch_take += x.batch_take;
       }
     }
+    server_cpu_s = process_cpu_s() - server_cpu0;
     service.stop();
     server_stats = service.stats();
     server_stages = server_stats.stages;
   }
   const double dds_rate = static_cast<double>(dds_steps) / (t_end - t_begin);
-  in_process(subset_after, full_after);
+  in_process(subset_after, full_after, in_process_cpu_s);
   const double subset_rate = 0.5 * (subset_before + subset_after), full_rate = 0.5 * (full_before + full_after);
 
   const double n_worker = std::max<double>(1.0, static_cast<double>(rtt.size()));
@@ -236,6 +259,13 @@ void run_bench_dds(const BenchDdsArgs& a) {
         {"5_publish_write", server_stages.publish_us / n_server},
         {"6_batch_transit_from_write", worker_sums.batch_transit / n_worker},
         {"7_worker_wake_take", worker_sums.batch_take / n_worker}}},
+      // CPU microseconds (all threads, user + system) per env step: in-process (one worker's envs per step), and
+      // through DDS split into the server process and the worker processes. Steadier than the rates under load.
+      {"cpu_us_per_env_step",
+       {{"in_process", 1e6 * in_process_cpu_s / (2.0 * a.steps * static_cast<double>(total_envs))},
+        {"dds_server", 1e6 * server_cpu_s / static_cast<double>(dds_steps)},
+        {"dds_workers", 1e6 * workers_cpu_s / static_cast<double>(dds_steps)},
+        {"dds_total", 1e6 * (server_cpu_s + workers_cpu_s) / static_cast<double>(dds_steps)}}},
       {"machine", {{"hardware_threads", std::thread::hardware_concurrency()}, {"load_1min", load1}}}};
   std::printf("%s\n", j.dump(1).c_str());
 }

@@ -10,11 +10,18 @@
 
 namespace ans::service::codec {
 
-// Depth: metres (0 = no return) <-> uint16 millimetres (0 = no return; saturates at 65.535 m).
+// Depth: metres (0 = no return) <-> uint16 millimetres (0 = no return; saturates at 65.535 m), rounded to the
+// nearest millimetre, ties to even (what std::nearbyint gives in the default rounding mode).
+// Branch-free and without the libm call so the loops below vectorise: std::nearbyint was a nearbyintf@plt call
+// per pixel, ~16k per frame on the server's fill path (docs/DDS.md, "Where the CPU goes"). Adding and removing
+// 2^23 rounds a float in [0, 2^23) to an integer in the current (round-to-nearest-even) mode; anything larger
+// saturates anyway. Needs IEEE float semantics: no -ffast-math on this header's users.
 inline std::uint16_t depth_to_mm(float depth_m) {
-  if (!(depth_m > 0.0f)) return 0;  // also NaN
-  const float mm = std::nearbyint(depth_m * 1000.0f);
-  return mm >= 65535.0f ? std::uint16_t{65535} : static_cast<std::uint16_t>(mm);
+  constexpr float kRound = 8388608.0f;  // 2^23
+  const float x = depth_m * 1000.0f;
+  const float mm = (x + kRound) - kRound;
+  const float clamped = mm < 65535.0f ? mm : 65535.0f;
+  return depth_m > 0.0f ? static_cast<std::uint16_t>(clamped) : std::uint16_t{0};  // also NaN -> 0
 }
 inline float mm_to_depth(std::uint16_t mm) { return static_cast<float>(mm) * 0.001f; }
 

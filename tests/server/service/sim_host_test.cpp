@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
+#include <limits>
 #include <vector>
 
 #include "common/error.h"
@@ -207,6 +209,36 @@ TEST(ObservationCodec, DepthAndBitsRoundTrip) {
   std::vector<float> back(cells.size());
   codec::unpack_bits(bits, back);
   EXPECT_EQ(back, cells);
+}
+
+// depth_to_mm lost its std::nearbyint call (so the fill loop vectorises): it must still round exactly like it, ties
+// to even, saturating, 0 for no return / NaN. (Checked once over all 2^32 float bit patterns; here a stride and
+// every half-millimetre tie.)
+TEST(ObservationCodec, DepthRoundsExactlyLikeNearbyint) {
+  auto reference = [](float depth_m) -> std::uint16_t {
+    if (!(depth_m > 0.0f)) return 0;
+    const float mm = std::nearbyint(depth_m * 1000.0f);
+    return mm >= 65535.0f ? std::uint16_t{65535} : static_cast<std::uint16_t>(mm);
+  };
+  std::size_t mismatches = 0;
+  for (std::uint64_t b = 0; b <= 0xFFFFFFFFull; b += 9973) {
+    const auto u = static_cast<std::uint32_t>(b);
+    float f = 0.0f;
+    std::memcpy(&f, &u, sizeof f);
+    mismatches += codec::depth_to_mm(f) != reference(f) ? 1 : 0;
+  }
+  for (int half_mm = 1; half_mm < 2 * 65600; half_mm += 2) {
+    const float f = static_cast<float>(half_mm) * 0.0005f;
+    for (float g : {std::nextafter(f, 0.0f), f, std::nextafter(f, 100.0f)})
+      mismatches += codec::depth_to_mm(g) != reference(g) ? 1 : 0;
+  }
+  EXPECT_EQ(mismatches, 0u);
+  EXPECT_EQ(codec::depth_to_mm(0.0125f), reference(0.0125f));
+  EXPECT_EQ(codec::depth_to_mm(std::numeric_limits<float>::quiet_NaN()), 0);
+  EXPECT_EQ(codec::depth_to_mm(std::numeric_limits<float>::infinity()), 65535);
+  EXPECT_EQ(codec::depth_to_mm(-std::numeric_limits<float>::infinity()), 0);
+  EXPECT_EQ(codec::depth_to_mm(65.5349f), 65535);
+  EXPECT_EQ(codec::depth_to_mm(65.5344f), 65534);
 }
 
 }  // namespace
