@@ -17,6 +17,11 @@ torch::Device default_device();
 // uint8 [N, 3, S, S] (or [N, S, S, 3] with channels_last = true) -> float [N, 3, S, S] / 255 on `device`.
 torch::Tensor frames_to_tensor(const torch::Tensor& rgb_u8, const torch::Device& device, bool channels_last = false);
 
+// The activation layout for a conv stack: channels-last (NHWC) under bf16, where oneDNN's AMX kernels then skip the
+// NCHW <-> blocked reorders around every convolution (~20% of a bf16 SLAM update); unchanged in float32. Values and
+// logical shape are the same either way.
+torch::Tensor conv_input(const torch::Tensor& x);
+
 // BasicBlock ResNet trunk without the classifier (ResNet18's conv1..layer4 for the paper width).
 class ResNetTrunkImpl : public torch::nn::Module {
  public:

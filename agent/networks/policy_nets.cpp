@@ -39,7 +39,7 @@ GlobalPolicyOutput GlobalPolicyNetImpl::forward(const torch::Tensor& maps, const
   torch::Tensor x;
   {
     MixedPrecisionScope mixed(maps.is_cuda());
-    x = conv_->forward(maps).flatten(1).to(torch::kFloat32);
+    x = conv_->forward(conv_input(maps)).flatten(1).to(torch::kFloat32);
   }
   x = torch::cat({x, orientation_(orientation_bin)}, 1);
   x = torch::relu(fc2_(torch::relu(fc1_(x))));
@@ -92,7 +92,7 @@ LocalPolicyOutput LocalPolicyNetImpl::forward(const torch::Tensor& rgb, const to
   torch::Tensor x;
   {
     MixedPrecisionScope mixed(rgb.is_cuda());
-    x = torch::relu(proj_(torch::relu(reduce_(trunk_(rgb))).flatten(1))).to(torch::kFloat32);
+    x = torch::relu(proj_(torch::relu(reduce_(trunk_(conv_input(rgb)))).flatten(1))).to(torch::kFloat32);
   }
   // Embeddings, the GRU (a recurrence: rounding would accumulate) and the policy head in float32.
   x = dropout_(x);

@@ -24,6 +24,10 @@ torch::Tensor frames_to_tensor(const torch::Tensor& rgb_u8, const torch::Device&
   return x.to(torch::kFloat32).div_(255.0f).contiguous();
 }
 
+torch::Tensor conv_input(const torch::Tensor& x) {
+  return precision() == Precision::bf16 ? x.contiguous(at::MemoryFormat::ChannelsLast) : x;
+}
+
 namespace {
 
 class BasicBlockImpl : public nn::Module {
@@ -105,7 +109,7 @@ torch::Tensor MapperNetImpl::forward(const torch::Tensor& rgb) {
   torch::Tensor logits;
   {
     MixedPrecisionScope mixed(rgb.is_cuda());
-    auto x = torch::relu(reduce_(trunk_(rgb))).flatten(1);
+    auto x = torch::relu(reduce_(trunk_(conv_input(rgb)))).flatten(1);
     x = dropout_(torch::relu(fc1_(x)));
     x = torch::relu(fc2_(x)).view({-1, 64, side_, side_});
     logits = deconv_->forward(x);
@@ -136,7 +140,7 @@ torch::Tensor PoseEstimatorNetImpl::forward(const torch::Tensor& ego_curr, const
   torch::Tensor x;
   {
     MixedPrecisionScope mixed(ego_curr.is_cuda());
-    x = conv_->forward(torch::cat({ego_curr, ego_prev_in_curr}, 1)).flatten(1);
+    x = conv_->forward(conv_input(torch::cat({ego_curr, ego_prev_in_curr}, 1))).flatten(1);
     x = torch::relu(fc_(x)).to(torch::kFloat32);
   }
   // The three regression heads stay float32: pose changes are a few cm, bf16 keeps only ~3 significant digits.
