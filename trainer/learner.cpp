@@ -1,5 +1,7 @@
 #include "trainer/learner.h"
 
+#include <nlohmann/json.hpp>
+
 #include <torch/torch.h>
 
 #include <chrono>
@@ -50,6 +52,7 @@ void TrainerConfig::validate() const {
   require(local_steps >= 1 && local_batch >= 1 && local_queue >= 1, "trainer: --local-steps, --local-batch >= 1");
   require(ppo_steps >= 1 && ppo_envs >= 1 && max_staleness >= 0, "trainer: --ppo-steps, --ppo-envs >= 1, --max-staleness >= 0");
   require(ppo_epochs >= 1, "trainer: --ppo-epochs must be >= 1");
+  require(obstacle_pos_weight > 0, "trainer: --obstacle-pos-weight must be positive");
   require(slam_lr > 0 && local_lr > 0 && ppo_lr > 0, "trainer: learning rates must be positive");
   require(heldout_every >= 0, "trainer: --heldout-every must be >= 0 (0: no held-out set)");
   require(heldout_max >= 1, "trainer: heldout_max must be >= 1");
@@ -81,6 +84,7 @@ struct Learner::Impl {
   SlamUpdateConfig slam_config() const {
     SlamUpdateConfig s;
     s.lr = cfg.slam_lr;
+    s.obstacle_pos_weight = cfg.obstacle_pos_weight;
     s.batch = cfg.slam_batch;
     return s;
   }
@@ -263,6 +267,18 @@ struct Learner::Impl {
     const SlamLosses l = slam.evaluate(b, &obstacle, &explored);
     out.emplace_back("heldout_slam_loss", l.total);
     out.emplace_back("heldout_pose_loss", l.pose);
+    // The same MSE with no correction (raw odometry): the estimator helps only below it.
+    out.emplace_back("heldout_pose_loss_odometry", l.pose_odometry);
+    last_pose = {l.pose, l.pose_odometry, static_cast<double>(idx.size())};
+    // Share of the held-out cells that are obstacles in the ground truth / in the thresholded prediction: how
+    // sparse the target is, and whether the mapper predicts any.
+    const auto share = [](const MapScores& s, std::int64_t positives) {
+      const std::int64_t all = s.true_pos + s.false_pos + s.false_neg + s.true_neg;
+      return all > 0 ? static_cast<double>(positives) / static_cast<double>(all) : std::nan("");
+    };
+    out.emplace_back("obstacle_truth_share", share(obstacle, obstacle.true_pos + obstacle.false_neg));
+    out.emplace_back("obstacle_pred_share", share(obstacle, obstacle.true_pos + obstacle.false_pos));
+    out.emplace_back("explored_truth_share", share(explored, explored.true_pos + explored.false_neg));
     out.emplace_back("obstacle_iou", obstacle.iou());
     out.emplace_back("obstacle_f1", obstacle.f1());
     out.emplace_back("explored_iou", explored.iou());
@@ -300,6 +316,10 @@ struct Learner::Impl {
   SlamBatch batch;
   std::vector<float> gt_cells;  // a pair's ground truth, unpacked (reused)
   LearnerCounters counters;
+  // The newest held-out pose MSE of the estimator, of raw odometry, and the pairs they are over (export_weights).
+  struct {
+    double pose = std::nan(""), odometry = std::nan(""), pairs = 0;
+  } last_pose;
   bool last_local = false;  // the last update was an imitation update (train_once alternates when behind)
   double net_s = 0;
   Mean m_slam_total, m_slam_obstacle, m_slam_explored, m_slam_pose, m_local_loss, m_local_acc, m_ppo_value,
@@ -422,6 +442,21 @@ void Learner::export_weights(const std::filesystem::path& dir) const {
   put(*impl_->slam_net, "slam.pt");
   put(*impl_->global_net, "global.pt");
   put(*impl_->local_net, "local.pt");
+  // Whether the pose estimator beat raw odometry on the held-out pairs at the last metrics record: agents loading
+  // this folder use the correction only then (learned::AnsConfig::pose_if_better).
+  const auto& p = impl_->last_pose;
+  const auto json_path = dir / "slam_pose.json";
+  if (std::isfinite(p.pose) && std::isfinite(p.odometry)) {
+    const nlohmann::json j = {{"heldout_pose_mse", p.pose},
+                              {"heldout_odometry_mse", p.odometry},
+                              {"heldout_pairs", p.pairs},
+                              {"slam_updates", impl_->counters.slam_updates}};
+    const auto tmp = dir / "slam_pose.json.tmp";
+    std::ofstream(tmp) << j.dump(1) << "\n";
+    std::filesystem::rename(tmp, json_path);
+  } else {
+    std::filesystem::remove(json_path);  // a stale verdict from an earlier run must not outlive its weights
+  }
 }
 
 void Learner::save(const std::filesystem::path& dir, bool with_memory) const {
@@ -502,7 +537,9 @@ std::vector<std::pair<std::string, double>> Learner::take_metrics() {
   const std::size_t fixed = out.size();
   m.evaluate_heldout(out);
   if (out.size() == fixed) {
-    for (const char* k : {"heldout_slam_loss", "heldout_pose_loss", "obstacle_iou", "obstacle_f1", "explored_iou", "explored_f1"})
+    for (const char* k : {"heldout_slam_loss", "heldout_pose_loss", "heldout_pose_loss_odometry", "obstacle_truth_share",
+                          "obstacle_pred_share", "explored_truth_share", "obstacle_iou", "obstacle_f1", "explored_iou",
+                          "explored_f1"})
       out.emplace_back(k, std::nan(""));
   }
   return out;

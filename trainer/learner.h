@@ -33,6 +33,7 @@ struct TrainerConfig {
   std::uint64_t seed = 1;
   SlamMemoryConfig memory;        // frame_size / vision_range are taken from the arch
   double slam_lr = 1e-4;
+  double obstacle_pos_weight = 1.0;  // positive-cell weight of the obstacle BCE; 1 = the reference (slam_update.h)
   int slam_batch = 72;
   double slam_updates = 10, slam_per_steps = 72;  // SLAM updates per env steps received
   double max_credit = 20;         // updates of credit kept at most

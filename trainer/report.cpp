@@ -224,8 +224,10 @@ std::filesystem::path write_html_report(const std::filesystem::path& run_dir, co
   if (!evals.empty()) h << eval_tables(run_dir, evals);
   h << "<h2>Plots</h2>";
   h << plot("SLAM loss (train, held-out)", pick({"slam_loss", "heldout_slam_loss"}));
-  h << plot("SLAM pose loss (MSE of the correction)", pick({"slam_pose_loss", "heldout_pose_loss"}));
+  h << plot("SLAM pose loss (MSE of the correction)", pick({"slam_pose_loss", "heldout_pose_loss", "heldout_pose_loss_odometry"}));
   h << plot("Held-out maps vs ground truth", pick({"obstacle_iou", "obstacle_f1", "explored_iou", "explored_f1"}));
+  h << plot("Held-out obstacle cells: share in the truth and in the prediction",
+            pick({"obstacle_truth_share", "obstacle_pred_share"}));
   h << plot("Pose error at episode end (m)", pick({"episode_pose_error_m", "episode_odometry_error_m"}));
   h << plot("Coverage per episode (m2)", pick({"episode_covered_m2"}));
   h << plot("Local policy (imitation)", pick({"local_loss", "local_accuracy"}));

@@ -10,6 +10,7 @@ namespace F = torch::nn::functional;
 void SlamUpdateConfig::validate() const {
   require(lr > 0, "slam update: lr must be positive");
   require(obstacle_coef >= 0 && explored_coef >= 0 && pose_coef >= 0, "slam update: loss coefficients must be >= 0");
+  require(obstacle_pos_weight > 0, "slam update: obstacle_pos_weight must be positive");
   require(batch > 0 && updates_per_step >= 0, "slam update: batch must be positive, updates_per_step >= 0");
 }
 
@@ -46,12 +47,19 @@ SlamTrainer::SlamTrainer(networks::NeuralSlam net, const SlamUpdateConfig& confi
       vision_range_(net_->arch().vision_range) {}
 
 SlamLosses SlamTrainer::losses(const SlamTensors& t, const networks::SlamOutput& out, torch::Tensor* total) {
-  const auto obstacle = F::binary_cross_entropy(out.ego.select(1, 0), t.gt_ego.select(1, 0));
+  const auto gt_obstacle = t.gt_ego.select(1, 0);
+  const auto obstacle =
+      cfg_.obstacle_pos_weight == 1.0
+          ? F::binary_cross_entropy(out.ego.select(1, 0), gt_obstacle)
+          : F::binary_cross_entropy(out.ego.select(1, 0), gt_obstacle,
+                                    F::BinaryCrossEntropyFuncOptions().weight(
+                                        1.0 + (cfg_.obstacle_pos_weight - 1.0) * gt_obstacle));
   const auto explored = F::binary_cross_entropy(out.ego.select(1, 1), t.gt_ego.select(1, 1));
   const auto pose = F::mse_loss(out.pose_correction, t.pose_error);
   const auto sum = cfg_.obstacle_coef * obstacle + cfg_.explored_coef * explored + cfg_.pose_coef * pose;
   if (total) *total = sum;
-  return {obstacle.item<double>(), explored.item<double>(), pose.item<double>(), sum.item<double>()};
+  const double pose_odometry = t.pose_error.square().mean().item<double>();
+  return {obstacle.item<double>(), explored.item<double>(), pose.item<double>(), sum.item<double>(), pose_odometry};
 }
 
 SlamLosses SlamTrainer::update(const SlamBatch& batch) {

@@ -13,6 +13,9 @@ namespace ans::trainer {
 struct SlamUpdateConfig {
   double lr = 1e-4;
   double obstacle_coef = 1.0, explored_coef = 1.0, pose_coef = 10000.0;
+  // Weight of the obstacle channel's positive cells in its BCE (1 = the reference's plain BCE). A deviation, opt-in
+  // (--obstacle-pos-weight): obstacle cells are a few percent of the patch, docs/LEARNING.md "SLAM".
+  double obstacle_pos_weight = 1.0;
   int batch = 72;
   int updates_per_step = 10;  // schedule: SLAM updates per step of all environments
   void validate() const;
@@ -20,6 +23,7 @@ struct SlamUpdateConfig {
 
 struct SlamLosses {
   double obstacle = 0, explored = 0, pose = 0, total = 0;
+  double pose_odometry = 0;  // MSE of no correction (raw odometry) against the same target: pose < this = it helps
 };
 
 struct SlamTensors {

@@ -6,4 +6,4 @@ endif()
 ans_add_library(ans_learned
   SOURCES inputs.cpp expert.cpp weights_slot.cpp ans_agent.cpp
   DEPS ans_policies ans_mapping ans_planning ans_networks
-  PRIVATE_DEPS torch)
+  PRIVATE_DEPS torch nlohmann_json::nlohmann_json)

@@ -9,7 +9,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <random>
 
 #include "agent/learned/expert.h"
@@ -19,6 +21,7 @@
 #include "agent/networks/modules.h"
 #include "agent/networks/spatial.h"
 #include "common/error.h"
+#include "common/files.h"
 #include "common/log.h"
 #include "common/rng.h"
 
@@ -55,6 +58,12 @@ Mode parse_mode(std::string_view s) {
   if (s == "train") return Mode::Train;
   if (s == "eval") return Mode::Eval;
   throw Error("ans: mode '" + std::string(s) + "' is not train or eval");
+}
+
+GoalChoice parse_goal_choice(std::string_view s) {
+  if (s == "sample") return GoalChoice::Sample;
+  if (s == "mean") return GoalChoice::Mean;
+  throw Error("ans: global goals '" + std::string(s) + "' is not sample or mean");
 }
 
 LocalMode parse_local_mode(std::string_view s) {
@@ -119,7 +128,11 @@ struct AnsAgent::Impl {
   std::vector<std::int64_t> bins, orient;
   std::vector<std::size_t> dec;
   std::vector<std::int32_t> expert, act_code;  // imitation target, deterministic action on the predicted plan
+  std::vector<std::uint8_t> reached;           // per row: the plan says the long-term goal is reached
+  std::vector<std::size_t> plan_all;           // 0..k-1
   mapping::MapperConfig map_config;            // the stack's (the server's vision range of the supervision)
+  bool sample_goals;                           // goals drawn from the Gaussian (train, or eval with Sample)
+  bool use_pose;                               // apply the pose estimator's correction
 
   Impl(std::size_t num_envs, const AnsConfig& c, const mapping::MapperConfig& map)
       : config((c.validate(), c)),
@@ -140,7 +153,9 @@ struct AnsAgent::Impl {
         G(arch.global.G),
         H(arch.local.hidden),
         weights(arch, device, c.seed),
-        map_config(map) {
+        map_config(map),
+        sample_goals(c.mode == Mode::Train || c.eval_goals == GoalChoice::Sample),
+        use_pose(c.pose_estimator) {
     require(n >= 1, "ans: no environments");
     const auto f = torch::TensorOptions().dtype(torch::kFloat32).device(device);
     const std::int64_t N = static_cast<std::int64_t>(n);
@@ -160,6 +175,8 @@ struct AnsAgent::Impl {
     dec.reserve(n);
     expert.resize(n);
     act_code.resize(n);
+    reached.reserve(n);
+    plan_all.reserve(n);
     for (Env& e : envs) e.pending.maps.assign(8 * static_cast<size_t>(G) * G, 0);
   }
 
@@ -180,6 +197,11 @@ struct AnsAgent::Impl {
                 std::span<Pose2> T, std::span<mapping::MapState> maps, const policies::ParallelFor& parallel);
   void act(std::span<const std::size_t> env_ids, std::span<const policies::PolicyInput> in,
            std::span<motion::Action> out, const policies::ParallelFor& parallel);
+  // Global decisions for the rows listed in dec; planner (+ expert, local bins) for the given rows.
+  void decide(std::span<const std::size_t> env_ids, std::span<const policies::PolicyInput> in,
+              const policies::ParallelFor& parallel);
+  void plan_rows(std::span<const std::size_t> env_ids, std::span<const policies::PolicyInput> in,
+                 std::span<const std::size_t> rows, const policies::ParallelFor& parallel);
   void flush();
 };
 
@@ -218,7 +240,7 @@ void AnsAgent::Impl::perceive(std::span<const std::size_t> env_ids, std::span<co
     idx_a.clear(), idx_b.clear(), idx_c.clear(), odo.clear();
     for (std::size_t r = 0; r < round_k; ++r) {
       idx_c.push_back(static_cast<std::int64_t>(env_ids[r]));
-      if (obs[r].step == 0 || !config.pose_estimator) continue;
+      if (obs[r].step == 0 || !use_pose) continue;
       idx_a.push_back(static_cast<std::int64_t>(r));
       idx_b.push_back(static_cast<std::int64_t>(env_ids[r]));
       odo.insert(odo.end(), {static_cast<float>(obs[r].odometry.x), static_cast<float>(obs[r].odometry.y),
@@ -252,8 +274,8 @@ void AnsAgent::Impl::perceive(std::span<const std::size_t> env_ids, std::span<co
     const policies::AgentObservation& o = obs[r];
     Env& e = envs[env];
     if (o.step > 0) {
-      const Pose2 change{o.odometry.x + correction[3 * r], o.odometry.y + correction[3 * r + 1],
-                         wrap_angle(o.odometry.theta + correction[3 * r + 2])};
+      const Pose2 change =
+          corrected_pose_change(o.odometry, correction[3 * r], correction[3 * r + 1], correction[3 * r + 2]);
       T[env] = T[env] * change;
       // An untrained pose estimator can walk the estimate off the map: keep it on the map (as the reference
       // clips the agent's cell), so the planner always has a start cell.
@@ -327,92 +349,27 @@ void AnsAgent::Impl::act(std::span<const std::size_t> env_ids, std::span<const p
   dec.clear();
   for (std::size_t j = 0; j < k; ++j) {
     Env& e = envs[env_ids[j]];
-    if (!e.has_goal || e.steps_since_goal >= config.goal_interval_steps) {
-      complete_decision(e, in[j].obs->covered_m2, /*done=*/false);
-      dec.push_back(j);
-    }
+    if (!e.has_goal || e.steps_since_goal >= config.goal_interval_steps) dec.push_back(j);
   }
-  const std::size_t GG8 = 8 * static_cast<std::size_t>(G) * G;
-  const nav::GridSpec spec = aggregator.map_spec();
-  if (!dec.empty()) {
-    std::uint8_t* staging = global_u8.data_ptr<std::uint8_t>();
-    orient.assign(dec.size(), 0);
-    parallel(dec.size(), [&](std::size_t d) {
-      const std::size_t j = dec[d];
-      Env& e = envs[env_ids[j]];
-      const Pose2& p = in[j].T_map_agent;
-      e.corner = build_global_input(gspec, *in[j].map, e.visited, spec.cell_of(p.x, p.y), e.pending.maps);
-      std::memcpy(staging + d * GG8, e.pending.maps.data(), GG8);
-      orient[d] = networks::angle_bin(rad2deg(p.theta)) % arch.global.orientation_bins;
-    });
-    const auto t_net = Clock::now();
-    torch::Tensor mean, value, log_std;
-    {
-      torch::NoGradGuard no_grad;
-      const std::int64_t D = static_cast<std::int64_t>(dec.size());
-      const torch::Tensor maps = global_u8.narrow(0, 0, D).to(device).to(torch::kFloat32).div_(255.0f);
-      const torch::Tensor ob = torch::from_blob(orient.data(), {D}, torch::kInt64).to(device);
-      const networks::GlobalPolicyOutput g = weights.global->forward(maps, ob);
-      mean = g.mean.to(torch::kCPU).contiguous();
-      value = g.value.to(torch::kCPU).contiguous();
-      log_std = g.log_std.to(torch::kCPU).contiguous();
-    }
-    const double global_ms = ms_since(t_net);
-    round_net_ms += global_ms;
-    timing.global_ms += global_ms;
-    const float* m = mean.data_ptr<float>();
-    const float* v = value.data_ptr<float>();
-    const float* ls = log_std.data_ptr<float>();
-    const std::uint64_t version = weights.max_version();
-    for (std::size_t d = 0; d < dec.size(); ++d) {
-      const std::size_t j = dec[d];
-      Env& e = envs[env_ids[j]];
-      float a[2];
-      double log_prob = 0.0;
-      for (int i = 0; i < 2; ++i) {
-        const double sd = std::exp(static_cast<double>(ls[i]));
-        double eps = 0.0;
-        if (config.mode == Mode::Train) eps = std::normal_distribution<double>(0.0, 1.0)(e.rng);
-        a[i] = static_cast<float>(m[2 * d + i] + sd * eps);
-        log_prob += -0.5 * eps * eps - ls[i] - 0.5 * std::log(2.0 * kPi);
-      }
-      GlobalSample& s = e.pending;
-      s.env = static_cast<std::uint32_t>(env_ids[j]);
-      s.episode = e.episode;
-      s.decision = e.decision++;
-      s.G = G;
-      s.orientation_bin = static_cast<std::int32_t>(orient[d]);
-      s.action = {a[0], a[1]};
-      s.log_prob = static_cast<float>(log_prob);
-      s.value = v[d];
-      s.reward = 0.0f;
-      s.done = false;
-      s.weights_version = version;
-      e.has_pending = true;
-      e.covered_at_decision = in[j].obs->covered_m2;
-      e.goal = goal_from_action(gspec, spec, e.corner, a[0], a[1]);
-      e.has_goal = true;
-      e.steps_since_goal = 0;
-    }
-  }
-
-  // Planner to the short-term goal on the predicted map (the local policy's inputs, the deterministic policy's
-  // action); the imitation target plans toward it on the ground truth from the true pose (expert.h), per env.
+  decide(env_ids, in, parallel);
   bins.assign(3 * k, 0);
-  parallel(k, [&](std::size_t j) {
-    Env& e = envs[env_ids[j]];
-    const planning::PlanResult plan = planner.plan(e.planner, in[j].map->obstacle.data, in[j].T_map_agent, e.goal);
-    act_code[j] = to_code(planning::deterministic_action(plan, planner.config()));
-    expert[j] = -1;
-    if (e.expert && e.expert->valid()) {
-      const auto t_expert = Clock::now();
-      expert[j] = e.expert->action(plan.short_term_goal);
-      e.expert_ms += ms_since(t_expert);
+  reached.assign(k, 0);
+  plan_all.resize(k);
+  for (std::size_t j = 0; j < k; ++j) plan_all[j] = j;
+  plan_rows(env_ids, in, plan_all, parallel);
+  // A goal reached (or the reachable cell standing in for an unreachable one) before the next decision: a new
+  // decision now rather than turning in place until the schedule's next one (docs/LEARNING.md "Agent", a deviation
+  // from the reference, whose planner then makes the agent's own cell the short-term goal).
+  if (config.new_goal_when_reached) {
+    dec.clear();
+    for (std::size_t j = 0; j < k; ++j)
+      if (reached[j] && envs[env_ids[j]].steps_since_goal > 0 && !in[j].obs->done) dec.push_back(j);
+    if (!dec.empty()) {
+      timing.early_decisions += dec.size();
+      decide(env_ids, in, parallel);
+      plan_rows(env_ids, in, dec, parallel);
     }
-    bins[3 * j] = networks::angle_bin(plan.angle_deg) % arch.local.angle_bins;
-    bins[3 * j + 1] = std::min(networks::distance_bin(plan.distance_m), arch.local.distance_bins - 1);
-    bins[3 * j + 2] = arch.local.time_bins > 0 ? networks::time_bin(e.steps_since_goal, arch.local.time_bins) : 0;
-  });
+  }
 
   if (config.local == LocalMode::Network && k > 0) {
     const auto t_net = Clock::now();
@@ -456,6 +413,98 @@ void AnsAgent::Impl::act(std::span<const std::size_t> env_ids, std::span<const p
     }
   }
   flush();
+}
+
+// Global decisions for the rows in dec (completes each env's pending decision first).
+void AnsAgent::Impl::decide(std::span<const std::size_t> env_ids, std::span<const policies::PolicyInput> in,
+                            const policies::ParallelFor& parallel) {
+  for (const std::size_t j : dec) complete_decision(envs[env_ids[j]], in[j].obs->covered_m2, /*done=*/false);
+  const std::size_t GG8 = 8 * static_cast<std::size_t>(G) * G;
+  const nav::GridSpec spec = aggregator.map_spec();
+  if (!dec.empty()) {
+    std::uint8_t* staging = global_u8.data_ptr<std::uint8_t>();
+    orient.assign(dec.size(), 0);
+    parallel(dec.size(), [&](std::size_t d) {
+      const std::size_t j = dec[d];
+      Env& e = envs[env_ids[j]];
+      const Pose2& p = in[j].T_map_agent;
+      e.corner = build_global_input(gspec, *in[j].map, e.visited, spec.cell_of(p.x, p.y), e.pending.maps);
+      std::memcpy(staging + d * GG8, e.pending.maps.data(), GG8);
+      orient[d] = networks::angle_bin(rad2deg(p.theta)) % arch.global.orientation_bins;
+    });
+    const auto t_net = Clock::now();
+    torch::Tensor mean, value, log_std;
+    {
+      torch::NoGradGuard no_grad;
+      const std::int64_t D = static_cast<std::int64_t>(dec.size());
+      const torch::Tensor maps = global_u8.narrow(0, 0, D).to(device).to(torch::kFloat32).div_(255.0f);
+      const torch::Tensor ob = torch::from_blob(orient.data(), {D}, torch::kInt64).to(device);
+      const networks::GlobalPolicyOutput g = weights.global->forward(maps, ob);
+      mean = g.mean.to(torch::kCPU).contiguous();
+      value = g.value.to(torch::kCPU).contiguous();
+      log_std = g.log_std.to(torch::kCPU).contiguous();
+    }
+    const double global_ms = ms_since(t_net);
+    round_net_ms += global_ms;
+    timing.global_ms += global_ms;
+    const float* m = mean.data_ptr<float>();
+    const float* v = value.data_ptr<float>();
+    const float* ls = log_std.data_ptr<float>();
+    const std::uint64_t version = weights.max_version();
+    for (std::size_t d = 0; d < dec.size(); ++d) {
+      const std::size_t j = dec[d];
+      Env& e = envs[env_ids[j]];
+      float a[2];
+      double log_prob = 0.0;
+      for (int i = 0; i < 2; ++i) {
+        const double sd = std::exp(static_cast<double>(ls[i]));
+        double eps = 0.0;
+        if (sample_goals) eps = std::normal_distribution<double>(0.0, 1.0)(e.rng);
+        a[i] = static_cast<float>(m[2 * d + i] + sd * eps);
+        log_prob += -0.5 * eps * eps - ls[i] - 0.5 * std::log(2.0 * kPi);
+      }
+      GlobalSample& s = e.pending;
+      s.env = static_cast<std::uint32_t>(env_ids[j]);
+      s.episode = e.episode;
+      s.decision = e.decision++;
+      s.G = G;
+      s.orientation_bin = static_cast<std::int32_t>(orient[d]);
+      s.action = {a[0], a[1]};
+      s.log_prob = static_cast<float>(log_prob);
+      s.value = v[d];
+      s.reward = 0.0f;
+      s.done = false;
+      s.weights_version = version;
+      e.has_pending = true;
+      e.covered_at_decision = in[j].obs->covered_m2;
+      e.goal = goal_from_action(gspec, spec, e.corner, a[0], a[1]);
+      e.has_goal = true;
+      e.steps_since_goal = 0;
+    }
+  }
+}
+
+void AnsAgent::Impl::plan_rows(std::span<const std::size_t> env_ids, std::span<const policies::PolicyInput> in,
+                               std::span<const std::size_t> rows, const policies::ParallelFor& parallel) {
+  // Planner to the short-term goal on the predicted map (the local policy's inputs, the deterministic policy's
+  // action); the imitation target plans toward it on the ground truth from the true pose (expert.h), per env.
+  parallel(rows.size(), [&](std::size_t r) {
+    const std::size_t j = rows[r];
+    Env& e = envs[env_ids[j]];
+    const planning::PlanResult plan = planner.plan(e.planner, in[j].map->obstacle.data, in[j].T_map_agent, e.goal);
+    act_code[j] = to_code(planning::deterministic_action(plan, planner.config()));
+    reached[j] = plan.goal_reached ? 1 : 0;
+    expert[j] = -1;
+    if (e.expert && e.expert->valid()) {
+      const auto t_expert = Clock::now();
+      expert[j] = e.expert->action(plan.short_term_goal);
+      e.expert_ms += ms_since(t_expert);
+    }
+    bins[3 * j] = networks::angle_bin(plan.angle_deg) % arch.local.angle_bins;
+    bins[3 * j + 1] = std::min(networks::distance_bin(plan.distance_m), arch.local.distance_bins - 1);
+    bins[3 * j + 2] = arch.local.time_bins > 0 ? networks::time_bin(e.steps_since_goal, arch.local.time_bins) : 0;
+  });
+
 }
 
 void AnsAgent::Impl::flush() {
@@ -547,7 +596,23 @@ void AnsAgent::set_sink(SampleSink* sink) { impl_->sink = sink; }
 bool AnsAgent::apply_weights(const std::string& model, std::uint64_t version, const std::string& bytes) {
   return impl_->weights.apply(model, version, bytes);
 }
-void AnsAgent::load_weights_dir(const std::string& dir) { impl_->weights.load_dir(dir); }
+void AnsAgent::load_weights_dir(const std::string& dir) {
+  impl_->weights.load_dir(dir);
+  const std::filesystem::path verdict = std::filesystem::path(dir) / "slam_pose.json";
+  if (!impl_->config.pose_estimator || !impl_->config.pose_if_better || !std::filesystem::exists(verdict)) return;
+  const nlohmann::json j = read_json_file(verdict);
+  const auto number = [&](const char* key) {
+    if (!j.contains(key) || !j[key].is_number())
+      throw Error("weights: " + verdict.string() + " has no number '" + key + "'");
+    return j[key].get<double>();
+  };
+  const double pose = number("heldout_pose_mse"), odometry = number("heldout_odometry_mse");
+  impl_->use_pose = pose < odometry;
+  log::info("ans", "pose estimator: held-out MSE ", pose, " vs raw odometry ", odometry, " (", verdict.string(),
+            impl_->use_pose ? "): applying its correction" : "): not better, using raw odometry");
+}
+
+bool AnsAgent::pose_correction_used() const { return impl_->use_pose; }
 void AnsAgent::save_weights_dir(const std::string& dir) const { impl_->weights.save_dir(dir); }
 std::string AnsAgent::weights_bytes(const std::string& model) const { return impl_->weights.bytes(model); }
 std::uint64_t AnsAgent::weights_version(const std::string& model) const { return impl_->weights.version(model); }

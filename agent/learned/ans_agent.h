@@ -21,14 +21,27 @@
 
 namespace ans::learned {
 
-enum class Mode { Train, Eval };           // Train: global goals sampled from the Gaussian; Eval: its mean
+enum class Mode { Train, Eval };  // Train: samples, goals always drawn from the Gaussian; Eval: no samples
 enum class LocalMode { Network, Deterministic };
+// How an eval-mode agent picks its long-term goal: drawn from the policy's Gaussian (the reference, which samples in
+// eval too; reproducible: each env draws from its own episode-seeded Rng) or its mean (deterministic; an untrained
+// policy's mean is a near-constant offset from the agent).
+enum class GoalChoice { Sample, Mean };
 
 struct AnsConfig {
   std::string arch = "small";      // networks::Arch::by_name: paper | small | tiny
   Mode mode = Mode::Eval;
   LocalMode local = LocalMode::Network;
+  GoalChoice eval_goals = GoalChoice::Sample;  // Mode::Eval only; Train always samples
+  // A new global decision as soon as the planner says the long-term goal (or the reachable cell substituted for an
+  // unreachable one) is reached, rather than turning in place until the next scheduled decision. A deviation from
+  // the reference (docs/LEARNING.md "Agent"); false = decisions only every goal_interval_steps.
+  bool new_goal_when_reached = true;
   bool pose_estimator = true;      // false: the ablation "w/o pose estimation" (raw odometry)
+  // load_weights_dir: when the folder's slam_pose.json (written by the trainer) says the estimator's held-out pose
+  // error was not below raw odometry's, use raw odometry (logged). A deviation: the reference always applies the
+  // correction. Weights without that file, blobs from the trainer, and false here keep the reference behaviour.
+  bool pose_if_better = true;
   int goal_interval_steps = 25;    // a global decision every this many steps
   double reward_per_m2 = 0.02;     // global reward = this x newly covered ground-truth m2
   std::uint64_t seed = 1;          // initial (random) weights
@@ -38,6 +51,7 @@ struct AnsConfig {
 
 Mode parse_mode(std::string_view s);             // "train" | "eval"
 LocalMode parse_local_mode(std::string_view s);  // "network" | "deterministic"
+GoalChoice parse_goal_choice(std::string_view s);  // "sample" | "mean"
 
 // Per-episode / per-run timing of the agent side (for benchmarks and EpisodeSummary).
 struct AnsTiming {
@@ -46,6 +60,7 @@ struct AnsTiming {
   double agent_ms = 0.0;    // in the agent's rounds (network + aggregation + planning)
   double expert_ms = 0.0;   // part of agent_ms: the ground-truth map and expert planning (training only)
   std::uint64_t rounds = 0, env_steps = 0;
+  std::uint64_t early_decisions = 0;  // decisions taken because the goal was reached (new_goal_when_reached)
 };
 
 class AnsAgent final : public policies::Policy, public policies::Perception {
@@ -77,6 +92,8 @@ class AnsAgent final : public policies::Policy, public policies::Perception {
   // Reads DIR/slam.pt, DIR/global.pt, DIR/local.pt (networks::save_weights format); a missing file keeps the
   // current weights (logged). Throws ans::Error on a file that does not fit the arch.
   void load_weights_dir(const std::string& dir);
+  // Whether the pose estimator's correction is applied (pose_estimator, and not turned off by load_weights_dir).
+  bool pose_correction_used() const;
   void save_weights_dir(const std::string& dir) const;
   std::string weights_bytes(const std::string& model) const;  // the current weights as a blob
   std::uint64_t weights_version(const std::string& model) const;  // of the weights in use

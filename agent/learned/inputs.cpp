@@ -124,4 +124,8 @@ void downscale_rgb(std::span<const std::uint8_t> in, int S_in, std::span<std::ui
   }
 }
 
+Pose2 corrected_pose_change(const Pose2& odometry, float dx_m, float dy_m, float dtheta_rad) {
+  return {odometry.x + dx_m, odometry.y + dy_m, wrap_angle(odometry.theta + dtheta_rad)};
+}
+
 }  // namespace ans::learned

@@ -6,6 +6,7 @@
 #include <span>
 
 #include "agent/mapping/mapper.h"
+#include "common/geometry.h"
 #include "server/nav/grid.h"
 
 namespace ans::learned {
@@ -31,6 +32,12 @@ Eigen::Vector2i build_global_input(const GlobalInputSpec& spec, const mapping::M
 // window (x = action[0] along ix, y = action[1] along iy), its centre in map cells, then metres.
 Eigen::Vector2d goal_from_action(const GlobalInputSpec& spec, const nav::GridSpec& map, const Eigen::Vector2i& corner,
                                  float action_x, float action_y);
+
+// The pose change the agent composes (T_map_agent(k) = T_map_agent(k-1) * this): the odometry plus the pose
+// estimator's correction, componentwise in the previous pose's frame, angle wrapped. The trainer's target for the
+// correction is true change - odometry, angle wrapped (trainer/slam_update.cpp), so a perfect correction gives the
+// true change exactly; tests/trainer/slam_pipeline_test.cpp holds the two sides together.
+Pose2 corrected_pose_change(const Pose2& odometry, float dx_m, float dy_m, float dtheta_rad);
 
 // Box-filters an S_in x S_in x 3 frame to S_out x S_out x 3 (S_in a multiple of S_out; a copy when equal).
 void downscale_rgb(std::span<const std::uint8_t> in, int S_in, std::span<std::uint8_t> out, int S_out);

@@ -54,7 +54,10 @@ inline std::vector<service::EnvId> join_server(service::WorkerClient& client, in
 // `--policy ans`: the learned agent's options, shared by explore, eval and agent.
 struct LearnedOptions {
   std::string arch = "small", weights, local = "network";
+  std::string global_goals = "sample";  // eval: sample | mean (learned::GoalChoice)
   bool no_pose_estimator = false;
+  bool keep_goal_until_decision = false;
+  bool pose_estimator_always = false;  // apply the correction even when slam_pose.json says it is not better  // the reference's schedule: no new decision when a goal is reached
   // LibTorch intra-op threads. 1 by default: the renderer and the agent pool share the cores, and OpenMP's
   // spinning threads collapse when oversubscribed (docs/BENCHMARKS.md, learned agent: tiny 250 -> 11-44 frames/s
   // with 2 threads on a loaded 2-core machine).
@@ -70,6 +73,17 @@ struct LearnedOptions {
         ->check(CLI::IsMember({"network", "deterministic"}))
         ->capture_default_str();
     cmd.add_flag("--no-pose-estimator", no_pose_estimator, "--policy ans: raw odometry (the paper's ablation)");
+    cmd.add_flag("--pose-estimator-always", pose_estimator_always,
+                 "--policy ans: apply the pose correction even when the weights' slam_pose.json says the estimator "
+                 "was no better than raw odometry on held-out pairs (the reference always applies it)");
+    cmd.add_option("--global-goals", global_goals,
+                   "--policy ans, eval: long-term goals drawn from the global policy (sample, as the reference) or "
+                   "its mean")
+        ->check(CLI::IsMember({"sample", "mean"}))
+        ->capture_default_str();
+    cmd.add_flag("--keep-goal-until-decision", keep_goal_until_decision,
+                 "--policy ans: no new global decision when the goal is reached before the next scheduled one "
+                 "(the reference; the agent then turns in place)");
     cmd.add_option("--torch-threads", torch_threads, "--policy ans: LibTorch threads (0 = all cores)")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();

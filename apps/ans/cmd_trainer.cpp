@@ -91,6 +91,10 @@ void add_trainer_command(CLI::App& app) {
   cmd->add_option("--ppo-epochs", l.ppo_epochs, "PPO epochs per update")->capture_default_str();
   cmd->add_option("--max-staleness", l.max_staleness, "drop PPO columns acted before more than this many global-policy changes")
       ->capture_default_str();
+  cmd->add_option("--obstacle-pos-weight", l.obstacle_pos_weight,
+                  "weight of obstacle cells in the obstacle BCE (1 = the reference's plain BCE; >1 a deviation for "
+                  "short runs, docs/LEARNING.md)")
+      ->capture_default_str();
   cmd->add_option("--heldout-every", l.heldout_every, "every k-th SLAM pair is held out for IoU/F1 (0: none)")
       ->capture_default_str();
   cmd->add_option("--broadcast-every", a->run.broadcast_every, "updates between weight broadcasts")->capture_default_str();

@@ -44,6 +44,9 @@ LearnedAgent make_learned_agent(const LearnedOptions& o, bool train, std::size_t
   c.mode = train ? learned::Mode::Train : learned::Mode::Eval;
   c.local = learned::parse_local_mode(o.local);
   c.pose_estimator = !o.no_pose_estimator;
+  c.pose_if_better = !o.pose_estimator_always;
+  c.eval_goals = learned::parse_goal_choice(o.global_goals);
+  c.new_goal_when_reached = !o.keep_goal_until_decision;
   c.seed = o.seed;
   auto agent = std::make_unique<learned::AnsAgent>(envs, c, map);
   if (!o.weights.empty()) agent->load_weights_dir(o.weights);

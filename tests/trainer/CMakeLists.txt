@@ -11,7 +11,8 @@ target_compile_options(trainer_peer PRIVATE ${ANS_WARNINGS})
 target_link_libraries(trainer_peer PRIVATE ans_trainer_service)
 ans_add_test(trainer_service_test
   SOURCES streams_test.cpp wire_test.cpp trainer_dds_test.cpp learner_test.cpp trainer_security_test.cpp
-  DEPS ans_trainer_service ans_sim ans_motion nlohmann_json::nlohmann_json
+    slam_pipeline_test.cpp
+  DEPS ans_trainer_service ans_learned ans_sim ans_motion nlohmann_json::nlohmann_json
   TIMEOUT 120)
 target_compile_definitions(trainer_service_test PRIVATE ANS_TRAINER_PEER="$<TARGET_FILE:trainer_peer>"
   ANS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -141,6 +142,28 @@ std::vector<learned::StepSample> sim_samples(int steps) {
     sim.step(acts);
   }
   return out;
+}
+
+// Held-out metrics say how sparse the obstacle target is and whether the estimator beats raw odometry; the
+// exported weights carry that verdict (slam_pose.json) for agents that load the folder.
+TEST(Learner, HeldOutMetricsAndThePoseVerdictTravelWithTheWeights) {
+  TrainerConfig c = tiny();
+  c.heldout_every = 2;
+  Learner l(c);
+  for (auto& s : sim_samples(40)) ASSERT_FALSE(l.add_step("w", std::move(s)).has_value());
+  std::map<std::string, double> m;
+  for (const auto& [k, v] : l.take_metrics()) m[k] = v;
+  ASSERT_TRUE(m.count("obstacle_truth_share") && m.count("heldout_pose_loss_odometry"));
+  EXPECT_GT(m["obstacle_truth_share"], 0.0);  // the room's walls and boxes
+  EXPECT_LT(m["obstacle_truth_share"], 0.5);
+  EXPECT_GT(m["explored_truth_share"], m["obstacle_truth_share"]);
+  EXPECT_GT(m["heldout_pose_loss_odometry"], 0.0);  // locobot odometry noise
+  const auto dir = std::filesystem::temp_directory_path() / ("ans-learner-verdict-" + std::to_string(::getpid()));
+  l.export_weights(dir);
+  const auto j = nlohmann::json::parse(std::ifstream(dir / "slam_pose.json"));
+  EXPECT_DOUBLE_EQ(j["heldout_odometry_mse"].get<double>(), m["heldout_pose_loss_odometry"]);
+  EXPECT_DOUBLE_EQ(j["heldout_pose_mse"].get<double>(), m["heldout_pose_loss"]);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(TrainerRun, SlamLossFallsOnSimulatedFramesSentOverDds) {

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 
 #include "agent/policies/explorer.h"
@@ -151,7 +152,9 @@ TEST(AnsAgent, PredictionsLandInTheMapStateAtTheEstimatedPose) {
 TEST(AnsAgent, SamplesCoverEveryStepAndEveryDecision) {
   const auto scene = sim::SceneModel::build(sim::testing::box_room(5.0f, 4.0f));
   const policies::ExploreConfig c = explore_config(60, /*supervision=*/true);
-  AnsAgent agent(1, tiny(Mode::Train), c.mapper);
+  AnsConfig ac = tiny(Mode::Train);
+  ac.new_goal_when_reached = false;  // decisions on the schedule only: steps 0, 25, 50
+  AnsAgent agent(1, ac, c.mapper);
   policies::Explorer ex(c, motion::MotionModel::builtin("locobot"), agent, &agent);
   Recorder rec;
   std::vector<std::uint8_t> bits(2 * 64 * 64 / 8);
@@ -261,6 +264,35 @@ TEST(AnsAgent, WeightsDirRoundTripsAndMissingFilesKeepTheInitialWeights) {
   EXPECT_THROW(a.load_weights_dir(dir + "/nope"), Error);
 }
 
+// The trainer's slam_pose.json verdict: an estimator no better than raw odometry on held-out pairs is not applied
+// (unless pose_if_better is off, the reference's behaviour); a better one, or a folder without the file, is.
+TEST(AnsAgent, PoseCorrectionFollowsTheWeightsVerdict) {
+  const mapping::MapperConfig map = explore_config(1).mapper;
+  const std::string dir = ::testing::TempDir() + "/ans_weights_verdict";
+  AnsAgent source(1, tiny(), map);
+  source.save_weights_dir(dir);
+  std::filesystem::remove(dir + "/slam_pose.json");
+  auto verdict = [&](double pose, double odometry) {
+    std::ofstream(dir + "/slam_pose.json") << "{\"heldout_pose_mse\": " << pose << ", \"heldout_odometry_mse\": "
+                                            << odometry << "}";
+  };
+  auto used = [&](bool if_better) {
+    AnsConfig c = tiny();
+    c.pose_if_better = if_better;
+    AnsAgent a(1, c, map);
+    a.load_weights_dir(dir);
+    return a.pose_correction_used();
+  };
+  EXPECT_TRUE(used(true));  // no verdict: the reference
+  verdict(2e-4, 1e-4);
+  EXPECT_FALSE(used(true));
+  EXPECT_TRUE(used(false));
+  verdict(5e-5, 1e-4);
+  EXPECT_TRUE(used(true));
+  std::ofstream(dir + "/slam_pose.json") << "{\"heldout_pose_mse\": 1}";
+  EXPECT_THROW(used(true), Error);
+}
+
 // Training: the imitation target plans on the ground truth from the true pose toward the predicted plan's
 // short-term goal. An untrained mapper predicts a wrong map, so the expert disagrees with the acting (predicted
 // map) deterministic policy, and it varies over the episode (the old target, planned on the predicted map, was a
@@ -352,6 +384,60 @@ TEST(AnsAgent, DeterministicLocalPolicyExploresARoom) {
   }
   EXPECT_EQ(agent.timing().env_steps, 2u * 101u);
   EXPECT_GT(agent.timing().network_ms, 0.0);
+}
+
+
+// Untrained tiny agent, deterministic local policy, goals sampled (eval's default): a goal reached before the next
+// scheduled decision brings a new decision at once, so the agent keeps moving instead of turning in place; with
+// new_goal_when_reached off (the reference's schedule) decisions come only every 25 steps.
+TEST(AnsAgent, AReachedGoalBringsANewDecisionInsteadOfTurningInPlace) {
+  const auto scene = sim::SceneModel::build(sim::testing::box_room(6.0f, 5.0f));
+  const policies::ExploreConfig c = explore_config(100);
+  auto run = [&](bool new_goal, AnsTiming* timing) {
+    AnsConfig ac = tiny(Mode::Eval, LocalMode::Deterministic);
+    ac.pose_estimator = false;
+    ac.new_goal_when_reached = new_goal;
+    AnsAgent agent(1, ac, c.mapper);
+    policies::Explorer ex(c, motion::MotionModel::builtin("locobot"), agent, &agent);
+    const auto records = ex.run(std::vector<sim::EpisodeSpec>{episode(scene, {1.5, 1.5, 0.3}, 7)});
+    *timing = agent.timing();
+    return records.at(0);
+  };
+  AnsTiming t_keep, t_new;
+  const policies::EpisodeRecord keep = run(false, &t_keep), fresh = run(true, &t_new);
+  std::printf("[goals] keep: %zu goals, %.2f m, %.2f m2; new goal when reached: %zu goals (%llu early), %.2f m, %.2f m2\n",
+              keep.goals.size(), keep.path_length_m, keep.covered_m2(), fresh.goals.size(),
+              static_cast<unsigned long long>(t_new.early_decisions), fresh.path_length_m, fresh.covered_m2());
+  EXPECT_EQ(t_keep.early_decisions, 0u);
+  EXPECT_LE(keep.goals.size(), 5u);  // steps 0, 25, 50, 75 (and 100)
+  EXPECT_GT(t_new.early_decisions, 0u);
+  EXPECT_GT(fresh.goals.size(), keep.goals.size());
+  EXPECT_GT(fresh.path_length_m, keep.path_length_m) << "keep " << keep.path_length_m << " m, new goals "
+                                                     << fresh.path_length_m << " m";
+}
+
+// Eval goals: sampled by default (the reference samples in eval too), reproducibly per episode seed; the mean on
+// request, which the untrained policy places at a near-constant offset from the agent.
+TEST(AnsAgent, EvalGoalsAreSampledReproduciblyOrTheMeanOnRequest) {
+  const auto scene = sim::SceneModel::build(sim::testing::box_room(6.0f, 5.0f));
+  const policies::ExploreConfig c = explore_config(60);
+  auto goals = [&](GoalChoice choice, std::uint64_t seed) {
+    AnsConfig ac = tiny(Mode::Eval, LocalMode::Deterministic);
+    ac.pose_estimator = false;
+    ac.eval_goals = choice;
+    AnsAgent agent(1, ac, c.mapper);
+    policies::Explorer ex(c, motion::MotionModel::builtin("locobot"), agent, &agent);
+    return ex.run(std::vector<sim::EpisodeSpec>{episode(scene, {1.5, 1.5, 0.3}, seed)}).at(0).goals;
+  };
+  const auto a = goals(GoalChoice::Sample, 3), b = goals(GoalChoice::Sample, 3), other = goals(GoalChoice::Sample, 4);
+  ASSERT_FALSE(a.empty());
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i], b[i]) << i;
+  EXPECT_NE(a.front(), other.front());
+  const auto m3 = goals(GoalChoice::Mean, 3), m4 = goals(GoalChoice::Mean, 4);
+  ASSERT_FALSE(m3.empty());
+  EXPECT_EQ(m3.front(), m4.front());  // the mean does not depend on the episode seed
+  EXPECT_THROW(parse_goal_choice("median"), Error);
 }
 
 }  // namespace
