@@ -11,7 +11,10 @@
 # reused.
 # Knobs (environment): MODE=train|dds|explore DATA=data/scenes OUT=out/demo TRAIN_COUNT=4 VAL_COUNT=7 EPISODES=1
 #   STEPS=1000 VIDEO=1 SEED=1 DOMAIN=42; MODE=train: TRAIN_SECONDS=600 ARCH=small WORKERS=2 WORKER_ENVS=2
-#   TRAIN_STEPS=250 (steps of a training episode); ANS=path/to/ans skips the install and build (own build dir).
+#   TRAIN_STEPS=250 (steps of a training episode), TRAINER_ARGS="" (more `ans trainer` options, e.g.
+#   "--obstacle-pos-weight 10"), EVAL_ARGS="" (more `ans eval --policy ans` options, e.g. "--global-goals mean
+#   --keep-goal-until-decision --pose-estimator-always" for the reference's goal and pose handling);
+#   ANS=path/to/ans skips the install and build (own build dir).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -30,6 +33,8 @@ ARCH=${ARCH:-small}
 WORKERS=${WORKERS:-2}
 WORKER_ENVS=${WORKER_ENVS:-2}
 TRAIN_STEPS=${TRAIN_STEPS:-250}  # 10 global decisions an episode: a PPO column of 10 (see --ppo-steps below)
+read -r -a trainer_extra <<<"${TRAINER_ARGS:-}"
+read -r -a eval_extra <<<"${EVAL_ARGS:-}"
 
 case $MODE in train|dds|explore) ;; *) echo "demo: MODE must be train, dds or explore, not '$MODE'" >&2; exit 2 ;; esac
 if [ -z "${ANS:-}" ]; then
@@ -76,7 +81,7 @@ if [ "$MODE" = "train" ]; then
   # PPO columns of one training episode's decisions (TRAIN_STEPS / 25), 4 columns an update.
   "$ANS" --log-level info trainer --arch "$ARCH" --run "$OUT/train" --seconds "$TRAIN_SECONDS" --seed "$SEED" \
     --ppo-steps $((TRAIN_STEPS / 25)) --ppo-envs 4 --broadcast-every-s 30 --metrics-every-s 10 \
-    --no-checkpoint-memory "${common[@]}" >"$OUT/logs/trainer.log" 2>&1 &
+    --no-checkpoint-memory "${trainer_extra[@]}" "${common[@]}" >"$OUT/logs/trainer.log" 2>&1 &
   trainer_pid=$!
   pids+=($trainer_pid)
   for w in $(seq 1 "$WORKERS"); do
@@ -102,12 +107,12 @@ if [ "$MODE" = "train" ]; then
   eval_args=(--scenes "$DATA/val" --episodes "$n_eval" --steps "$STEPS" --envs 4 --seed "$SEED" "${common[@]}")
   echo "demo: ans eval --policy ans --arch $ARCH --weights $OUT/train"
   "$ANS" --log-level warn eval --policy ans --arch "$ARCH" --weights "$OUT/train" --report "$OUT/eval-ans" \
-    "${eval_args[@]}"
+    "${eval_extra[@]}" "${eval_args[@]}"
   # The paper's ablation "ANS w/o local policy + deterministic planner": the trained SLAM and global policy with the
   # planner's turn-or-forward rule, which separates what the mapper/global policy learnt from the local policy.
   echo "demo: ans eval --policy ans --arch $ARCH --weights $OUT/train --local deterministic"
   "$ANS" --log-level warn eval --policy ans --arch "$ARCH" --weights "$OUT/train" --local deterministic \
-    --report "$OUT/eval-ans-det" "${eval_args[@]}"
+    --report "$OUT/eval-ans-det" "${eval_extra[@]}" "${eval_args[@]}"
   echo "demo: ans eval --policy fbe"
   "$ANS" --log-level warn eval --policy fbe --report "$OUT/eval-fbe" "${eval_args[@]}"
   stop_all

@@ -357,9 +357,10 @@ void AnsAgent::Impl::act(std::span<const std::size_t> env_ids, std::span<const p
   plan_all.resize(k);
   for (std::size_t j = 0; j < k; ++j) plan_all[j] = j;
   plan_rows(env_ids, in, plan_all, parallel);
-  // A goal reached (or the reachable cell standing in for an unreachable one) before the next decision: a new
-  // decision now rather than turning in place until the schedule's next one (docs/LEARNING.md "Agent", a deviation
-  // from the reference, whose planner then makes the agent's own cell the short-term goal).
+  // A reachable goal reached before the next decision: a new decision now rather than turning in place until the
+  // schedule's next one (docs/LEARNING.md "Agent", a deviation from the reference). Not for the cell substituted
+  // for an unreachable goal: early in training the predicted map is all obstacle, the substitute is the agent's own
+  // cell, and a decision every round would follow (and flood PPO with one-step decisions).
   if (config.new_goal_when_reached) {
     dec.clear();
     for (std::size_t j = 0; j < k; ++j)
@@ -493,7 +494,7 @@ void AnsAgent::Impl::plan_rows(std::span<const std::size_t> env_ids, std::span<c
     Env& e = envs[env_ids[j]];
     const planning::PlanResult plan = planner.plan(e.planner, in[j].map->obstacle.data, in[j].T_map_agent, e.goal);
     act_code[j] = to_code(planning::deterministic_action(plan, planner.config()));
-    reached[j] = plan.goal_reached ? 1 : 0;
+    reached[j] = plan.goal_reached && plan.goal_reachable ? 1 : 0;
     expert[j] = -1;
     if (e.expert && e.expert->valid()) {
       const auto t_expert = Clock::now();

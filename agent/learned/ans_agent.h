@@ -33,9 +33,9 @@ struct AnsConfig {
   Mode mode = Mode::Eval;
   LocalMode local = LocalMode::Network;
   GoalChoice eval_goals = GoalChoice::Sample;  // Mode::Eval only; Train always samples
-  // A new global decision as soon as the planner says the long-term goal (or the reachable cell substituted for an
-  // unreachable one) is reached, rather than turning in place until the next scheduled decision. A deviation from
-  // the reference (docs/LEARNING.md "Agent"); false = decisions only every goal_interval_steps.
+  // A new global decision as soon as the planner says the (reachable) long-term goal is reached, rather than turning
+  // in place until the next scheduled decision. A deviation from the reference (docs/LEARNING.md "Agent"); false =
+  // decisions only every goal_interval_steps.
   bool new_goal_when_reached = true;
   bool pose_estimator = true;      // false: the ablation "w/o pose estimation" (raw odometry)
   // load_weights_dir: when the folder's slam_pose.json (written by the trainer) says the estimator's held-out pose
