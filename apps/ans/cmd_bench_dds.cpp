@@ -45,12 +45,19 @@ double now_s() { return std::chrono::duration<double>(Clock::now().time_since_ep
 
 // CPU seconds (user + system) of every thread of this process so far. CPU per env step is what the DDS path adds
 // on a machine whose cores are shared with other work; wall-clock rates there swing with the others' load.
-double process_cpu_s() {
+// Context switches (voluntary + involuntary) of every thread so far: each hand-over between threads (DDS receive
+// thread -> listener -> waiting thread) is one, and on this VM they cost more CPU than the copies (docs/DDS.md).
+struct ProcessUsage {
+  double cpu_s = 0.0;
+  double switches = 0.0;
+};
+ProcessUsage process_usage() {
   rusage u{};
   ::getrusage(RUSAGE_SELF, &u);
   auto s = [](const timeval& t) { return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec); };
-  return s(u.ru_utime) + s(u.ru_stime);
+  return {s(u.ru_utime) + s(u.ru_stime), static_cast<double>(u.ru_nvcsw + u.ru_nivcsw)};
 }
+double process_cpu_s() { return process_usage().cpu_s; }
 
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;
@@ -63,7 +70,8 @@ struct StepSample {
   double rtt = 0, server = 0, request_write = 0, batch_transit = 0, batch_take = 0;
 };
 
-// Child: join, reset, `steps` random steps; writes "steps t_begin t_end cpu_s" then one StepSample per step.
+// Child: join, reset, `steps` random steps; writes "steps t_begin t_end cpu_s switches" then one StepSample per
+// step.
 [[noreturn]] void worker_main(const BenchDdsArgs& a, int index, int fd) {
   int rc = 0;
   try {
@@ -80,7 +88,7 @@ struct StepSample {
     std::vector<StepSample> samples;
     samples.reserve(static_cast<std::size_t>(a.steps));
     const double t0 = now_s();
-    const double cpu0 = process_cpu_s();
+    const ProcessUsage use0 = process_usage();
     for (int k = 0; k < a.steps; ++k) {
       for (auto& x : actions) x = static_cast<std::uint8_t>(rng() % 3);
       const auto s = Clock::now();
@@ -91,9 +99,9 @@ struct StepSample {
                          1e6 * (t.batch_received_s - t.batch_source_s), 1e6 * (t.batch_taken_s - t.batch_received_s)});
     }
     const double t1 = now_s();
-    const double cpu1 = process_cpu_s();
+    const ProcessUsage use1 = process_usage();
     out << a.steps * static_cast<long long>(envs.size()) << " " << std::fixed << t0 << " " << t1 << " "
-        << (cpu1 - cpu0) << "\n";
+        << (use1.cpu_s - use0.cpu_s) << " " << (use1.switches - use0.switches) << "\n";
     for (const StepSample& x : samples)
       out << x.rtt << " " << x.server << " " << x.request_write << " " << x.batch_transit << " " << x.batch_take
           << "\n";
@@ -174,7 +182,7 @@ void run_bench_dds(const BenchDdsArgs& a) {
   service::ServiceStats server_stats;
   double t_begin = 1e300, t_end = 0.0;
   long long dds_steps = 0;
-  double server_cpu_s = 0.0, workers_cpu_s = 0.0;
+  double server_cpu_s = 0.0, workers_cpu_s = 0.0, server_switches = 0.0, workers_switches = 0.0;
   {
     service::SimHost host(sim_config, model, catalog, total_envs);
     service::ServiceConfig config;
@@ -190,7 +198,7 @@ void run_bench_dds(const BenchDdsArgs& a) {
     const auto first_step_deadline = Clock::now() + std::chrono::seconds(120);  // a failed worker is reported below
     while (service.stats().steps == 0 && Clock::now() < first_step_deadline)
       std::this_thread::sleep_for(std::chrono::microseconds(200));
-    const double server_cpu0 = process_cpu_s();
+    const ProcessUsage server_use0 = process_usage();
     for (std::size_t w = 0; w < pids.size(); ++w) {
       std::string text;
       char buf[65536];
@@ -201,10 +209,11 @@ void run_bench_dds(const BenchDdsArgs& a) {
       require(WIFEXITED(status) && WEXITSTATUS(status) == 0, "bench dds: worker " + std::to_string(w) + " failed");
       std::istringstream in(text);
       long long steps = 0;
-      double t0 = 0, t1 = 0, cpu = 0;
-      in >> steps >> t0 >> t1 >> cpu;
+      double t0 = 0, t1 = 0, cpu = 0, switches = 0;
+      in >> steps >> t0 >> t1 >> cpu >> switches;
       dds_steps += steps;
       workers_cpu_s += cpu;
+      workers_switches += switches;
       t_begin = std::min(t_begin, t0);
       t_end = std::max(t_end, t1);
       for (StepSample x; in >> x.rtt >> x.server >> x.request_write >> x.batch_transit >> x.batch_take;) {
@@ -215,7 +224,9 @@ void run_bench_dds(const BenchDdsArgs& a) {
         worker_sums.batch_take += x.batch_take;
       }
     }
-    server_cpu_s = process_cpu_s() - server_cpu0;
+    const ProcessUsage server_use1 = process_usage();
+    server_cpu_s = server_use1.cpu_s - server_use0.cpu_s;
+    server_switches = server_use1.switches - server_use0.switches;
     service.stop();
     server_stats = service.stats();
     server_stages = server_stats.stages;
@@ -266,6 +277,9 @@ void run_bench_dds(const BenchDdsArgs& a) {
         {"dds_server", 1e6 * server_cpu_s / static_cast<double>(dds_steps)},
         {"dds_workers", 1e6 * workers_cpu_s / static_cast<double>(dds_steps)},
         {"dds_total", 1e6 * (server_cpu_s + workers_cpu_s) / static_cast<double>(dds_steps)}}},
+      // Per step request (one worker's round trip), all threads of the process(es).
+      {"context_switches_per_request",
+       {{"dds_server", server_switches / n_worker}, {"dds_worker", workers_switches / n_worker}}},
       {"machine", {{"hardware_threads", std::thread::hardware_concurrency()}, {"load_1min", load1}}}};
   std::printf("%s\n", j.dump(1).c_str());
 }

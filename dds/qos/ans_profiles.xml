@@ -18,7 +18,12 @@
       </rtps>
     </participant>
 
-    <!-- Worker -> server: batches of actions. Unkeyed; the server's reader holds one pending request per worker. -->
+    <!-- Step requests and observation batches (the per-step traffic) have no liveliness lease (infinite, the
+         default): with a finite one, Fast DDS 2.9 restarts the reader's liveliness timer for every DATA / DATA_FRAG
+         it receives, waking its event thread each time: measured 32-39 context switches per step request in a
+         4-env worker, 11-14 without (docs/DDS.md, "Where the CPU goes"). A dead worker is still noticed through
+         its control writer's 1 s lease and the 1.5 s participant lease (worker_kill tests).
+         Worker -> server: batches of actions. Unkeyed; the server's reader holds one pending request per worker. -->
     <data_writer profile_name="ans_request_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos>
@@ -30,11 +35,8 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <liveliness>
-          <kind>AUTOMATIC</kind>
-          <lease_duration><sec>1</sec></lease_duration>
-          <announcement_period><nanosec>200000000</nanosec></announcement_period>
-        </liveliness>
+        <!-- Infinite lease: see the note above. -->
+        <liveliness><kind>AUTOMATIC</kind></liveliness>
         <data_sharing><kind>AUTOMATIC</kind></data_sharing>
       </qos>
     </data_writer>
@@ -49,10 +51,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <liveliness>
-          <kind>AUTOMATIC</kind>
-          <lease_duration><sec>1</sec></lease_duration>
-        </liveliness>
+        <liveliness><kind>AUTOMATIC</kind></liveliness>
         <data_sharing><kind>AUTOMATIC</kind></data_sharing>
       </qos>
     </data_reader>
@@ -70,11 +69,8 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <liveliness>
-          <kind>AUTOMATIC</kind>
-          <lease_duration><sec>1</sec></lease_duration>
-          <announcement_period><nanosec>200000000</nanosec></announcement_period>
-        </liveliness>
+        <!-- Infinite lease: see the note above. -->
+        <liveliness><kind>AUTOMATIC</kind></liveliness>
         <data_sharing><kind>AUTOMATIC</kind></data_sharing>
       </qos>
     </data_writer>
@@ -89,10 +85,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <liveliness>
-          <kind>AUTOMATIC</kind>
-          <lease_duration><sec>1</sec></lease_duration>
-        </liveliness>
+        <liveliness><kind>AUTOMATIC</kind></liveliness>
         <data_sharing><kind>AUTOMATIC</kind></data_sharing>
       </qos>
     </data_reader>

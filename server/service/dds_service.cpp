@@ -7,9 +7,6 @@
 #include <mutex>
 #include <thread>
 
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
-
 #include "common/error.h"
 #include "common/log.h"
 #include "dds/endpoint.h"
@@ -361,7 +358,7 @@ struct DdsService::Impl {
       coalesced_requests += round.size();
       for (std::size_t k = 0; k < round.size(); ++k) count_stepped(inbox[round[k]], step_us);
       refresh_stats();  // before the replies, so a client that saw its batch sees the counts
-      publish_round(step_us);
+      for (std::size_t k = 0; k < round.size(); ++k) publish(inbox[round[k]], *round_batches[k], step_us);
     } else {
       for (std::size_t k = 0; k < round.size(); ++k) step_alone(inbox[round[k]], *round_batches[k]);
     }
@@ -398,33 +395,16 @@ struct DdsService::Impl {
     stages.step_us += step_us;
   }
 
+  // Serially on the service thread. Writing a round's batches in parallel (one TBB task per worker's writer) was
+  // measured: more CPU per env step (pool wake-ups and spinning) and no throughput on 2 cores (docs/DDS.md).
   void publish(const Inbound& in, msg::ObservationBatch& b, double step_us) {
-    stages.publish_us += write_batch(in, b, step_us);
-  }
-
-  // Each worker's batch of a coalesced round goes to its own writer, so they are written in parallel: a write
-  // (serialize ~83 KB per env, then one sendto per 64 KB fragment, whose loopback delivery runs in the sender's
-  // syscall) was a serial tail of every round on the service thread while the render threads idled (docs/DDS.md).
-  void publish_round(double step_us) {
-    publish_us_of.assign(round.size(), 0.0);
-    publish_arena.execute([&] {
-      tbb::parallel_for(std::size_t{0}, round.size(), std::size_t{1}, [&](std::size_t k) {
-        publish_us_of[k] = write_batch(inbox[round[k]], *round_batches[k], step_us);
-      });
-    });
-    for (double us : publish_us_of) stages.publish_us += us;
-  }
-
-  // Thread-safe for different workers (own writer each; `observations` is not modified meanwhile). Returns the
-  // time write() took (us).
-  double write_batch(const Inbound& in, msg::ObservationBatch& b, double step_us) {
     b.step_time_us(static_cast<std::uint32_t>(step_us));
     const auto w0 = Clock::now();
     const auto it = observations.find(in.sender);  // validated requests come from joined workers
     if (it == observations.end() || !it->second->write(b)) {
       log::warn("service", "could not send observations to ", in.sender);
     }
-    return std::chrono::duration<double, std::micro>(Clock::now() - w0).count();
+    stages.publish_us += std::chrono::duration<double, std::micro>(Clock::now() - w0).count();
   }
 
   void begin_batch(std::uint64_t rid, std::uint64_t seq) {
@@ -510,8 +490,6 @@ struct DdsService::Impl {
   std::size_t round_envs = 0;
   std::vector<std::unique_ptr<msg::ObservationBatch>> round_batches;
   std::vector<SimulatorSeam::StepSlice> slices;
-  tbb::task_arena publish_arena;  // all cores: the round's writes, one task per worker
-  std::vector<double> publish_us_of;
   std::uint64_t step_rounds = 0;
   std::uint64_t coalesced_rounds = 0;
   std::uint64_t coalesced_requests = 0;

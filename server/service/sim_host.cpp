@@ -3,21 +3,11 @@
 #include <algorithm>
 #include <cstring>
 
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
-
 #include "common/error.h"
 #include "idl/step.h"
 #include "server/service/observation_codec.h"
 
 namespace ans::service {
-
-// Filling a 128x128 observation (copy RGB, encode depth, pack the projection) is ~30 us per env; on the service
-// thread alone that is a serial tail of every step where the render threads idle. Same size as the render pool.
-struct SimHost::Pool {
-  explicit Pool(int threads) : arena(threads > 0 ? threads : tbb::task_arena::automatic) {}
-  tbb::task_arena arena;
-};
 
 SimHost::SimHost(const sim::SimConfig& config, const motion::MotionModel& model, const EpisodeCatalog& catalog,
                  std::size_t num_envs)
@@ -29,7 +19,6 @@ SimHost::SimHost(const sim::SimConfig& config, const motion::MotionModel& model,
               std::to_string(msg::kImageSide) + " (the ObservationBatch frame size)");
   require(config.ground_truth, "sim host: observations carry coverage, so ground_truth must be on");
   sim_ = std::make_unique<sim::Simulator>(config, model, num_envs);
-  pool_ = std::make_unique<Pool>(config.render_threads);
   fills_.reserve(num_envs);
   require(2 * config.projection.vision_range * config.projection.vision_range <= 8 * static_cast<int>(msg::kProjBytes),
           "sim host: a vision range of " + std::to_string(config.projection.vision_range) +
@@ -96,14 +85,7 @@ bool SimHost::step_coalesced(std::span<const StepSlice> slices) {
 }
 
 void SimHost::fill_queued() {
-  const auto fill = [this](const Fill& f) { fill_observation(*sim_, f.env, episode_ids_[f.env], f.want_supervision, *f.out); };
-  if (fills_.size() < 4) {  // not worth waking the pool
-    for (const Fill& f : fills_) fill(f);
-    return;
-  }
-  pool_->arena.execute([&] {
-    tbb::parallel_for(std::size_t{0}, fills_.size(), [&](std::size_t k) { fill(fills_[k]); });
-  });
+  for (const Fill& f : fills_) fill_observation(*sim_, f.env, episode_ids_[f.env], f.want_supervision, *f.out);
 }
 
 void SimHost::append(EnvId env, bool want_supervision, msg::ObservationBatch& out) const {

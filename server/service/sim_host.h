@@ -42,7 +42,9 @@ class SimHost final : public SimulatorSeam {
 
  private:
   void append(EnvId env, bool want_supervision, msg::ObservationBatch& out) const;
-  // Fills the observations queued in fills_ (one per stepped env, entries already in their batches) in parallel.
+  // Fills the observations queued in fills_ (one per stepped env, entries already in their batches), serially on
+  // the calling (service) thread: with the depth encoding vectorised a fill is ~15 us, and waking the TBB pool
+  // for it cost more CPU (wake-ups, spinning workers) than it saved (docs/DDS.md, "Where the CPU goes").
   void fill_queued();
 
   struct Fill {
@@ -50,8 +52,6 @@ class SimHost final : public SimulatorSeam {
     bool want_supervision;
     msg::EnvObservation* out;
   };
-  struct Pool;  // TBB arena for the fills (kept out of this header)
-  std::unique_ptr<Pool> pool_;
   std::vector<Fill> fills_;
 
   const EpisodeCatalog& catalog_;
