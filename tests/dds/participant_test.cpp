@@ -8,6 +8,7 @@
 #include "dds/endpoint.h"
 #include "dds/qos.h"
 #include "dds/topics.h"
+#include "idl/controlPubSubTypes.h"
 #include "idl/stepPubSubTypes.h"
 
 namespace ans::dds {
@@ -32,11 +33,15 @@ TEST(QosProfiles, XmlValuesReachTheEndpoints) {
   EXPECT_EQ(wq.history().depth, 1);
   EXPECT_EQ(wq.resource_limits().max_instances, 32);
   EXPECT_EQ(wq.liveliness().kind, fdds::AUTOMATIC_LIVELINESS_QOS);
-  EXPECT_EQ(wq.liveliness().lease_duration.seconds, 1);
+  // The per-step topics have no lease (a finite one wakes the reader's event thread per fragment, docs/DDS.md);
+  // the control topic keeps 1 s, which is what notices a dead worker.
+  EXPECT_EQ(wq.liveliness().lease_duration, eprosima::fastrtps::c_TimeInfinite);
   EXPECT_EQ(wq.data_sharing().kind(), fdds::AUTO);
   const fdds::DataReaderQos rq = req.get()->get_qos();
   EXPECT_EQ(rq.history().depth, 128);
-  EXPECT_EQ(rq.liveliness().lease_duration.seconds, 1);
+  EXPECT_EQ(rq.liveliness().lease_duration, eprosima::fastrtps::c_TimeInfinite);
+  Reader<msg::EpisodeControlPubSubType> ctl(p, topics::kControl, profiles::kControlReader);
+  EXPECT_EQ(ctl.get()->get_qos().liveliness().lease_duration.seconds, 1);
   const fdds::DomainParticipantQos pq = p.get()->get_qos();
   EXPECT_EQ(pq.wire_protocol().builtin.discovery_config.leaseDuration.seconds, 1);  // 1.5 s (docs/DDS.md)
   EXPECT_EQ(pq.wire_protocol().builtin.discovery_config.leaseDuration.nanosec, 500000000u);
