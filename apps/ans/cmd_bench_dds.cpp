@@ -2,7 +2,9 @@
 // not count) against in-process stepping of the same environments in the same run, and the request -> observation
 // round trip (raw, and minus the server's own step time = the DDS part). Prints one JSON object.
 // Workers are forked before this process starts any thread (they only create a WorkerClient), so they are real
-// separate DDS participants talking over SHM / data-sharing like `ans agent` processes.
+// separate DDS participants talking to the server over its transport (UDP by default) like `ans agent` processes.
+// Also prints CPU per env step and context switches per request of the server and the workers (docs/DDS.md,
+// "Where the CPU goes"): on a shared 2-core machine those move far less with the others' load than the rates.
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -43,10 +45,9 @@ struct BenchDdsArgs {
 
 double now_s() { return std::chrono::duration<double>(Clock::now().time_since_epoch()).count(); }
 
-// CPU seconds (user + system) of every thread of this process so far. CPU per env step is what the DDS path adds
-// on a machine whose cores are shared with other work; wall-clock rates there swing with the others' load.
-// Context switches (voluntary + involuntary) of every thread so far: each hand-over between threads (DDS receive
-// thread -> listener -> waiting thread) is one, and on this VM they cost more CPU than the copies (docs/DDS.md).
+// CPU seconds (user + system) and context switches (voluntary + involuntary) of every thread of this process so
+// far. Each hand-over between threads (DDS receive thread -> listener -> waiting thread) is a switch; on the dev VM
+// they cost more CPU than the copies (docs/DDS.md).
 struct ProcessUsage {
   double cpu_s = 0.0;
   double switches = 0.0;
