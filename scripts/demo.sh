@@ -13,7 +13,7 @@
 #   STEPS=1000 VIDEO=1 SEED=1 DOMAIN=42; MODE=train: TRAIN_SECONDS=600 ARCH=small WORKERS=2 WORKER_ENVS=2
 #   TRAIN_STEPS=250 (steps of a training episode), TRAINER_ARGS="" (more `ans trainer` options, e.g.
 #   "--obstacle-pos-weight 10"), EVAL_ARGS="" (more `ans eval --policy ans` options, e.g. "--global-goals mean
-#   --keep-goal-until-decision --pose-estimator-always" for the reference's goal and pose handling);
+#   --pose-estimator-always" for the goal and pose handling before issue 6, or "--new-goal-when-reached");
 #   ANS=path/to/ans skips the install and build (own build dir).
 set -euo pipefail
 cd "$(dirname "$0")/.."

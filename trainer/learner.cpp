@@ -316,6 +316,7 @@ struct Learner::Impl {
   SlamBatch batch;
   std::vector<float> gt_cells;  // a pair's ground truth, unpacked (reused)
   LearnerCounters counters;
+  std::deque<std::pair<double, double>> recent_pose;  // (pose, odometry) error at the end of recent episodes, m
   // The newest held-out pose MSE of the estimator, of raw odometry, and the pairs they are over (export_weights).
   struct {
     double pose = std::nan(""), odometry = std::nan(""), pairs = 0;
@@ -386,6 +387,12 @@ void Learner::add_episode(const std::string&, const learned::EpisodeSummary& e) 
   ++m.counters.episodes;
   m.m_cov.add(e.covered_m2), m.m_cov_ratio.add(e.coverage_ratio), m.m_pose_err.add(e.pose_error_m),
       m.m_odom_err.add(e.odometry_error_m), m.m_ep_steps.add(e.steps);
+  // The newest episodes' end-of-episode pose errors (estimate vs dead-reckoned odometry) for slam_pose.json: a
+  // per-step MSE below odometry's can still drift further when its errors are biased rather than zero-mean.
+  if (e.weights_version > 0) {
+    m.recent_pose.emplace_back(e.pose_error_m, e.odometry_error_m);
+    if (m.recent_pose.size() > 16) m.recent_pose.pop_front();
+  }
   if (e.step_ms > 0) m.m_worker_net_share.add(e.network_ms / e.step_ms);
 }
 
@@ -447,10 +454,18 @@ void Learner::export_weights(const std::filesystem::path& dir) const {
   const auto& p = impl_->last_pose;
   const auto json_path = dir / "slam_pose.json";
   if (std::isfinite(p.pose) && std::isfinite(p.odometry)) {
-    const nlohmann::json j = {{"heldout_pose_mse", p.pose},
-                              {"heldout_odometry_mse", p.odometry},
-                              {"heldout_pairs", p.pairs},
-                              {"slam_updates", impl_->counters.slam_updates}};
+    nlohmann::json j = {{"heldout_pose_mse", p.pose},
+                        {"heldout_odometry_mse", p.odometry},
+                        {"heldout_pairs", p.pairs},
+                        {"slam_updates", impl_->counters.slam_updates}};
+    if (!impl_->recent_pose.empty()) {
+      double pose = 0, odometry = 0;
+      for (const auto& [a, b] : impl_->recent_pose) pose += a, odometry += b;
+      const double n = static_cast<double>(impl_->recent_pose.size());
+      j["episode_pose_error_m"] = pose / n;
+      j["episode_odometry_error_m"] = odometry / n;
+      j["episodes"] = impl_->recent_pose.size();
+    }
     const auto tmp = dir / "slam_pose.json.tmp";
     std::ofstream(tmp) << j.dump(1) << "\n";
     std::filesystem::rename(tmp, json_path);

@@ -608,8 +608,15 @@ void AnsAgent::load_weights_dir(const std::string& dir) {
     return j[key].get<double>();
   };
   const double pose = number("heldout_pose_mse"), odometry = number("heldout_odometry_mse");
-  impl_->use_pose = pose < odometry;
-  log::info("ans", "pose estimator: held-out MSE ", pose, " vs raw odometry ", odometry, " (", verdict.string(),
+  // Episode ends, when the trainer saw any: a biased estimator can beat odometry per step and still drift further.
+  const bool episodes = j.contains("episode_pose_error_m");
+  const double ep_pose = episodes ? number("episode_pose_error_m") : 0.0;
+  const double ep_odometry = episodes ? number("episode_odometry_error_m") : 0.0;
+  impl_->use_pose = pose < odometry && (!episodes || ep_pose < ep_odometry);
+  log::info("ans", "pose estimator: held-out MSE ", pose, " vs raw odometry ", odometry,
+            episodes ? ", episode-end error " + std::to_string(ep_pose) + " vs " + std::to_string(ep_odometry) + " m"
+                     : std::string(),
+            " (", verdict.string(),
             impl_->use_pose ? "): applying its correction" : "): not better, using raw odometry");
 }
 

@@ -34,12 +34,13 @@ struct AnsConfig {
   LocalMode local = LocalMode::Network;
   GoalChoice eval_goals = GoalChoice::Sample;  // Mode::Eval only; Train always samples
   // A new global decision as soon as the planner says the (reachable) long-term goal is reached, rather than turning
-  // in place until the next scheduled decision. A deviation from the reference (docs/LEARNING.md "Agent"); false =
-  // decisions only every goal_interval_steps.
-  bool new_goal_when_reached = true;
+  // in place until the next scheduled decision. Off by default = the reference's fixed schedule; on is a deviation
+  // that measured no gain once goals are sampled (docs/LEARNING.md "Agent", docs/BENCHMARKS.md).
+  bool new_goal_when_reached = false;
   bool pose_estimator = true;      // false: the ablation "w/o pose estimation" (raw odometry)
   // load_weights_dir: when the folder's slam_pose.json (written by the trainer) says the estimator's held-out pose
-  // error was not below raw odometry's, use raw odometry (logged). A deviation: the reference always applies the
+  // MSE, or its recent training episodes' end-of-episode error, was not below raw odometry's, use raw odometry
+  // (logged). A deviation: the reference always applies the
   // correction. Weights without that file, blobs from the trainer, and false here keep the reference behaviour.
   bool pose_if_better = true;
   int goal_interval_steps = 25;    // a global decision every this many steps

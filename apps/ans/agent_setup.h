@@ -56,7 +56,7 @@ struct LearnedOptions {
   std::string arch = "small", weights, local = "network";
   std::string global_goals = "sample";  // eval: sample | mean (learned::GoalChoice)
   bool no_pose_estimator = false;
-  bool keep_goal_until_decision = false;
+  bool new_goal_when_reached = false;  // a deviation: a new decision when a goal is reached early (off = reference)
   bool pose_estimator_always = false;  // apply the correction even when slam_pose.json says it is not better  // the reference's schedule: no new decision when a goal is reached
   // LibTorch intra-op threads. 1 by default: the renderer and the agent pool share the cores, and OpenMP's
   // spinning threads collapse when oversubscribed (docs/BENCHMARKS.md, learned agent: tiny 250 -> 11-44 frames/s
@@ -81,9 +81,9 @@ struct LearnedOptions {
                    "its mean")
         ->check(CLI::IsMember({"sample", "mean"}))
         ->capture_default_str();
-    cmd.add_flag("--keep-goal-until-decision", keep_goal_until_decision,
-                 "--policy ans: no new global decision when the goal is reached before the next scheduled one "
-                 "(the reference; the agent then turns in place)");
+    cmd.add_flag("--new-goal-when-reached", new_goal_when_reached,
+                 "--policy ans: a new global decision when the goal is reached before the next scheduled one "
+                 "(default: the reference's fixed schedule; the agent turns in place meanwhile)");
     cmd.add_option("--torch-threads", torch_threads, "--policy ans: LibTorch threads (0 = all cores)")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();

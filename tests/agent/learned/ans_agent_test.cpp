@@ -153,7 +153,7 @@ TEST(AnsAgent, SamplesCoverEveryStepAndEveryDecision) {
   const auto scene = sim::SceneModel::build(sim::testing::box_room(5.0f, 4.0f));
   const policies::ExploreConfig c = explore_config(60, /*supervision=*/true);
   AnsConfig ac = tiny(Mode::Train);
-  ac.new_goal_when_reached = false;  // decisions on the schedule only: steps 0, 25, 50
+  ASSERT_FALSE(ac.new_goal_when_reached);  // the default: decisions on the schedule only, steps 0, 25, 50
   AnsAgent agent(1, ac, c.mapper);
   policies::Explorer ex(c, motion::MotionModel::builtin("locobot"), agent, &agent);
   Recorder rec;
@@ -289,6 +289,10 @@ TEST(AnsAgent, PoseCorrectionFollowsTheWeightsVerdict) {
   EXPECT_TRUE(used(false));
   verdict(5e-5, 1e-4);
   EXPECT_TRUE(used(true));
+  // Better per step but drifting further over episodes (a biased estimator): odometry.
+  std::ofstream(dir + "/slam_pose.json") << "{\"heldout_pose_mse\": 3e-5, \"heldout_odometry_mse\": 1e-4, "
+                                            "\"episode_pose_error_m\": 0.34, \"episode_odometry_error_m\": 0.09}";
+  EXPECT_FALSE(used(true));
   std::ofstream(dir + "/slam_pose.json") << "{\"heldout_pose_mse\": 1}";
   EXPECT_THROW(used(true), Error);
 }
@@ -387,9 +391,9 @@ TEST(AnsAgent, DeterministicLocalPolicyExploresARoom) {
 }
 
 
-// Untrained tiny agent, deterministic local policy, goals sampled (eval's default): a goal reached before the next
-// scheduled decision brings a new decision at once, so the agent keeps moving instead of turning in place; with
-// new_goal_when_reached off (the reference's schedule) decisions come only every 25 steps.
+// Untrained tiny agent, deterministic local policy, goals sampled (eval's default): with new_goal_when_reached a
+// goal reached before the next scheduled decision brings a new decision at once, so the agent keeps moving instead
+// of turning in place; off (the default, the reference's schedule) decisions come only every 25 steps.
 TEST(AnsAgent, AReachedGoalBringsANewDecisionInsteadOfTurningInPlace) {
   const auto scene = sim::SceneModel::build(sim::testing::box_room(6.0f, 5.0f));
   const policies::ExploreConfig c = explore_config(100);
