@@ -43,7 +43,7 @@ class SimHost final : public SimulatorSeam {
  private:
   void append(EnvId env, bool want_supervision, msg::ObservationBatch& out) const;
   // Fills the observations queued in fills_ (one per stepped env, entries already in their batches), serially on
-  // the calling (service) thread: with the depth encoding vectorised a fill is ~15 us, and waking the TBB pool
+  // the calling (service) thread: with the depth encoding vectorised a fill is ~15-25 us, and waking the TBB pool
   // for it cost more CPU (wake-ups, spinning workers) than it saved (docs/DDS.md, "Where the CPU goes").
   void fill_queued();
 
