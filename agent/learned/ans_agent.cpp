@@ -613,7 +613,9 @@ void AnsAgent::load_weights_dir(const std::string& dir) {
   const double ep_pose = episodes ? number("episode_pose_error_m") : 0.0;
   const double ep_odometry = episodes ? number("episode_odometry_error_m") : 0.0;
   impl_->use_pose = pose < odometry && (!episodes || ep_pose < ep_odometry);
-  log::info("ans", "pose estimator: held-out MSE ", pose, " vs raw odometry ", odometry,
+  // A warning when it is off: the run then differs from the reference's always-on correction.
+  log::emit(impl_->use_pose ? log::Level::Info : log::Level::Warn, "ans", "pose estimator: held-out MSE ", pose,
+            " vs raw odometry ", odometry,
             episodes ? ", episode-end error " + std::to_string(ep_pose) + " vs " + std::to_string(ep_odometry) + " m"
                      : std::string(),
             " (", verdict.string(),

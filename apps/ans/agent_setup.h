@@ -75,7 +75,8 @@ struct LearnedOptions {
     cmd.add_flag("--no-pose-estimator", no_pose_estimator, "--policy ans: raw odometry (the paper's ablation)");
     cmd.add_flag("--pose-estimator-always", pose_estimator_always,
                  "--policy ans: apply the pose correction even when the weights' slam_pose.json says the estimator "
-                 "was no better than raw odometry on held-out pairs (the reference always applies it)");
+                 "was no better than raw odometry (held-out pairs or recent training episodes; the reference always "
+                 "applies it)");
     cmd.add_option("--global-goals", global_goals,
                    "--policy ans, eval: long-term goals drawn from the global policy (sample, as the reference) or "
                    "its mean")

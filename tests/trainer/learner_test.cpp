@@ -160,9 +160,22 @@ TEST(Learner, HeldOutMetricsAndThePoseVerdictTravelWithTheWeights) {
   EXPECT_GT(m["heldout_pose_loss_odometry"], 0.0);  // locobot odometry noise
   const auto dir = std::filesystem::temp_directory_path() / ("ans-learner-verdict-" + std::to_string(::getpid()));
   l.export_weights(dir);
-  const auto j = nlohmann::json::parse(std::ifstream(dir / "slam_pose.json"));
+  auto j = nlohmann::json::parse(std::ifstream(dir / "slam_pose.json"));
   EXPECT_DOUBLE_EQ(j["heldout_odometry_mse"].get<double>(), m["heldout_pose_loss_odometry"]);
   EXPECT_DOUBLE_EQ(j["heldout_pose_mse"].get<double>(), m["heldout_pose_loss"]);
+  EXPECT_FALSE(j.contains("episode_pose_error_m"));  // no episode seen yet
+  // Episodes acted with trainer weights (version > 0) add their end-of-episode errors, averaged.
+  learned::EpisodeSummary e;
+  e.weights_version = 1;
+  e.pose_error_m = 0.4, e.odometry_error_m = 0.1;
+  l.add_episode("w", e);
+  e.pose_error_m = 0.2, e.odometry_error_m = 0.3;
+  l.add_episode("w", e);
+  l.export_weights(dir);
+  j = nlohmann::json::parse(std::ifstream(dir / "slam_pose.json"));
+  EXPECT_NEAR(j["episode_pose_error_m"].get<double>(), 0.3, 1e-12);
+  EXPECT_NEAR(j["episode_odometry_error_m"].get<double>(), 0.2, 1e-12);
+  EXPECT_EQ(j["episodes"].get<int>(), 2);
   std::filesystem::remove_all(dir);
 }
 
