@@ -37,6 +37,8 @@ inline double wall_clock_s() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
+enum class DataSharingUse { kParticipant, kProfile };  // see Writer's constructor
+
 enum class PeerEvent { kMatched, kUnmatched, kLivelinessLost };
 // Called on a Fast DDS thread: keep it short and thread-safe. `peer` is participant_of(remote endpoint).
 using PeerCallback = std::function<void(const std::string& peer, PeerEvent event)>;
@@ -60,14 +62,20 @@ class Writer {
   using Msg = typename PubSub::type;
 
   // `wakeup` (optional, must outlive the writer) is notified when a remote reader matches or leaves.
-  Writer(Participant& participant, const std::string& topic, const std::string& profile, Wakeup* wakeup = nullptr)
+  // `data_sharing`: kParticipant = the profile's data-sharing unless the participant turns it off
+  // (TransportConfig::data_sharing); kProfile = the profile's, even then (a UDP-only server that still shares
+  // its per-worker observation pools: DdsService).
+  Writer(Participant& participant, const std::string& topic, const std::string& profile, Wakeup* wakeup = nullptr,
+         DataSharingUse data_sharing = DataSharingUse::kParticipant)
       : participant_(participant), listener_(wakeup) {
     auto* t = participant.topic(topic, new PubSub());
     eprosima::fastdds::dds::DataWriterQos qos;
     require(participant.publisher()->get_datawriter_qos_from_profile(profile, qos) ==
                 eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK,
             "dds: QoS profile " + profile + " is missing from the profiles file");
-    if (!participant.config().transport.data_sharing) qos.data_sharing().off();
+    if (!participant.config().transport.data_sharing && data_sharing == DataSharingUse::kParticipant) {
+      qos.data_sharing().off();
+    }
     writer_ = participant.publisher()->create_datawriter(t, qos, &listener_,
                                                          eprosima::fastdds::dds::StatusMask::publication_matched());
     require(writer_ != nullptr, "dds: cannot create writer on topic " + topic + " with QoS profile " + profile);

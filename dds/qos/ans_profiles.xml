@@ -56,18 +56,21 @@
       </qos>
     </data_reader>
 
-    <!-- Server -> workers: observation batches, keyed on the worker. A worker has at most one batch in flight
-         (it waits for it before the next request), so one sample per instance suffices and bounds the pool. -->
+    <!-- Server -> one worker (its own topic ans_observation_<worker>): observation batches, unkeyed. A worker
+         has at most one batch in flight (it waits for it before the next request), so one sample bounds the
+         history and the data-sharing pool (2 x ~1.3 MB per worker with the pool's spare). -->
     <data_writer profile_name="ans_observation_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
         <resourceLimitsQos>
-          <max_samples>32</max_samples><max_instances>32</max_instances>
-          <max_samples_per_instance>1</max_samples_per_instance><allocated_samples>4</allocated_samples>
+          <max_samples>1</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance><allocated_samples>1</allocated_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
-        <reliability><kind>RELIABLE</kind></reliability>
+        <!-- Never waits in write() (the service thread): KEEP_LAST replaces the unread batch, and the data-sharing
+             pool is reused in order without waiting for readers. -->
+        <reliability><kind>RELIABLE</kind><max_blocking_time><sec>0</sec><nanosec>0</nanosec></max_blocking_time></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <!-- Infinite lease: see the note above. -->
         <liveliness><kind>AUTOMATIC</kind></liveliness>
@@ -78,8 +81,8 @@
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
         <resourceLimitsQos>
-          <max_samples>32</max_samples><max_instances>32</max_instances>
-          <max_samples_per_instance>1</max_samples_per_instance><allocated_samples>4</allocated_samples>
+          <max_samples>1</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance><allocated_samples>1</allocated_samples>
         </resourceLimitsQos>
       </topic>
       <qos>

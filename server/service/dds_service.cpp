@@ -160,7 +160,9 @@ struct DdsService::Impl {
         if (observations.find(sender) == observations.end()) {
           observations.emplace(sender, std::make_unique<ObservationWriter>(
                                            participant, dds::topics::observation_for(sender),
-                                           dds::profiles::kObservationWriter, &wakeup));
+                                           dds::profiles::kObservationWriter, &wakeup,
+                                           observation_data_sharing ? dds::DataSharingUse::kProfile
+                                                                    : dds::DataSharingUse::kParticipant));
         }
         pending_joins.push_back({sender, rid, c.count(), Clock::now() + kJoinMatchWait});
         return;
@@ -480,6 +482,8 @@ struct DdsService::Impl {
 
   // Service-thread state. One observation writer per joined worker, on its own topic (dds/topics.h).
   using ObservationWriter = dds::Writer<msg::ObservationBatchPubSubType>;
+  // The config asked for data-sharing (before server_dds_config turned it off for the UDP-only participant).
+  const bool observation_data_sharing = config.observation_data_sharing && config.dds.transport.data_sharing;
   std::map<std::string, std::unique_ptr<ObservationWriter>> observations;
   std::string sender;  // of the control being handled
   StageTotals stages;

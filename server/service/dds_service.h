@@ -28,6 +28,11 @@ struct ServiceConfig {
   // only drops its own packets (RELIABLE repairs them), so nobody waits on it. So server <-> worker / eval
   // traffic is UDP, also on one host; true restores SHM + data-sharing (only where no reader can stall or die).
   bool shm_to_workers = false;
+  // Each worker's observation batches go by data-sharing (the writer serialises into a pool in /dev/shm that the
+  // worker's reader maps: no fragments, no UDP sends) where Fast DDS allows it: both on one host, the worker's
+  // participant allows data-sharing, no DDS Security (Fast DDS then falls back to the transport, UDP). Off with
+  // dds.transport.data_sharing = false (`--no-shm`). Everything else stays UDP (shm_to_workers). docs/DDS.md.
+  bool observation_data_sharing = true;
   // Step requests already queued from several workers are stepped together in one simulator step (one render
   // batch) of at most this many environments; more wait for the next round. Never waits for requests to arrive.
   std::size_t max_envs_per_round = 64;

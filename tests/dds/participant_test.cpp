@@ -31,7 +31,9 @@ TEST(QosProfiles, XmlValuesReachTheEndpoints) {
   EXPECT_EQ(wq.reliability().kind, fdds::RELIABLE_RELIABILITY_QOS);
   EXPECT_EQ(wq.history().kind, fdds::KEEP_LAST_HISTORY_QOS);
   EXPECT_EQ(wq.history().depth, 1);
-  EXPECT_EQ(wq.resource_limits().max_instances, 32);
+  // One batch per worker's own topic: bounds the data-sharing pool; write() never waits (docs/DDS.md).
+  EXPECT_EQ(wq.resource_limits().max_samples, 1);
+  EXPECT_EQ(wq.reliability().max_blocking_time, eprosima::fastrtps::Duration_t(0, 0));
   EXPECT_EQ(wq.liveliness().kind, fdds::AUTOMATIC_LIVELINESS_QOS);
   // The per-step topics have no lease (a finite one wakes the reader's event thread per fragment, docs/DDS.md);
   // the control topic keeps 1 s, which is what notices a dead worker.
@@ -52,6 +54,8 @@ TEST(QosProfiles, XmlValuesReachTheEndpoints) {
 TEST(QosProfiles, BoundedTypesAllowDataSharing) {
   EXPECT_TRUE(msg::StepRequestPubSubType().is_bounded());
   EXPECT_TRUE(msg::ObservationBatchPubSubType().is_bounded());
+  // Fast DDS 2.9 offers data-sharing only to unkeyed types; each worker has its own observation topic.
+  EXPECT_FALSE(msg::ObservationBatchPubSubType().m_isGetKeyDefined);
 }
 
 TEST(Participant, GuidPrefixIsHexAndMatchesWhatPeersSee) {

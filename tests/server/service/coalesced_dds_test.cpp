@@ -35,10 +35,8 @@ struct Seen {
   bool operator==(const Seen&) const = default;
 };
 
-// Worker `index` resets its 2 envs to fixed episodes and steps them `steps` times with fixed actions.
-std::vector<Seen> run_worker(WorkerClient& w, int index, int steps) {
-  const std::vector<EnvId> envs = w.join(2, 5s);
-  EXPECT_EQ(envs.size(), 2u);
+// Worker `index` resets its 2 (joined) envs to fixed episodes and steps them `steps` times with fixed actions.
+std::vector<Seen> run_worker(WorkerClient& w, const std::vector<EnvId>& envs, int index, int steps) {
   msg::ObservationBatch b;
   for (std::size_t k = 0; k < envs.size(); ++k) {
     const std::vector<EnvId> one{envs[k]};
@@ -103,7 +101,9 @@ TEST(DdsServiceCoalescing, ConcurrentWorkersGetTheObservationsTheyGetAlone) {
     for (int i = 0; i < 2; ++i) {
       WorkerClient w(worker_config(177));
       ASSERT_TRUE(w.wait_for_server(10s));
-      alone[i] = run_worker(w, i, kSteps);
+      const std::vector<EnvId> envs = w.join(2, 5s);
+      ASSERT_EQ(envs.size(), 2u);
+      alone[i] = run_worker(w, envs, i, kSteps);
     }
     EXPECT_EQ(server.service.stats().coalesced_rounds, 0u);
   }
@@ -111,8 +111,13 @@ TEST(DdsServiceCoalescing, ConcurrentWorkersGetTheObservationsTheyGetAlone) {
   WorkerClient w0(worker_config(178)), w1(worker_config(178));
   ASSERT_TRUE(w0.wait_for_server(10s));
   ASSERT_TRUE(w1.wait_for_server(10s));
-  std::thread t([&] { together[1] = run_worker(w1, 1, kSteps); });
-  together[0] = run_worker(w0, 0, kSteps);
+  // Both join before either steps: a join waits for matching (up to 2 s), and with data-sharing one worker's
+  // 8 steps can be over before the other's join is answered (then no round ever has two requests).
+  const std::vector<EnvId> e0 = w0.join(2, 5s), e1 = w1.join(2, 5s);
+  ASSERT_EQ(e0.size(), 2u);
+  ASSERT_EQ(e1.size(), 2u);
+  std::thread t([&] { together[1] = run_worker(w1, e1, 1, kSteps); });
+  together[0] = run_worker(w0, e0, 0, kSteps);
   t.join();
   EXPECT_GT(server.service.stats().coalesced_rounds, 0u);
   EXPECT_FALSE(alone[0] == alone[1]);  // different episodes: the comparison below is not vacuous

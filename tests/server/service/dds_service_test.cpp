@@ -1,13 +1,17 @@
-// The DDS adapter over real Fast DDS participants in one process. Domain ids 110-112, 174 (docs/DDS.md).
+// The DDS adapter over real Fast DDS participants in one process. Domain ids 110-112, 174, 179 (docs/DDS.md).
 #include "server/service/dds_service.h"
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <filesystem>
 #include <thread>
 
 #include "common/error.h"
 #include "idl/step.h"
 #include "server/service/worker_client.h"
+#include "tests/dds/shm_files.h"
 
 namespace ans::service {
 namespace {
@@ -177,6 +181,40 @@ TEST(DdsService, EachWorkerIsSentOnlyItsOwnBatches) {
   for (int i = 0; i < 100 && service.stats().observation_writers != 1; ++i) std::this_thread::sleep_for(10ms);
   EXPECT_EQ(service.stats().observation_writers, 1u);
   ASSERT_EQ(w2.step(e2, std::vector<std::uint8_t>{0, 0}, batch, 5s), std::nullopt);
+}
+
+// Data-sharing pools of at least 1 MB this process maps: only an observation writer's (2 batches of ~1.3 MB).
+int observation_pools_mapped() {
+  int n = 0;
+  for (const std::string& f : test::shm_files_of(getpid())) {
+    std::error_code ec;
+    if (f.rfind("fast_datasharing_", 0) == 0 && std::filesystem::file_size("/dev/shm/" + f, ec) >= (1u << 20)) ++n;
+  }
+  return n;
+}
+
+// The UDP-only server still gives each worker's observation writer a data-sharing pool, unless data-sharing is
+// off in its DDS config (`--no-shm`); the batches arrive intact either way.
+TEST(DdsService, ObservationWriterSharesDataUnlessTurnedOff) {
+  for (const bool data_sharing : {true, false}) {
+    RecordingSeam seam;
+    ServiceConfig config = service_config(179, 4);
+    config.dds.transport.data_sharing = data_sharing;
+    DdsService service(config, &seam);
+    service.start();
+    WorkerClient worker(worker_config(179));
+    ASSERT_TRUE(worker.wait_for_server(10s));
+    const std::vector<EnvId> envs = worker.join(2, 5s);
+    ASSERT_EQ(envs.size(), 2u);
+    msg::ObservationBatch batch;
+    for (std::uint8_t a = 0; a < 3; ++a) {
+      ASSERT_EQ(worker.step(envs, std::vector<std::uint8_t>{a, a}, batch, 5s), std::nullopt);
+      ASSERT_EQ(batch.envs().size(), 2u);
+      EXPECT_EQ(batch.envs()[1].rgb()[1], a);
+      EXPECT_EQ(batch.envs()[1].depth_mm()[16383], 1234);
+    }
+    EXPECT_EQ(observation_pools_mapped(), data_sharing ? 1 : 0) << "data_sharing " << data_sharing;
+  }
 }
 
 }  // namespace
