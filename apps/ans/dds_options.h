@@ -42,12 +42,14 @@ struct DdsOptions {
 };
 
 // `--transport` of the processes that host a DdsService (server, bench dds): how the server reaches workers and
-// eval clients. "udp": UDP only, also on one host. "shm": shared memory to local peers (UDP to remote ones).
-// See docs/DDS.md (Transports) for the measurements behind the default.
+// eval clients. "udp": UDP only, also on one host, except observation batches, which go to same-host workers by
+// data-sharing (--no-shm turns that off too). "shm": shared memory to local peers (UDP to remote ones).
+// See docs/DDS.md (Transports, Data-sharing on the per-worker observation topics) for the measurements.
 struct ServerTransportOption {
   std::string kind = "udp";
   void add_to(CLI::App& cmd) {
-    cmd.add_option("--transport", kind, "server <-> worker transport on one host: udp|shm (shm: UDP to remote peers)")
+    cmd.add_option("--transport", kind, "server <-> worker transport on one host: udp|shm (shm: UDP to remote peers); observation batches "
+                   "use data-sharing with same-host workers either way unless --no-shm")
         ->check(CLI::IsMember({"udp", "shm"}))
         ->capture_default_str();
   }
