@@ -19,7 +19,6 @@ SimHost::SimHost(const sim::SimConfig& config, const motion::MotionModel& model,
               std::to_string(msg::kImageSide) + " (the ObservationBatch frame size)");
   require(config.ground_truth, "sim host: observations carry coverage, so ground_truth must be on");
   sim_ = std::make_unique<sim::Simulator>(config, model, num_envs);
-  fills_.reserve(num_envs);
   require(2 * config.projection.vision_range * config.projection.vision_range <= 8 * static_cast<int>(msg::kProjBytes),
           "sim host: a vision range of " + std::to_string(config.projection.vision_range) +
               " cells does not fit the observation's egocentric projection");
@@ -54,14 +53,7 @@ void SimHost::step(std::span<const EnvId> env_ids, std::span<const std::uint8_t>
   actions_.clear();
   for (std::uint8_t a : actions) actions_.push_back(static_cast<motion::Action>(a));
   sim_->step(envs_, actions_);
-  fills_.clear();
-  for (EnvId env : env_ids) {
-    out.envs().emplace_back();
-    fills_.push_back({env, want_supervision, nullptr});
-  }
-  const std::size_t first = out.envs().size() - env_ids.size();
-  for (std::size_t k = 0; k < fills_.size(); ++k) fills_[k].out = &out.envs()[first + k];
-  fill_queued();
+  for (EnvId env : env_ids) append(env, want_supervision, out);
 }
 
 bool SimHost::step_coalesced(std::span<const StepSlice> slices) {
@@ -73,19 +65,9 @@ bool SimHost::step_coalesced(std::span<const StepSlice> slices) {
     for (std::uint8_t a : s.actions) actions_.push_back(static_cast<motion::Action>(a));
   }
   sim_->step(envs_, actions_);  // validates everything (duplicates across slices too) before stepping
-  fills_.clear();
-  for (const StepSlice& s : slices) {
-    const std::size_t first = s.out->envs().size();
-    s.out->envs().resize(first + s.env_ids.size());  // no reallocation after this: pointers below stay valid
-    for (std::size_t k = 0; k < s.env_ids.size(); ++k)
-      fills_.push_back({s.env_ids[k], s.want_supervision, &s.out->envs()[first + k]});
-  }
-  fill_queued();
+  for (const StepSlice& s : slices)
+    for (EnvId env : s.env_ids) append(env, s.want_supervision, *s.out);
   return true;
-}
-
-void SimHost::fill_queued() {
-  for (const Fill& f : fills_) fill_observation(*sim_, f.env, episode_ids_[f.env], f.want_supervision, *f.out);
 }
 
 void SimHost::append(EnvId env, bool want_supervision, msg::ObservationBatch& out) const {

@@ -41,18 +41,9 @@ class SimHost final : public SimulatorSeam {
   std::uint64_t episode_id(EnvId env) const { return episode_ids_.at(env); }
 
  private:
+  // Appends env's observation to out, serially on the calling (service) thread: with the depth encoding vectorised
+  // a fill is ~15-25 us, and waking the TBB pool for it cost more CPU than it saved (docs/DDS.md).
   void append(EnvId env, bool want_supervision, msg::ObservationBatch& out) const;
-  // Fills the observations queued in fills_ (one per stepped env, entries already in their batches), serially on
-  // the calling (service) thread: with the depth encoding vectorised a fill is ~15-25 us, and waking the TBB pool
-  // for it cost more CPU (wake-ups, spinning workers) than it saved (docs/DDS.md, "Where the CPU goes").
-  void fill_queued();
-
-  struct Fill {
-    EnvId env;
-    bool want_supervision;
-    msg::EnvObservation* out;
-  };
-  std::vector<Fill> fills_;
 
   const EpisodeCatalog& catalog_;
   std::unique_ptr<sim::Simulator> sim_;

@@ -10,20 +10,14 @@
 #include "server/service/dds_service.h"
 #include "server/service/sim_host.h"
 #include "server/service/worker_client.h"
-#include "tests/server/sim/test_scenes.h"
+#include "tests/server/service/fixtures.h"
+#include "tests/server/service/sim_fixtures.h"
 
 namespace ans::service {
 namespace {
+using fixtures::worker_config;
+using fixtures::room;
 using namespace std::chrono_literals;
-
-sim::SceneEntry room(const std::string& id, float w, float d) {
-  sim::SceneEntry e;
-  e.id = id;
-  e.file = id + ".glb";
-  e.size_class = "small";
-  e.model = sim::SceneModel::build(sim::testing::box_room(w, d));
-  return e;
-}
 
 // What a worker saw at each step, minus the slot-dependent env id.
 struct Seen {
@@ -85,13 +79,6 @@ struct Server {
   SimHost host;
   DdsService service;
 };
-
-dds::DdsConfig worker_config(int domain) {
-  dds::DdsConfig c;
-  c.domain_id = domain;
-  c.participant_name = "test-worker";
-  return c;
-}
 
 TEST(DdsServiceCoalescing, ConcurrentWorkersGetTheObservationsTheyGetAlone) {
   constexpr int kSteps = 8;

@@ -13,9 +13,11 @@
 #include "idl/step.h"
 #include "server/service/dds_service.h"
 #include "server/service/worker_client.h"
+#include "tests/server/service/fixtures.h"
 
 namespace ans::service {
 namespace {
+using fixtures::worker_config;
 using namespace std::chrono_literals;
 
 // Stamps each observation with its env id, step count and action; takes `delay` per simulator call so requests
@@ -70,13 +72,6 @@ ServiceConfig service_config(int domain, std::size_t envs) {
   c.pool = EnvPoolConfig{envs, {"scene_a"}};
   c.sessions.max_envs_per_worker = 2;
   c.max_envs_per_round = 4;
-  return c;
-}
-
-dds::DdsConfig worker_config(int domain) {
-  dds::DdsConfig c;
-  c.domain_id = domain;
-  c.participant_name = "test-worker";
   return c;
 }
 

@@ -12,9 +12,11 @@
 #include "idl/step.h"
 #include "server/service/worker_client.h"
 #include "tests/dds/shm_files.h"
+#include "tests/server/service/fixtures.h"
 
 namespace ans::service {
 namespace {
+using fixtures::worker_config;
 using namespace std::chrono_literals;
 
 // Test double of the simulator seam: the real simulator (issue 3) is not connected to the service yet. It stamps
@@ -57,13 +59,6 @@ ServiceConfig service_config(int domain, std::size_t envs) {
   c.dds.participant_name = "test-server";
   c.pool = EnvPoolConfig{envs, {"scene_a", "scene_b"}};
   c.sessions.max_envs_per_worker = 3;
-  return c;
-}
-
-dds::DdsConfig worker_config(int domain) {
-  dds::DdsConfig c;
-  c.domain_id = domain;
-  c.participant_name = "test-worker";
   return c;
 }
 

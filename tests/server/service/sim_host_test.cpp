@@ -11,21 +11,13 @@
 #include "common/error.h"
 #include "idl/step.h"
 #include "server/service/observation_codec.h"
-#include "tests/server/sim/test_scenes.h"
+#include "tests/server/service/sim_fixtures.h"
 
 namespace ans::service {
 namespace {
+using fixtures::room;
 
 using motion::Action;
-
-sim::SceneEntry room(const std::string& id, float w, float d) {
-  sim::SceneEntry e;
-  e.id = id;
-  e.file = id + ".glb";
-  e.size_class = "small";
-  e.model = sim::SceneModel::build(sim::testing::box_room(w, d));
-  return e;
-}
 
 EpisodeCatalog catalog(std::uint64_t seed = 7) { return EpisodeCatalog({room("a", 5, 4), room("b", 4, 4)}, {}, seed); }
 
