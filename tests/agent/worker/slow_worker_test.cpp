@@ -88,9 +88,10 @@ void expect_stalled_worker_does_not_slow_others(int domain_id, const std::string
 
 TEST(SlowWorker, AStalledWorkerDoesNotSlowTheOthers) { expect_stalled_worker_does_not_slow_others(154, "udp"); }
 
-// Disabled: a known stall (docs/DDS.md, Transports): with SHM the server's writes can still wait on a stopped
-// worker's references into the server's shared segment (2 of 4 runs by hand). Run it with
-// --gtest_also_run_disabled_tests when working on the SHM path.
+// Disabled: a known, rare stall of the opt-in SHM server (docs/DDS.md, Transports): a worker stopped inside a
+// data-sharing notification lock can cost the others two 1 s lock timeouts (seen 2 of ~58 runs with batches through
+// the SHM segment, 0 of 46 with the current profiles). Run it with --gtest_also_run_disabled_tests when working on
+// the SHM path.
 TEST(SlowWorker, DISABLED_AStalledWorkerDoesNotSlowTheOthersOverShm) {
   expect_stalled_worker_does_not_slow_others(171, "shm");
 }
