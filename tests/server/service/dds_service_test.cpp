@@ -1,4 +1,4 @@
-// The DDS adapter over real Fast DDS participants in one process. Domain ids 110-112, 174, 179 (docs/DDS.md).
+// The DDS adapter over real Fast DDS participants in one process. Domain ids 110-112, 174, 179, 180 (docs/DDS.md).
 #include "server/service/dds_service.h"
 
 #include <gtest/gtest.h>
@@ -210,6 +210,50 @@ TEST(DdsService, ObservationWriterSharesDataUnlessTurnedOff) {
     }
     EXPECT_EQ(observation_pools_mapped(), data_sharing ? 1 : 0) << "data_sharing " << data_sharing;
   }
+}
+
+// The diagnostics `ans bench dds` reports: the server's stage totals and the worker's per-step timestamps add up
+// to what happened (a seam that takes 15 ms per step, 5 steps) and never exceed the round trips the worker saw.
+TEST(DdsService, StageTotalsAndStepTimingAccountForEachStep) {
+  class SleepySeam : public RecordingSeam {
+   public:
+    void step(std::span<const EnvId> envs, std::span<const std::uint8_t> actions, bool sup,
+              msg::ObservationBatch& out) override {
+      std::this_thread::sleep_for(15ms);
+      RecordingSeam::step(envs, actions, sup, out);
+    }
+  } seam;
+  DdsService service(service_config(180, 4), &seam);
+  service.start();
+  WorkerClient worker(worker_config(180));
+  ASSERT_TRUE(worker.wait_for_server(10s));
+  const std::vector<EnvId> envs = worker.join(2, 5s);
+  ASSERT_EQ(envs.size(), 2u);
+  msg::ObservationBatch batch;
+  constexpr int kSteps = 5;
+  double round_trips_s = 0;
+  for (int i = 0; i < kSteps; ++i) {
+    ASSERT_EQ(worker.step(envs, std::vector<std::uint8_t>{1, 2}, batch, 5s), std::nullopt);
+    const StepTiming& t = worker.last_step_timing();
+    EXPECT_LE(t.request_write_s, t.request_sent_s);
+    EXPECT_GE(t.batch_source_s - t.request_sent_s, 0.015) << "the answer was written before the step ended";
+    EXPECT_LE(t.batch_source_s, t.batch_received_s);
+    EXPECT_LE(t.batch_received_s, t.batch_taken_s);
+    EXPECT_GE(batch.step_time_us(), 15000u);
+    round_trips_s += t.batch_taken_s - t.request_write_s;
+  }
+  // The snapshot is refreshed at the service thread's next wake-up after the last publish.
+  ServiceStats stats = service.stats();
+  for (int i = 0; i < 200 && stats.stages.requests < kSteps; ++i, stats = service.stats()) std::this_thread::sleep_for(10ms);
+  const StageTotals& st = stats.stages;
+  ASSERT_EQ(st.requests, static_cast<std::uint64_t>(kSteps));
+  EXPECT_GE(st.step_us, kSteps * 15000.0);
+  EXPECT_GE(st.request_transit_us, 0.0);
+  EXPECT_GE(st.queued_us, 0.0);
+  EXPECT_GE(st.publish_us, 0.0);
+  // Each stage lies inside its request's round trip (publishing the last batch may not be summed yet).
+  EXPECT_LE(st.request_transit_us + st.queued_us + st.step_us + st.publish_us, 1e6 * round_trips_s);
+  EXPECT_EQ(stats.step_rounds, static_cast<std::uint64_t>(kSteps));
 }
 
 }  // namespace
