@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
 # Installs every build and run dependency of ans from Debian 12 packages. Idempotent, non-interactive.
+# `--runtime`: only what a built `ans` binary loads (the docker image's final stage).
 set -euo pipefail
 
 PKGS=(
@@ -17,6 +18,16 @@ PKGS=(
   # (docs/BENCHMARKS.md "Training throughput").
   libopenblas0-openmp
 )
+if [ "${1:-}" = "--runtime" ]; then
+  # The libraries `ans` links (readelf -d NEEDED, mapped with dpkg -S), the BLAS above, and fastdds-tools for
+  # `fastdds discovery` / `fastdds shm clean`.
+  PKGS=(
+    libembree3-3 libtbb12 libassimp5
+    libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406 libopencv-videoio406
+    libfastrtps2.9 libfastcdr1 fastdds-tools
+    libtorch1.13 libopenblas0-openmp
+  )
+fi
 
 missing=()
 for p in "${PKGS[@]}"; do
