@@ -25,6 +25,12 @@ SimHost::SimHost(const sim::SimConfig& config, const motion::MotionModel& model,
   episode_ids_.assign(num_envs, 0);
   envs_.reserve(num_envs);
   actions_.reserve(num_envs);
+  targets_.reserve(num_envs);
+  sizes_before_.reserve(num_envs);
+  fill_ = [this](std::size_t k) {
+    const Target& t = targets_[k];
+    fill_observation(*sim_, envs_[k], episode_ids_[envs_[k]], t.want_supervision, *t.obs);
+  };
   const std::vector<std::string> ids = catalog_.scene_ids();
   scene_ids_.resize(num_envs);
   for (std::size_t i = 0; i < num_envs; ++i) reset(static_cast<EnvId>(i), ids[i % ids.size()], 0);
@@ -49,14 +55,16 @@ void SimHost::observe(std::span<const EnvId> env_ids, bool want_supervision, msg
 
 void SimHost::step(std::span<const EnvId> env_ids, std::span<const std::uint8_t> actions, bool want_supervision,
                    msg::ObservationBatch& out) {
-  envs_.assign(env_ids.begin(), env_ids.end());
-  actions_.clear();
-  for (std::uint8_t a : actions) actions_.push_back(static_cast<motion::Action>(a));
-  sim_->step(envs_, actions_);
-  for (EnvId env : env_ids) append(env, want_supervision, out);
+  const StepSlice slice{env_ids, actions, want_supervision, &out};
+  step_into({&slice, 1});
 }
 
 bool SimHost::step_coalesced(std::span<const StepSlice> slices) {
+  step_into(slices);
+  return true;
+}
+
+void SimHost::step_into(std::span<const StepSlice> slices) {
   envs_.clear();
   actions_.clear();
   for (const StepSlice& s : slices) {
@@ -64,10 +72,25 @@ bool SimHost::step_coalesced(std::span<const StepSlice> slices) {
     envs_.insert(envs_.end(), s.env_ids.begin(), s.env_ids.end());
     for (std::uint8_t a : s.actions) actions_.push_back(static_cast<motion::Action>(a));
   }
-  sim_->step(envs_, actions_);  // validates everything (duplicates across slices too) before stepping
-  for (const StepSlice& s : slices)
-    for (EnvId env : s.env_ids) append(env, s.want_supervision, *s.out);
-  return true;
+  // Size every batch before taking pointers into any (slices may share one).
+  sizes_before_.clear();
+  for (const StepSlice& s : slices) sizes_before_.push_back(s.out->envs().size());
+  for (const StepSlice& s : slices) s.out->envs().resize(s.out->envs().size() + s.env_ids.size());
+  targets_.clear();
+  for (std::size_t j = 0; j < slices.size(); ++j) {
+    auto& entries = slices[j].out->envs();
+    std::size_t first = sizes_before_[j];
+    for (std::size_t q = 0; q < j; ++q)  // earlier slices on the same batch took the entries before ours
+      if (slices[q].out == slices[j].out) first += slices[q].env_ids.size();
+    for (std::size_t e = 0; e < slices[j].env_ids.size(); ++e)
+      targets_.push_back({&entries[first + e], slices[j].want_supervision});
+  }
+  try {
+    sim_->step(envs_, actions_, fill_);  // validates everything (duplicates across slices too) before stepping
+  } catch (...) {
+    for (std::size_t j = slices.size(); j-- > 0;) slices[j].out->envs().resize(sizes_before_[j]);
+    throw;
+  }
 }
 
 void SimHost::append(EnvId env, bool want_supervision, msg::ObservationBatch& out) const {

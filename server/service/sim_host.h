@@ -41,9 +41,16 @@ class SimHost final : public SimulatorSeam {
   std::uint64_t episode_id(EnvId env) const { return episode_ids_.at(env); }
 
  private:
-  // Appends env's observation to out, serially on the calling (service) thread: with the depth encoding vectorised
-  // a fill is ~15-25 us, and waking the TBB pool for it cost more CPU than it saved (docs/DDS.md).
+  // Appends env's observation to out on the calling thread (observe(): resets, first frames).
   void append(EnvId env, bool want_supervision, msg::ObservationBatch& out) const;
+  // Steps envs_ / actions_ and fills targets_[k] for envs_[k] inside the simulator's ground-truth parallel region
+  // (no extra TBB wake-up: a separate parallel fill cost more CPU than it saved, docs/DDS.md). Sizes the batches
+  // first and restores them when the step throws (it throws before stepping anything).
+  struct Target {
+    msg::EnvObservation* obs = nullptr;
+    bool want_supervision = false;
+  };
+  void step_into(std::span<const StepSlice> slices);
 
   const EpisodeCatalog& catalog_;
   std::unique_ptr<sim::Simulator> sim_;
@@ -51,6 +58,9 @@ class SimHost final : public SimulatorSeam {
   std::vector<std::uint64_t> episode_ids_;
   std::vector<std::size_t> envs_;           // step() buffers, reserved for all envs
   std::vector<motion::Action> actions_;
+  std::vector<Target> targets_;
+  std::vector<std::size_t> sizes_before_;
+  sim::Simulator::EnvDone fill_;  // fills targets_[k] from envs_[k]
 };
 
 // Fills one wire observation of env i from the simulator's current state (shared with tests and benchmarks).

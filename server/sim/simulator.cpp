@@ -204,6 +204,10 @@ void Simulator::step(std::span<const motion::Action> actions) {
 }
 
 void Simulator::step(std::span<const size_t> envs, std::span<const motion::Action> actions) {
+  step(envs, actions, EnvDone{});
+}
+
+void Simulator::step(std::span<const size_t> envs, std::span<const motion::Action> actions, const EnvDone& env_done) {
   if (envs.size() != actions.size())
     throw Error("simulator: got " + std::to_string(actions.size()) + " actions for " + std::to_string(envs.size()) +
                 " listed envs");
@@ -230,10 +234,10 @@ void Simulator::step(std::span<const size_t> envs, std::span<const motion::Actio
   for (size_t k = 0; k < envs.size(); ++k)
     if (!envs_[envs[k]]->done) apply_action(*envs_[envs[k]], actions[k]);
   timing_.motion_ms = ms_since(t0);
-  observe(envs);
+  observe(envs, env_done ? &env_done : nullptr);
 }
 
-void Simulator::observe(std::span<const size_t> envs) {
+void Simulator::observe(std::span<const size_t> envs, const EnvDone* env_done) {
   auto t0 = Clock::now();
   const size_t n = envs.size();
   if (!subset_frames_[n - 1]) {
@@ -253,7 +257,7 @@ void Simulator::observe(std::span<const size_t> envs) {
   }
   timing_.render_ms = ms_since(t0);
   t0 = Clock::now();
-  ground_truth(envs);
+  ground_truth(envs, env_done);
   timing_.ground_truth_ms = ms_since(t0);
 }
 
@@ -270,24 +274,28 @@ void Simulator::observe() {
   timing_.ground_truth_ms = ms_since(t0);
 }
 
-void Simulator::ground_truth(std::span<const size_t> envs) {
-  if (config_.ground_truth) {
-    const int v = config_.projection.vision_range;
-    const size_t vv = static_cast<size_t>(v) * v;
-    const size_t n = envs.empty() ? envs_.size() : envs.size();
-    pool_->arena.execute([&] {
-      tbb::parallel_for(size_t{0}, n, [&](size_t j) {
-        const size_t k = envs.empty() ? j : envs[j];
-        EnvState& env = *envs_[k];
-        projector_->project(frames_.depth(k), env.gt_patch);
-        env.last.new_covered_m2 = nav::update_coverage(env.coverage, env.episode.scene->maps(),
-                                                       std::span<const float>(env.gt_patch).subspan(vv), v,
-                                                       config_.projection.cell_m, env.T_world_agent);
-        env.last.covered_m2 = env.coverage.covered_m2();
-        env.last.coverage_ratio = env.coverage.covered_fraction();
-      });
-    });
+void Simulator::ground_truth(std::span<const size_t> envs, const EnvDone* env_done) {
+  if (!config_.ground_truth) {
+    if (env_done != nullptr)
+      for (size_t j = 0; j < envs.size(); ++j) (*env_done)(j);
+    return;
   }
+  const int v = config_.projection.vision_range;
+  const size_t vv = static_cast<size_t>(v) * v;
+  const size_t n = envs.empty() ? envs_.size() : envs.size();
+  pool_->arena.execute([&] {
+    tbb::parallel_for(size_t{0}, n, [&](size_t j) {
+      const size_t k = envs.empty() ? j : envs[j];
+      EnvState& env = *envs_[k];
+      projector_->project(frames_.depth(k), env.gt_patch);
+      env.last.new_covered_m2 = nav::update_coverage(env.coverage, env.episode.scene->maps(),
+                                                     std::span<const float>(env.gt_patch).subspan(vv), v,
+                                                     config_.projection.cell_m, env.T_world_agent);
+      env.last.covered_m2 = env.coverage.covered_m2();
+      env.last.coverage_ratio = env.coverage.covered_fraction();
+      if (env_done != nullptr) (*env_done)(j);
+    });
+  });
 }
 
 }  // namespace ans::sim

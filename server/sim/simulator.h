@@ -6,6 +6,7 @@
 // Frames: the agent frame is x forward, y left, z up. T_world_agent is the true pose; T_world_odom is the pose
 // integrated from the odometry readings (dead reckoning, starting at the true start pose).
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <span>
@@ -100,6 +101,11 @@ class Simulator {
   // call; every other env is untouched (state, RNG, frames, results). For those envs the results equal step()'s.
   // Used by the DDS server, which steps one worker's environments when its batch arrives. last_timing() covers it.
   void step(std::span<const size_t> envs, std::span<const motion::Action> actions);
+  // Same, and calls env_done(k) once envs[k]'s frame, result and ground truth are final, from the worker thread
+  // that computed its ground truth (so the calls run in parallel, in any order; each may read only env envs[k]).
+  // The DDS server encodes each observation there instead of in a serial pass after the step.
+  using EnvDone = std::function<void(size_t k)>;
+  void step(std::span<const size_t> envs, std::span<const motion::Action> actions, const EnvDone& env_done);
 
   const EnvState& state(size_t i) const { return *envs_[i]; }
   const StepResult& result(size_t i) const { return envs_[i]->last; }
@@ -117,8 +123,9 @@ class Simulator {
   const motion::BoundModel* bound_for(const std::shared_ptr<const SceneModel>& scene);
   void apply_action(EnvState& env, motion::Action action);
   void observe();  // render all envs in one call, then GT + coverage per env
-  void observe(std::span<const size_t> envs);  // the same for a subset (rendered into a scratch batch)
-  void ground_truth(std::span<const size_t> envs);  // GT projection + coverage of envs (empty = all)
+  // The same for a subset (rendered into a scratch batch); env_done as in step().
+  void observe(std::span<const size_t> envs, const EnvDone* env_done = nullptr);
+  void ground_truth(std::span<const size_t> envs, const EnvDone* env_done = nullptr);  // GT + coverage (empty = all)
 
   struct Pool;  // TBB arena for the per-env ground truth (kept out of this header)
   std::unique_ptr<Pool> pool_;

@@ -186,6 +186,45 @@ TEST(SimHost, CoalescedStepEqualsSteppingEachRequestAlone) {
   EXPECT_EQ(together.simulator().state(2).step, before);
 }
 
+// The observations are encoded inside the simulator's parallel ground-truth region (two threads here); each must be
+// exactly what the serial fill_observation gives from the state after the step, also when two requests share one
+// batch, and a step that throws leaves every batch as it was.
+TEST(SimHost, ParallelFillEqualsTheSerialFillAndAFailedStepLeavesTheBatches) {
+  const EpisodeCatalog cat = catalog();
+  const motion::MotionModel model = motion::MotionModel::builtin("locobot");
+  sim::SimConfig c = config();
+  c.render_threads = 2;
+  SimHost host(c, model, cat, 6);
+  for (EnvId e = 0; e < 6; ++e) host.reset(e, e % 2 ? "b" : "a", 11 + e);
+  const std::vector<EnvId> a{4, 1}, b{0, 5, 2}, d{3};
+  msg::ObservationBatch shared, own;
+  for (int k = 0; k < 8; ++k) {
+    const auto act = [k](int j) { return static_cast<std::uint8_t>((k + j) % 3); };
+    const std::vector<std::uint8_t> aa{act(0), act(1)}, ba{act(2), act(0), act(1)}, da{act(2)};
+    shared.envs().clear();
+    own.envs().clear();
+    const SimulatorSeam::StepSlice slices[] = {{a, aa, true, &shared}, {b, ba, false, &own}, {d, da, false, &shared}};
+    ASSERT_TRUE(host.step_coalesced(slices));
+    ASSERT_EQ(shared.envs().size(), 3u);
+    ASSERT_EQ(own.envs().size(), 3u);
+    const std::vector<std::pair<const msg::EnvObservation*, bool>> got{
+        {&shared.envs()[0], true}, {&shared.envs()[1], true}, {&shared.envs()[2], false},
+        {&own.envs()[0], false},   {&own.envs()[1], false},   {&own.envs()[2], false}};
+    const std::vector<EnvId> order{4, 1, 3, 0, 5, 2};
+    for (std::size_t i = 0; i < got.size(); ++i) {
+      msg::EnvObservation ref;
+      fill_observation(host.simulator(), order[i], host.episode_id(order[i]), got[i].second, ref);
+      EXPECT_TRUE(*got[i].first == ref) << "env " << order[i] << " step " << k;
+    }
+  }
+  const std::vector<EnvId> twice{2};
+  const std::vector<std::uint8_t> one{0};
+  const SimulatorSeam::StepSlice bad[] = {{twice, one, false, &own}, {twice, one, false, &shared}};
+  EXPECT_THROW(host.step_coalesced(bad), Error);
+  EXPECT_EQ(own.envs().size(), 3u);
+  EXPECT_EQ(shared.envs().size(), 3u);
+}
+
 TEST(ObservationCodec, DepthAndBitsRoundTrip) {
   EXPECT_EQ(codec::depth_to_mm(0.0f), 0);
   EXPECT_EQ(codec::depth_to_mm(-1.0f), 0);
