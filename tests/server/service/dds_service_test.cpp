@@ -62,13 +62,18 @@ ServiceConfig service_config(int domain, std::size_t envs) {
   return c;
 }
 
+// The worker's environments once it has found the server and joined (none if it found no server).
+std::vector<EnvId> join_when_found(WorkerClient& worker, std::size_t count) {
+  if (!worker.wait_for_server(10s)) return {};
+  return worker.join(count, 5s);
+}
+
 TEST(DdsService, JoinResetStepRoundTrip) {
   RecordingSeam seam;
   DdsService service(service_config(110, 4), &seam);
   service.start();
   WorkerClient worker(worker_config(110));
-  ASSERT_TRUE(worker.wait_for_server(10s));
-  const std::vector<EnvId> envs = worker.join(2, 5s);
+  const std::vector<EnvId> envs = join_when_found(worker, 2);
   EXPECT_EQ(envs, (std::vector<EnvId>{0, 1}));
 
   msg::ObservationBatch batch;
@@ -140,8 +145,7 @@ TEST(DdsService, WithoutSimulatorAnswersNotServing) {
   DdsService service(service_config(112, 2), nullptr);
   service.start();
   WorkerClient worker(worker_config(112));
-  ASSERT_TRUE(worker.wait_for_server(10s));
-  const std::vector<EnvId> envs = worker.join(1, 5s);
+  const std::vector<EnvId> envs = join_when_found(worker, 1);
   msg::ObservationBatch batch;
   auto rej = worker.step(envs, std::vector<std::uint8_t>{0}, batch, 5s);
   ASSERT_TRUE(rej.has_value());
@@ -198,8 +202,7 @@ TEST(DdsService, ObservationWriterSharesDataUnlessTurnedOff) {
     DdsService service(config, &seam);
     service.start();
     WorkerClient worker(worker_config(179));
-    ASSERT_TRUE(worker.wait_for_server(10s));
-    const std::vector<EnvId> envs = worker.join(2, 5s);
+    const std::vector<EnvId> envs = join_when_found(worker, 2);
     ASSERT_EQ(envs.size(), 2u);
     msg::ObservationBatch batch;
     for (std::uint8_t a = 0; a < 3; ++a) {
@@ -226,8 +229,7 @@ TEST(DdsService, StageTotalsAndStepTimingAccountForEachStep) {
   DdsService service(service_config(180, 4), &seam);
   service.start();
   WorkerClient worker(worker_config(180));
-  ASSERT_TRUE(worker.wait_for_server(10s));
-  const std::vector<EnvId> envs = worker.join(2, 5s);
+  const std::vector<EnvId> envs = join_when_found(worker, 2);
   ASSERT_EQ(envs.size(), 2u);
   msg::ObservationBatch batch;
   constexpr int kSteps = 5;
