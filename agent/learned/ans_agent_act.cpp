@@ -173,7 +173,6 @@ void AnsAgent::Impl::plan_rows(std::span<const std::size_t> env_ids, std::span<c
     bins[3 * j + 1] = std::min(networks::distance_bin(plan.distance_m), arch.local.distance_bins - 1);
     bins[3 * j + 2] = arch.local.time_bins > 0 ? networks::time_bin(e.steps_since_goal, arch.local.time_bins) : 0;
   });
-
 }
 
 }  // namespace ans::learned

@@ -31,7 +31,9 @@ namespace ans::learned {
 
 namespace detail {
 using Clock = std::chrono::steady_clock;
-inline double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+inline double ms_since(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
 
 inline std::int32_t to_code(planning::LocalAction a) {
   switch (a) {

@@ -57,7 +57,7 @@ struct LearnedOptions {
   std::string global_goals = "sample";  // eval: sample | mean (learned::GoalChoice)
   bool no_pose_estimator = false;
   bool new_goal_when_reached = false;  // a deviation: a new decision when a goal is reached early (off = reference)
-  bool pose_estimator_always = false;  // apply the correction even when slam_pose.json says it is not better  // the reference's schedule: no new decision when a goal is reached
+  bool pose_estimator_always = false;  // apply the correction even when slam_pose.json says it is not better
   // LibTorch intra-op threads. 1 by default: the renderer and the agent pool share the cores, and OpenMP's
   // spinning threads collapse when oversubscribed (docs/BENCHMARKS.md, learned agent: tiny 250 -> 11-44 frames/s
   // with 2 threads on a loaded 2-core machine).

@@ -48,8 +48,9 @@ struct DdsOptions {
 struct ServerTransportOption {
   std::string kind = "udp";
   void add_to(CLI::App& cmd) {
-    cmd.add_option("--transport", kind, "server <-> worker transport on one host: udp|shm (shm: UDP to remote peers); observation batches "
-                   "use data-sharing with same-host workers either way unless --no-shm")
+    cmd.add_option("--transport", kind,
+                   "server <-> worker transport on one host: udp|shm (shm: UDP to remote peers); observation "
+                   "batches use data-sharing with same-host workers either way unless --no-shm")
         ->check(CLI::IsMember({"udp", "shm"}))
         ->capture_default_str();
   }

@@ -26,7 +26,7 @@ SimHost::SimHost(const sim::SimConfig& config, const motion::MotionModel& model,
   envs_.reserve(num_envs);
   actions_.reserve(num_envs);
   targets_.reserve(num_envs);
-  sizes_before_.reserve(num_envs);
+  first_entry_.reserve(num_envs);
   fill_ = [this](std::size_t k) {
     const Target& t = targets_[k];
     fill_observation(*sim_, envs_[k], episode_ids_[envs_[k]], t.want_supervision, *t.obs);
@@ -72,23 +72,21 @@ void SimHost::step_into(std::span<const StepSlice> slices) {
     envs_.insert(envs_.end(), s.env_ids.begin(), s.env_ids.end());
     for (std::uint8_t a : s.actions) actions_.push_back(static_cast<motion::Action>(a));
   }
-  // Size every batch before taking pointers into any (slices may share one).
-  sizes_before_.clear();
-  for (const StepSlice& s : slices) sizes_before_.push_back(s.out->envs().size());
-  for (const StepSlice& s : slices) s.out->envs().resize(s.out->envs().size() + s.env_ids.size());
-  targets_.clear();
-  for (std::size_t j = 0; j < slices.size(); ++j) {
-    auto& entries = slices[j].out->envs();
-    std::size_t first = sizes_before_[j];
-    for (std::size_t q = 0; q < j; ++q)  // earlier slices on the same batch took the entries before ours
-      if (slices[q].out == slices[j].out) first += slices[q].env_ids.size();
-    for (std::size_t e = 0; e < slices[j].env_ids.size(); ++e)
-      targets_.push_back({&entries[first + e], slices[j].want_supervision});
+  // Size every batch before taking pointers into any (slices may share one); each slice's entries start where the
+  // batch ended when it was sized.
+  first_entry_.clear();
+  for (const StepSlice& s : slices) {
+    first_entry_.push_back(s.out->envs().size());
+    s.out->envs().resize(s.out->envs().size() + s.env_ids.size());
   }
+  targets_.clear();
+  for (std::size_t j = 0; j < slices.size(); ++j)
+    for (std::size_t e = 0; e < slices[j].env_ids.size(); ++e)
+      targets_.push_back({&slices[j].out->envs()[first_entry_[j] + e], slices[j].want_supervision});
   try {
     sim_->step(envs_, actions_, fill_);  // validates everything (duplicates across slices too) before stepping
   } catch (...) {
-    for (std::size_t j = slices.size(); j-- > 0;) slices[j].out->envs().resize(sizes_before_[j]);
+    for (std::size_t j = slices.size(); j-- > 0;) slices[j].out->envs().resize(first_entry_[j]);  // in reverse
     throw;
   }
 }

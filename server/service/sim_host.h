@@ -59,7 +59,7 @@ class SimHost final : public SimulatorSeam {
   std::vector<std::size_t> envs_;           // step() buffers, reserved for all envs
   std::vector<motion::Action> actions_;
   std::vector<Target> targets_;
-  std::vector<std::size_t> sizes_before_;
+  std::vector<std::size_t> first_entry_;  // per slice
   sim::Simulator::EnvDone fill_;  // fills targets_[k] from envs_[k]
 };
 

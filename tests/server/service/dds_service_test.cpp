@@ -246,7 +246,8 @@ TEST(DdsService, StageTotalsAndStepTimingAccountForEachStep) {
   }
   // The snapshot is refreshed at the service thread's next wake-up after the last publish.
   ServiceStats stats = service.stats();
-  for (int i = 0; i < 200 && stats.stages.requests < kSteps; ++i, stats = service.stats()) std::this_thread::sleep_for(10ms);
+  for (int i = 0; i < 200 && stats.stages.requests < kSteps; ++i, stats = service.stats())
+    std::this_thread::sleep_for(10ms);
   const StageTotals& st = stats.stages;
   ASSERT_EQ(st.requests, static_cast<std::uint64_t>(kSteps));
   EXPECT_GE(st.step_us, kSteps * 15000.0);
