@@ -4,10 +4,12 @@
 // MODE: echo       answer each StepRequest with an ObservationBatch of as many envs (until SIGTERM)
 //       idle       create endpoints (observation writer + reader, data-sharing), wait for SIGTERM
 //       publish    write an ObservationBatch every 20 ms (until SIGTERM)
-//       subscribe  print "received 1" after the first batch, or "received 0" after timeout_ms or on SIGTERM
+//       subscribe  print "received 1" after the first batch, or "received 0" on SIGTERM or when timeout_ms has
+//                  passed since the later of its start and its reader's first match
 //       inject     write StepRequests every 20 ms (until SIGTERM)
 //       discovery  run a discovery server on address=A port=P (until SIGTERM)
 // Prints "ready" once its endpoints exist; exits 0 on SIGTERM after deleting every DDS entity.
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
@@ -64,8 +66,11 @@ int run(const std::string& mode, std::map<std::string, std::string>& opt) {
     std::string sender;
     while (!ans::dds::ShutdownSignal::requested()) {
       if (!requests.take_wait(req, 200ms, &sender)) continue;
-      // The requester may have matched our writer before we know its reader (see Writer::matched_participant).
-      ans::dds::detail::wait_until([&] { return obs.matched_participant(sender); }, 2000ms);
+      // The requester may have matched our writer before we know its reader (see Writer::matched_participant):
+      // a batch written before that never reaches it (VOLATILE), so wait for the match itself, not a fixed time.
+      while (!obs.matched_participant(sender) && !ans::dds::ShutdownSignal::requested()) {
+        ans::dds::detail::wait_until([&] { return obs.matched_participant(sender); }, 200ms);
+      }
       batch.worker(req.worker());
       batch.request_id(req.request_id());
       batch.seq(req.seq());
@@ -106,11 +111,19 @@ int run(const std::string& mode, std::map<std::string, std::string>& opt) {
   } else if (mode == "subscribe") {
     ans::dds::Reader<msg::ObservationBatchPubSubType> r(p, ans::dds::topics::kObservation, ans::dds::profiles::kObservationReader);
     ready();
-    const int timeout_ms = opt.count("timeout_ms") ? std::atoi(opt["timeout_ms"].c_str()) : 5000;
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-    bool got = false;
+    const auto timeout =
+        std::chrono::milliseconds(opt.count("timeout_ms") ? std::atoi(opt["timeout_ms"].c_str()) : 5000);
+    // The timeout runs from the first match too: how long discovery takes on a loaded machine is not the
+    // question, whether a matched writer's sample arrives is (a sample that reached the reader before it knew
+    // the writer comes again on the writer's next heartbeat).
+    auto deadline = std::chrono::steady_clock::now() + timeout;
+    bool got = false, matched = false;
     while (!got && !ans::dds::ShutdownSignal::requested() && std::chrono::steady_clock::now() < deadline) {
       got = r.take_wait(batch, 100ms);
+      if (!matched && r.matched() > 0) {
+        matched = true;
+        deadline = std::max(deadline, std::chrono::steady_clock::now() + timeout);
+      }
     }
     std::printf("received %d\n", got ? 1 : 0);
     std::fflush(stdout);

@@ -3,6 +3,7 @@
 // discovery` runs) is up. Domain id 105, server port 17105.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <thread>
 
 #include "dds/endpoint.h"
@@ -36,14 +37,24 @@ TEST(DiscoveryServer, ClientsMatchOnlyThroughTheServer) {
 
   test::ChildProcess server({ANS_DDS_PEER, "discovery", domain, "address=127.0.0.1", "port=17105"});
   ASSERT_EQ(server.line(), "ready");
-  ASSERT_TRUE(w.wait_for_matched(1, 10s)) << "no match through the discovery server";
+  ASSERT_TRUE(w.wait_for_matched(1, 60s)) << "no match through the discovery server";
 
-  // RELIABLE and the writer knows the reader now: one sample must arrive.
-  msg::ObservationBatch batch;
-  batch.worker("any");
-  batch.envs().resize(1);
-  ASSERT_TRUE(w.write(batch));
+  // The writer knows the reader now, but the reader may not know the writer yet (matching is not symmetric in
+  // time), and a VOLATILE sample it gets before that is not delivered: write until the reader reports one.
+  std::atomic<bool> writing{true};
+  std::thread writer([&] {
+    msg::ObservationBatch batch;
+    batch.worker("any");
+    batch.envs().resize(1);
+    for (std::uint64_t i = 1; writing.load(); ++i) {
+      batch.request_id(i);
+      w.write(batch);
+      std::this_thread::sleep_for(20ms);
+    }
+  });
   EXPECT_EQ(reader.line(), "received 1");
+  writing.store(false);
+  writer.join();
   EXPECT_EQ(reader.wait(), 0);
   EXPECT_EQ(server.stop(), 0);
 }

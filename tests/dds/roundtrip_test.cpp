@@ -31,7 +31,8 @@ TEST(TwoProcesses, ObservationBatchRoundTrip) {
     req.seq(i);
     req.actions({0, 1, 2, static_cast<std::uint8_t>(i % 3)});
     ASSERT_TRUE(requests.write(req));
-    ASSERT_TRUE(obs.take_wait(batch, 5s)) << "no batch for request " << i;
+    // The first answer waits for the peer's writer to match our reader (matching is not symmetric in time).
+    ASSERT_TRUE(obs.take_wait(batch, i == 1 ? 60s : 5s)) << "no batch for request " << i;
     EXPECT_EQ(batch.request_id(), i);
     ASSERT_EQ(batch.envs().size(), 4u);
     EXPECT_EQ(batch.envs()[3].env_id(), 8u);

@@ -59,7 +59,8 @@ TEST(WorkerFilter, ReaderOfOneWorkerGetsOnlyItsBatches) {
     req.worker("worker-a");
     req.request_id(i);
     ASSERT_TRUE(requests.write(req));
-    ASSERT_TRUE(mine.take_wait(batch, 5s)) << "no batch for worker-a, round " << i;
+    // The first answer waits for the peer's writer to match our reader (matching is not symmetric in time).
+    ASSERT_TRUE(mine.take_wait(batch, i == 1 ? 60s : 5s)) << "no batch for worker-a, round " << i;
     EXPECT_EQ(batch.worker().to_string(), "worker-a");
     EXPECT_EQ(batch.request_id(), i);
   }
