@@ -5,6 +5,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <vector>
 
 #include "common/error.h"
 
@@ -32,6 +33,27 @@ void write_text_file(const fs::path& path, const std::string& text) {
   if (!out) throw Error(path.string() + ": cannot open for writing");
   out.write(text.data(), static_cast<std::streamsize>(text.size()));
   if (!out) throw Error(path.string() + ": write failed");
+}
+
+fs::path find_beside_executable(const fs::path& relative, std::string* looked) {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return {};
+  std::vector<fs::path> candidates;
+  fs::path dir = exe.parent_path();
+  for (int up = 0; up <= 3 && !dir.empty(); ++up, dir = dir.parent_path()) {
+    candidates.push_back(dir / relative);
+    if (dir == dir.root_path()) break;
+  }
+  candidates.push_back(exe.parent_path() / ".." / "share" / "ans" / relative);
+  for (const fs::path& c : candidates) {
+    if (fs::exists(c)) return c.lexically_normal();
+    if (looked != nullptr) {
+      looked->push_back(' ');  // not " " + path: GCC 12's -Wrestrict false positive
+      looked->append(c.lexically_normal().string());
+    }
+  }
+  return {};
 }
 
 std::string gunzip(const std::string& data, const std::string& what) {

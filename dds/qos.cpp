@@ -9,6 +9,7 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 
 #include "common/error.h"
+#include "common/files.h"
 #include "common/log.h"
 
 namespace ans::dds {
@@ -24,22 +25,8 @@ std::string find_qos_profiles_file(const std::string& explicit_path) {
     require(fs::is_regular_file(env), std::string("dds: $ANS_QOS_PROFILES=") + env + " does not exist");
     return env;
   }
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    fs::path dir = exe.parent_path();
-    std::vector<fs::path> candidates;
-    for (int up = 0; up <= 3 && !dir.empty(); ++up, dir = dir.parent_path()) {
-      candidates.push_back(dir / kQosProfilesFileName);
-      if (dir == dir.root_path()) break;
-    }
-    candidates.push_back(exe.parent_path() / ".." / "share" / "ans" / kQosProfilesFileName);
-    for (const fs::path& c : candidates) {
-      if (fs::is_regular_file(c)) return c.lexically_normal().string();
-      looked.push_back(' ');
-      looked.append(c.lexically_normal().string());
-    }
-  }
+  const fs::path found = find_beside_executable(kQosProfilesFileName, &looked);
+  if (!found.empty() && fs::is_regular_file(found)) return found.string();
   throw Error(std::string("dds: cannot find ") + kQosProfilesFileName + " (looked in:" + looked +
               "); set $ANS_QOS_PROFILES");
 }

@@ -438,6 +438,15 @@ std::vector<std::pair<std::string, std::string>> Learner::next_weights() {
           {"local", networks::weights_to_bytes(*m.local_net)}};
 }
 
+void Learner::init_weights(const std::filesystem::path& dir) {
+  require(impl_->counters.slam_updates + impl_->counters.local_updates + impl_->counters.ppo_updates == 0,
+          "trainer: initial weights must be loaded before any update");
+  // load() replaces the tensors' data in place, so the optimisers keep training the same parameters.
+  networks::load_weights(*impl_->slam_net, (dir / "slam.pt").string());
+  networks::load_weights(*impl_->global_net, (dir / "global.pt").string());
+  networks::load_weights(*impl_->local_net, (dir / "local.pt").string());
+}
+
 void Learner::export_weights(const std::filesystem::path& dir) const {
   std::filesystem::create_directories(dir);
   // Written beside, then renamed: a worker reading the folder never sees half a file.

@@ -82,6 +82,11 @@ class Learner {
   std::vector<std::pair<std::string, std::string>> next_weights();
   void export_weights(const std::filesystem::path& dir) const;  // slam.pt, global.pt, local.pt (save_weights)
 
+  // Starts the networks from DIR/slam.pt, global.pt, local.pt (export_weights' files: a finished run or shipped
+  // weights), before any update; optimisers and counters stay fresh. Throws ans::Error naming a missing or
+  // mismatched file.
+  void init_weights(const std::filesystem::path& dir);
+
   // Checkpoint: DIR/checkpoint.pt (networks, optimisers, counters, generators) + DIR/memory.bin (SLAM memory).
   // Partial streams (unpaired steps, incomplete sequences/columns, GRU states) are not kept: they restart.
   void save(const std::filesystem::path& dir, bool with_memory = true) const;

@@ -68,7 +68,9 @@ struct LearnedOptions {
     cmd.add_option("--arch", arch, "--policy ans: network sizes paper|small|tiny")
         ->check(CLI::IsMember({"paper", "small", "tiny"}))
         ->capture_default_str();
-    cmd.add_option("--weights", weights, "--policy ans: folder with slam.pt, global.pt, local.pt (missing = random)");
+    cmd.add_option("--weights", weights,
+                   "--policy ans: folder with slam.pt, global.pt, local.pt (missing = random), or the name of a "
+                   "shipped model (models/NAME, e.g. ans-small)");
     cmd.add_option("--local", local, "--policy ans: local policy network|deterministic")
         ->check(CLI::IsMember({"network", "deterministic"}))
         ->capture_default_str();

@@ -10,6 +10,7 @@
 
 #include "apps/ans/commands.h"
 #include "apps/ans/dds_options.h"
+#include "apps/ans/models.h"
 #include "common/error.h"
 #include "common/log.h"
 #include "dds/shutdown.h"
@@ -22,7 +23,7 @@ namespace {
 
 struct TrainerArgs {
   trainer::TrainerRunConfig run;
-  std::string run_dir, codec = "jpeg";
+  std::string run_dir, init_weights, codec = "jpeg";
   double memory_gb = 8.0;
   int threads = 0;
   std::string precision = "auto";
@@ -33,6 +34,7 @@ struct TrainerArgs {
 void run(TrainerArgs& a) {
   trainer::TrainerRunConfig c = a.run;
   c.run_dir = a.run_dir;
+  if (!a.init_weights.empty()) c.init_weights = resolve_weights(a.init_weights);
   require(a.memory_gb > 0, "trainer: --memory-gb must be positive");
   c.learner.memory.max_bytes = static_cast<std::size_t>(a.memory_gb * (1ull << 30));
   c.learner.memory.codec = trainer::parse_frame_codec(a.codec);
@@ -65,6 +67,9 @@ void add_trainer_command(CLI::App& app) {
   cmd->add_option("--run", a->run_dir, "run folder: checkpoint/, metrics.jsonl/.csv, report.html, slam/global/local.pt");
   cmd->add_option("--arch", l.arch, "network sizes: paper|small|tiny")->capture_default_str();
   cmd->add_flag("--resume", a->run.resume, "continue the run's checkpoint exactly");
+  cmd->add_option("--init-weights", a->init_weights,
+                  "start a new run from slam.pt, global.pt, local.pt in this folder (a finished run, or a shipped "
+                  "model's name, e.g. ans-small); optimisers start fresh");
   cmd->add_option("--seconds", a->run.seconds, "stop after S seconds (0: until SIGINT/SIGTERM)")->capture_default_str();
   cmd->add_option("--seed", l.seed, "seed of the networks' initialisation and memory sampling")->capture_default_str();
   cmd->add_option("--threads", a->threads, "LibTorch threads, 0 = all cores")->capture_default_str();

@@ -4,6 +4,7 @@
 #include <span>
 
 #include "apps/ans/agent_setup.h"
+#include "apps/ans/models.h"
 #include "common/log.h"
 
 #if ANS_WITH_LEARNED
@@ -49,7 +50,7 @@ LearnedAgent make_learned_agent(const LearnedOptions& o, bool train, std::size_t
   c.new_goal_when_reached = o.new_goal_when_reached;
   c.seed = o.seed;
   auto agent = std::make_unique<learned::AnsAgent>(envs, c, map);
-  if (!o.weights.empty()) agent->load_weights_dir(o.weights);
+  if (!o.weights.empty()) agent->load_weights_dir(resolve_weights(o.weights));
   LearnedAgent out;
   out.ans = agent.get();
   out.perception = agent.get();

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "agent/worker/trainer_link.h"
+#include "common/error.h"
 #include "server/sim/simulator.h"
 #include "tests/server/sim/test_scenes.h"
 #include "tests/trainer/samples.h"
@@ -98,6 +99,45 @@ TEST(Learner, ResumeContinuesExactly) {
     after_b.push_back(b.take_metrics()[0].second);
   }
   EXPECT_EQ(after_a, after_b);
+  std::filesystem::remove_all(dir);
+}
+
+// A new run from a finished run's (or shipped) weights: the networks hold them, and the fresh optimisers train
+// those very parameters (a load that swapped tensors would leave the optimisers updating orphans).
+TEST(Learner, InitWeightsStartsFromExportedNetworksAndTrainsThem) {
+  TrainerConfig c = tiny();
+  c.slam_updates = 100, c.slam_per_steps = 1, c.max_credit = 1000;
+  const auto dir = std::filesystem::temp_directory_path() / ("ans-learner-init-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  Learner a(c);
+  for (int k = 0; k < 10; ++k) ASSERT_FALSE(a.add_step("w", test::step_sample(0, 1, k)));
+  for (int k = 0; k < 3; ++k) ASSERT_FALSE(a.train_once().empty());
+  a.export_weights(dir);
+  const auto trained = a.next_weights();
+
+  c.seed = 2;  // other initial networks
+  Learner b(c);
+  EXPECT_NE(b.next_weights()[0].second, trained[0].second);
+  b.init_weights(dir);
+  const auto loaded = b.next_weights();
+  ASSERT_EQ(loaded.size(), trained.size());
+  for (std::size_t i = 0; i < loaded.size(); ++i) EXPECT_EQ(loaded[i].second, trained[i].second) << loaded[i].first;
+  for (int k = 0; k < 10; ++k) ASSERT_FALSE(b.add_step("w", test::step_sample(0, 1, k)));
+  ASSERT_EQ(b.train_once(), "local");
+  ASSERT_EQ(b.train_once(), "slam");
+  const auto after = b.next_weights();
+  EXPECT_NE(after[0].second, loaded[0].second) << "the SLAM update did not change the loaded network";
+  EXPECT_NE(after[2].second, loaded[2].second) << "the imitation update did not change the loaded network";
+  EXPECT_THROW(b.init_weights(dir), Error);  // only before any update
+
+  Learner missing(c);
+  std::filesystem::remove(dir / "local.pt");
+  try {
+    missing.init_weights(dir);
+    ADD_FAILURE() << "no error for a folder without local.pt";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("local.pt"), std::string::npos) << e.what();
+  }
   std::filesystem::remove_all(dir);
 }
 

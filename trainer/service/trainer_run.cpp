@@ -41,6 +41,8 @@ void TrainerRunConfig::validate() const {
   require(seconds >= 0, "trainer: --seconds must be >= 0");
   require(broadcast_every >= 1 && broadcast_every_s > 0, "trainer: --broadcast-every and --broadcast-every-s must be positive");
   require(checkpoint_every >= 1, "trainer: --checkpoint-every must be >= 1");
+  require(!(resume && !init_weights.empty()),
+          "trainer: --init-weights starts a new run; --resume continues one from its checkpoint (give one of them)");
   require(metrics_every_s > 0 && progress_every_s > 0, "trainer: metrics and progress periods must be positive");
 }
 
@@ -58,6 +60,9 @@ TrainerRunResult run_trainer(const TrainerRunConfig& config, const std::function
     log::info("trainer", "resumed ", ckpt.string(), ": ", learner.counters().slam_updates, " SLAM, ",
               learner.counters().local_updates, " local, ", learner.counters().ppo_updates, " PPO updates, weights v",
               learner.counters().version, ", ", learner.memory().size(), " samples in memory");
+  } else if (!config.init_weights.empty()) {
+    learner.init_weights(config.init_weights);
+    log::info("trainer", "networks initialised from ", config.init_weights.string(), " (optimisers fresh)");
   }
   dds::DdsConfig dc = config.dds;
   dc.transport.shm = false;  // UDP only: a SIGSTOPped worker must not stall the broadcast (docs/DDS.md)

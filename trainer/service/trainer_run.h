@@ -18,6 +18,7 @@ struct TrainerRunConfig {
   IntakeConfig intake;
   dds::DdsConfig dds;
   bool resume = false;            // continue from RUN/checkpoint/ (else a run dir with a checkpoint is refused)
+  std::filesystem::path init_weights;  // a new run starts from these slam/global/local.pt (fresh optimisers)
   double seconds = 0;             // 0: until stop()
   int broadcast_every = 100;      // updates (of any kind) between broadcasts ...
   double broadcast_every_s = 60;  // ... or seconds, whichever comes first (only after at least one update)
