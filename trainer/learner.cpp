@@ -13,6 +13,7 @@
 
 #include "agent/networks/modules.h"
 #include "common/error.h"
+#include "common/log.h"
 #include "common/rng.h"
 #include "server/service/observation_codec.h"
 #include "trainer/checkpoint.h"
@@ -503,20 +504,53 @@ void Learner::save(const std::filesystem::path& dir, bool with_memory) const {
                 {"frames_trained", static_cast<int64_t>(c.frames_trained)},
                 {"credit_x1e9", std::llround(c.credit * 1e9)},
                 {"credit_dropped_x1e9", std::llround(c.credit_dropped * 1e9)}};
-  save_checkpoint((dir / "checkpoint.pt").string(), p);
-  if (with_memory) {
-    const auto tmp = dir / "memory.bin.tmp";
-    {
-      std::ofstream out(tmp, std::ios::binary);
-      require(out.good(), "trainer: cannot write " + tmp.string());
+  // A complete checkpoint is never overwritten in place: the new one is written into DIR.new, then swapped in
+  // (DIR -> DIR.old, DIR.new -> DIR, DIR.old removed). A process killed at any point leaves DIR or DIR.old
+  // complete (load() takes DIR.old when DIR is missing); a write error (full disk, read-only folder) throws with
+  // the path and leaves DIR as it was.
+  const std::filesystem::path next = dir.string() + ".new", old = dir.string() + ".old";
+  std::error_code ec;
+  std::filesystem::remove_all(next, ec);
+  try {
+    std::filesystem::create_directories(next);
+    save_checkpoint((next / "checkpoint.pt").string(), p);
+    if (with_memory) {
+      const auto file = next / "memory.bin";
+      std::ofstream out(file, std::ios::binary);
+      require(out.good(), file.string() + ": cannot open for writing");
       m.memory.save(out);
+      out.flush();  // the buffered tail too: a full disk shows here, not at the destructor
+      require(out.good(), file.string() + ": write failed (disk full?)");
     }
-    std::filesystem::rename(tmp, dir / "memory.bin");
+    if (std::filesystem::exists(dir)) {
+      std::filesystem::remove_all(old);
+      std::filesystem::rename(dir, old);
+    }
+    std::filesystem::rename(next, dir);
+  } catch (const std::exception& e) {
+    std::filesystem::remove_all(next, ec);
+    const auto* fe = dynamic_cast<const std::filesystem::filesystem_error*>(&e);
+    throw Error("trainer: cannot write the checkpoint " + dir.string() + ", the previous one is kept: " +
+                (fe != nullptr ? fe->code().message() : std::string(e.what())));
   }
+  std::filesystem::remove_all(old, ec);
 }
 
-void Learner::load(const std::filesystem::path& dir) {
+bool Learner::checkpoint_exists(const std::filesystem::path& dir) {
+  return std::filesystem::exists(dir / "checkpoint.pt") ||
+         std::filesystem::exists(std::filesystem::path(dir.string() + ".old") / "checkpoint.pt");
+}
+
+void Learner::load(const std::filesystem::path& checkpoint_dir) {
   Impl& m = *impl_;
+  // A save killed between its two renames leaves only DIR.old complete (save()).
+  std::filesystem::path dir = checkpoint_dir;
+  if (const std::filesystem::path old = dir.string() + ".old";
+      !std::filesystem::exists(dir / "checkpoint.pt") && std::filesystem::exists(old / "checkpoint.pt")) {
+    log::warn("trainer", "no ", (dir / "checkpoint.pt").string(), ": resuming from the previous complete checkpoint ",
+              old.string());
+    dir = old;
+  }
   CheckpointParts p = m.parts();
   load_checkpoint((dir / "checkpoint.pt").string(), p);
   auto get = [&](const char* k) -> int64_t {

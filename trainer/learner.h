@@ -89,8 +89,10 @@ class Learner {
 
   // Checkpoint: DIR/checkpoint.pt (networks, optimisers, counters, generators) + DIR/memory.bin (SLAM memory).
   // Partial streams (unpaired steps, incomplete sequences/columns, GRU states) are not kept: they restart.
+  // The folder is replaced whole (written beside, then swapped): a kill at any point leaves a complete one.
   void save(const std::filesystem::path& dir, bool with_memory = true) const;
   void load(const std::filesystem::path& dir);
+  static bool checkpoint_exists(const std::filesystem::path& dir);  // what load(dir) would find
 
   const LearnerCounters& counters() const;
   const SlamMemory& memory() const;

@@ -17,6 +17,16 @@ ans_add_test(trainer_service_test
 target_compile_definitions(trainer_service_test PRIVATE ANS_TRAINER_PEER="$<TARGET_FILE:trainer_peer>"
   ANS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(trainer_service_test trainer_peer)
+# Checkpoints under faults: kill -9 mid-save (the checkpoint_writer helper), full disk, read-only folder.
+add_executable(checkpoint_writer checkpoint_writer.cpp)
+target_compile_options(checkpoint_writer PRIVATE ${ANS_WARNINGS})
+target_link_libraries(checkpoint_writer PRIVATE ans_trainer)
+ans_add_test(checkpoint_fault_test
+  SOURCES checkpoint_fault_test.cpp
+  DEPS ans_trainer
+  TIMEOUT 120)
+target_compile_definitions(checkpoint_fault_test PRIVATE ANS_CHECKPOINT_WRITER="$<TARGET_FILE:checkpoint_writer>")
+add_dependencies(checkpoint_fault_test checkpoint_writer)
 # Learning over DDS with the real processes: ans server + ans agent --train + ans trainer (domain 160).
 ans_add_test(trainer_process_test
   SOURCES trainer_processes_test.cpp

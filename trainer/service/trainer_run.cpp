@@ -50,7 +50,7 @@ TrainerRunResult run_trainer(const TrainerRunConfig& config, const std::function
   config.validate();
   const auto& dir = config.run_dir;
   const auto ckpt = dir / "checkpoint";
-  require(config.resume || !std::filesystem::exists(ckpt / "checkpoint.pt"),
+  require(config.resume || !Learner::checkpoint_exists(ckpt),
           "trainer: run '" + dir.string() + "' already has a checkpoint (use --resume, or another --run)");
   std::filesystem::create_directories(dir);
 
