@@ -81,6 +81,11 @@ void add_trainer_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--slam-per-steps", l.slam_per_steps, "see --slam-updates (reference: 10 per 72)")->capture_default_str();
   cmd->add_option("--slam-batch", l.slam_batch, "SLAM batch size")->capture_default_str();
+  // Learning rates: the reference's by default; higher ones are a deviation for short CPU runs (docs/LEARNING.md).
+  cmd->add_option("--slam-lr", l.slam_lr, "Adam learning rate of the SLAM module (reference 1e-4)")->capture_default_str();
+  cmd->add_option("--local-lr", l.local_lr, "Adam learning rate of the local policy (reference 1e-4)")
+      ->capture_default_str();
+  cmd->add_option("--ppo-lr", l.ppo_lr, "Adam learning rate of the global policy (reference 2.5e-5)")->capture_default_str();
   cmd->add_option("--max-credit", l.max_credit, "SLAM updates of credit kept at most (excess dropped, counted)")
       ->capture_default_str();
   cmd->add_option("--slam-min-samples", l.slam_min_samples, "no SLAM update before the memory holds this many")
