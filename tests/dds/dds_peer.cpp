@@ -62,6 +62,11 @@ int run(const std::string& mode, std::map<std::string, std::string>& opt) {
     ans::dds::Reader<msg::StepRequestPubSubType> requests(p, ans::dds::topics::kStepRequest, ans::dds::profiles::kRequestReader);
     ans::dds::Writer<msg::ObservationBatchPubSubType> obs(p, ans::dds::topics::kObservation, ans::dds::profiles::kObservationWriter);
     ready();
+    while (!(requests.matched() > 0 && obs.matched() > 0) && !ans::dds::ShutdownSignal::requested()) {
+      ans::dds::detail::wait_until([&] { return requests.matched() > 0 && obs.matched() > 0; }, 200ms);
+    }
+    std::printf("matched\n");
+    std::fflush(stdout);
     msg::StepRequest req;
     std::string sender;
     while (!ans::dds::ShutdownSignal::requested()) {

@@ -19,8 +19,10 @@ TEST(TwoProcesses, ObservationBatchRoundTrip) {
   Participant p(c);
   Writer<msg::StepRequestPubSubType> requests(p, topics::kStepRequest, profiles::kRequestWriter);
   Reader<msg::ObservationBatchPubSubType> obs(p, topics::kObservation, profiles::kObservationReader);
-  ASSERT_TRUE(requests.wait_for_matched(1, 10s));
-  ASSERT_TRUE(obs.wait_for_matched(1, 10s));
+  ASSERT_TRUE(requests.wait_for_matched(1, 60s));
+  ASSERT_TRUE(obs.wait_for_matched(1, 60s));
+  // And the peer's side of both: a request its reader gets before it knows our writer is never delivered.
+  ASSERT_EQ(peer.line(), "matched");
 
   msg::StepRequest req;
   req.worker(p.guid_prefix());
@@ -31,8 +33,7 @@ TEST(TwoProcesses, ObservationBatchRoundTrip) {
     req.seq(i);
     req.actions({0, 1, 2, static_cast<std::uint8_t>(i % 3)});
     ASSERT_TRUE(requests.write(req));
-    // The first answer waits for the peer's writer to match our reader (matching is not symmetric in time).
-    ASSERT_TRUE(obs.take_wait(batch, i == 1 ? 60s : 5s)) << "no batch for request " << i;
+    ASSERT_TRUE(obs.take_wait(batch, 5s)) << "no batch for request " << i;
     EXPECT_EQ(batch.request_id(), i);
     ASSERT_EQ(batch.envs().size(), 4u);
     EXPECT_EQ(batch.envs()[3].env_id(), 8u);

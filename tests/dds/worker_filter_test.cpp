@@ -44,8 +44,10 @@ TEST(WorkerFilter, ReaderOfOneWorkerGetsOnlyItsBatches) {
   Writer<msg::StepRequestPubSubType> requests(p, topics::kStepRequest, profiles::kRequestWriter);
   Reader<msg::ObservationBatchPubSubType> mine(p, topics::kObservation, profiles::kObservationReader, nullptr, {},
                                                 "worker-a");
-  ASSERT_TRUE(requests.wait_for_matched(1, 10s));
-  ASSERT_TRUE(mine.wait_for_matched(1, 10s));
+  ASSERT_TRUE(requests.wait_for_matched(1, 60s));
+  ASSERT_TRUE(mine.wait_for_matched(1, 60s));
+  // And the peer's side of both: a request its reader gets before it knows our writer is never delivered.
+  ASSERT_EQ(server.line(), "matched");
   msg::StepRequest req;
   req.env_ids({1});
   req.actions({0});
@@ -59,8 +61,7 @@ TEST(WorkerFilter, ReaderOfOneWorkerGetsOnlyItsBatches) {
     req.worker("worker-a");
     req.request_id(i);
     ASSERT_TRUE(requests.write(req));
-    // The first answer waits for the peer's writer to match our reader (matching is not symmetric in time).
-    ASSERT_TRUE(mine.take_wait(batch, i == 1 ? 60s : 5s)) << "no batch for worker-a, round " << i;
+    ASSERT_TRUE(mine.take_wait(batch, 5s)) << "no batch for worker-a, round " << i;
     EXPECT_EQ(batch.worker().to_string(), "worker-a");
     EXPECT_EQ(batch.request_id(), i);
   }
