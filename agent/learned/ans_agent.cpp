@@ -26,6 +26,12 @@ GoalChoice parse_goal_choice(std::string_view s) {
   throw Error("ans: global goals '" + std::string(s) + "' is not sample or mean");
 }
 
+ExpertFrame parse_expert_frame(std::string_view s) {
+  if (s == "true") return ExpertFrame::True;
+  if (s == "estimate") return ExpertFrame::Estimate;
+  throw Error("ans: expert frame '" + std::string(s) + "' is not true or estimate");
+}
+
 LocalMode parse_local_mode(std::string_view s) {
   if (s == "network") return LocalMode::Network;
   if (s == "deterministic") return LocalMode::Deterministic;

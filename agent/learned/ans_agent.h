@@ -27,6 +27,10 @@ enum class LocalMode { Network, Deterministic };
 // eval too; reproducible: each env draws from its own episode-seeded Rng) or its mean (deterministic; an untrained
 // policy's mean is a near-constant offset from the agent).
 enum class GoalChoice { Sample, Mean };
+// Where the imitation expert stands (expert.h): True = the reference (ground truth placed and planned from the true
+// pose); Estimate = a deviation: the same ground-truth projections placed and planned from the agent's ESTIMATED
+// pose, the frame of the local policy's inputs, so a drifting estimate does not turn labels against the inputs.
+enum class ExpertFrame { True, Estimate };
 
 struct AnsConfig {
   std::string arch = "small";      // networks::Arch::by_name: paper | small | tiny
@@ -37,6 +41,7 @@ struct AnsConfig {
   // in place until the next scheduled decision. Off by default = the reference's fixed schedule; on is a deviation
   // that measured no gain once goals are sampled (docs/LEARNING.md "Agent", docs/BENCHMARKS.md).
   bool new_goal_when_reached = false;
+  ExpertFrame expert_frame = ExpertFrame::True;  // Mode::Train with supervision only
   bool pose_estimator = true;      // false: the ablation "w/o pose estimation" (raw odometry)
   // load_weights_dir: when the folder's slam_pose.json (written by the trainer) says the estimator's held-out pose
   // MSE, or its recent training episodes' end-of-episode error, was not below raw odometry's, use raw odometry
@@ -53,6 +58,7 @@ struct AnsConfig {
 Mode parse_mode(std::string_view s);             // "train" | "eval"
 LocalMode parse_local_mode(std::string_view s);  // "network" | "deterministic"
 GoalChoice parse_goal_choice(std::string_view s);  // "sample" | "mean"
+ExpertFrame parse_expert_frame(std::string_view s);  // "true" | "estimate"
 
 // Per-episode / per-run timing of the agent side (for benchmarks and EpisodeSummary).
 struct AnsTiming {

@@ -91,7 +91,10 @@ void AnsAgent::Impl::perceive(std::span<const std::size_t> env_ids, std::span<co
     if (o.has_supervision) {
       const auto t_expert = Clock::now();
       if (!e.expert) e.expert = std::make_unique<GroundTruthExpert>(map_config, config.planner);
-      e.expert->observe(env, o.step, o.proj_bits, e.T_world_map, o.T_world_agent, e.last_action);
+      // ExpertFrame::Estimate: T_map_expert = T[env], the frame the local policy's bins are measured in.
+      const Pose2 T_world_expert =
+          config.expert_frame == ExpertFrame::Estimate ? e.T_world_map * T[env] : o.T_world_agent;
+      e.expert->observe(env, o.step, o.proj_bits, e.T_world_map, T_world_expert, e.last_action);
       e.expert_ms = ms_since(t_expert);
     } else if (e.expert) {
       e.expert->invalidate();

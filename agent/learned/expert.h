@@ -6,6 +6,9 @@
 // (2 x V x V bits) placed at the true pose in the map frame, T_map_true = T_world_map^-1 * T_world_agent, with the
 // mapper's placement (nearest sampling, element-wise max); collisions are marked from the true motion.
 //
+// With AnsConfig::expert_frame = Estimate the caller passes the agent's estimated pose as T_world_agent: the same
+// ground truth is then placed and planned in the frame of the local policy's inputs (a deviation, LEARNING.md).
+//
 // Plain C++ (no LibTorch). Per environment; reset() allocates once per map size, observe() and action() allocate
 // nothing. Without supervision there is no ground truth: valid() is false and action() returns -1.
 #include <cstdint>

@@ -55,6 +55,7 @@ inline std::vector<service::EnvId> join_server(service::WorkerClient& client, in
 struct LearnedOptions {
   std::string arch = "small", weights, local = "network";
   std::string global_goals = "sample";  // eval: sample | mean (learned::GoalChoice)
+  std::string expert_frame = "true";    // --train: true | estimate (learned::ExpertFrame)
   bool no_pose_estimator = false;
   bool new_goal_when_reached = false;  // a deviation: a new decision when a goal is reached early (off = reference)
   bool pose_estimator_always = false;  // apply the correction even when slam_pose.json says it is not better
@@ -83,6 +84,12 @@ struct LearnedOptions {
                    "--policy ans, eval: long-term goals drawn from the global policy (sample, as the reference) or "
                    "its mean")
         ->check(CLI::IsMember({"sample", "mean"}))
+        ->capture_default_str();
+    cmd.add_option("--expert-frame", expert_frame,
+                   "--policy ans --train: the imitation expert plans on the ground truth from the true pose (true, "
+                   "the reference) or from the agent's estimated pose, the frame of the local policy's inputs "
+                   "(estimate, a deviation)")
+        ->check(CLI::IsMember({"true", "estimate"}))
         ->capture_default_str();
     cmd.add_flag("--new-goal-when-reached", new_goal_when_reached,
                  "--policy ans: a new global decision when the goal is reached before the next scheduled one "

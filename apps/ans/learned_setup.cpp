@@ -47,6 +47,7 @@ LearnedAgent make_learned_agent(const LearnedOptions& o, bool train, std::size_t
   c.pose_estimator = !o.no_pose_estimator;
   c.pose_if_better = !o.pose_estimator_always;
   c.eval_goals = learned::parse_goal_choice(o.global_goals);
+  c.expert_frame = learned::parse_expert_frame(o.expert_frame);
   c.new_goal_when_reached = o.new_goal_when_reached;
   c.seed = o.seed;
   auto agent = std::make_unique<learned::AnsAgent>(envs, c, map);

@@ -338,6 +338,41 @@ TEST(AnsAgent, ExpertFollowsTheGroundTruthInTrainingAndIsAbsentInEval) {
   }
 }
 
+// ExpertFrame::Estimate: the expert stands where the agent believes it is, so on open ground its label follows the
+// angle the local policy is given (turn beyond 15 deg, else forward); the reference's true-pose expert drifts
+// away from those inputs as odometry noise accumulates (here 8x the LoCoBot noise, raw odometry).
+TEST(AnsAgent, EstimateFrameExpertAgreesWithThePolicysInputs) {
+  const auto scene = sim::SceneModel::build(sim::testing::box_room(9.0f, 9.0f));
+  auto agreement = [&](ExpertFrame frame) {
+    policies::ExploreConfig c = explore_config(150, true);
+    c.sim.noise_multiplier = 8.0;
+    AnsConfig ac = tiny(Mode::Train, LocalMode::Deterministic);
+    ac.pose_estimator = false;
+    ac.expert_frame = frame;
+    AnsAgent agent(1, ac, c.mapper);
+    policies::Explorer ex(c, motion::MotionModel::builtin("locobot"), agent, &agent);
+    Recorder rec;
+    agent.set_sink(&rec);
+    ex.run(std::vector<sim::EpisodeSpec>{episode(scene, {4.5, 4.5, 0.3}, 5)});
+    int agree = 0, n = 0;
+    for (const StepSample& s : rec.steps) {
+      if (s.expert_action < 0 || s.local_bins[1] == 0) continue;  // no label, or at the goal
+      double a = s.local_bins[0] * 5.0 + 2.5;
+      if (a > 180.0) a -= 360.0;
+      const int rule = a > 15.0 ? 1 : a < -15.0 ? 2 : 0;
+      agree += rule == s.expert_action;
+      ++n;
+    }
+    EXPECT_GT(n, 50);
+    return n > 0 ? static_cast<double>(agree) / n : 0.0;
+  };
+  const double estimate = agreement(ExpertFrame::Estimate), truth = agreement(ExpertFrame::True);
+  EXPECT_GT(estimate, 0.85) << "true-pose expert: " << truth;
+  EXPECT_LT(truth, estimate - 0.1) << "estimate-frame expert: " << estimate;
+  EXPECT_EQ(parse_expert_frame("estimate"), ExpertFrame::Estimate);
+  EXPECT_THROW(parse_expert_frame("truth"), Error);
+}
+
 // Weights from a folder drive the networks: an agent with seed 1 that loads seed 3's folder predicts what seed 3
 // predicts, not what seed 1 does.
 TEST(AnsAgent, WeightsFromADirChangeThePredictions) {
