@@ -11,7 +11,8 @@ add_executable(ans
   cmd_server.cpp
   cmd_agent.cpp
   cmd_eval.cpp
-  cmd_bench_dds.cpp)
+  cmd_bench_dds.cpp
+  cmd_results.cpp)
 target_compile_options(ans PRIVATE ${ANS_WARNINGS})
 target_link_libraries(ans PRIVATE ans_common ans_scene CLI11::CLI11)
 target_link_libraries(ans PRIVATE ans_nav)

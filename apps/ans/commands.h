@@ -13,6 +13,7 @@ void add_discovery_command(CLI::App& app);  // cmd_discovery.cpp: DDS discovery 
 void add_calib_command(CLI::App& app);  // cmd_calib.cpp: calib compare|diagnose|fit|simulate
 
 void add_explore_command(CLI::App& app);     // cmd_explore.cpp: explore (FBE / random / PointGoal episodes)
+void add_results_command(CLI::App& app);     // cmd_results.cpp: results (Cov / %Cov tables with intervals)
 void add_bench_sim_command(CLI::App& app);   // cmd_bench_sim.cpp: bench sim (env steps/s vs render-only)
 
 void add_server_command(CLI::App& app);  // cmd_server.cpp: host environments over DDS

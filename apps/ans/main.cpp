@@ -49,6 +49,7 @@ int main(int argc, char** argv) {
   ans::cli::add_agent_command(app);
   ans::cli::add_eval_command(app);
   ans::cli::add_bench_dds_command(app);
+  ans::cli::add_results_command(app);
 #ifdef ANS_WITH_TRAINER
   ans::cli::add_trainer_command(app);
 #endif
