@@ -115,9 +115,18 @@ if [ "$MODE" = "train" ]; then
     --report "$OUT/eval-ans-det" "${eval_extra[@]}" "${eval_args[@]}"
   echo "demo: ans eval --policy fbe"
   "$ANS" --log-level warn eval --policy fbe --report "$OUT/eval-fbe" "${eval_args[@]}"
+  # The shipped weights (models/ans-small, trained for about two hours by scripts/train.sh) on the same episodes:
+  # what a longer run gives, next to what this short one gave.
+  shipped=()
+  if [ "$ARCH" = "small" ] && [ -f models/ans-small/slam.pt ]; then
+    echo "demo: ans eval --policy ans --arch small --weights ans-small (the shipped weights)"
+    "$ANS" --log-level warn eval --policy ans --arch small --weights ans-small --report "$OUT/eval-shipped" \
+      "${eval_args[@]}"
+    shipped=(--eval "shipped ans-small=$OUT/eval-shipped")
+  fi
   stop_all
   trap - EXIT
-  "$ANS" trainer report --run "$OUT/train" --eval "trained $ARCH=$OUT/eval-ans" \
+  "$ANS" trainer report --run "$OUT/train" "${shipped[@]}" --eval "trained $ARCH=$OUT/eval-ans" \
     --eval "trained $ARCH, deterministic local=$OUT/eval-ans-det" --eval "FBE=$OUT/eval-fbe" >/dev/null
   echo
   echo "demo: results in $OUT/"
@@ -126,6 +135,7 @@ if [ "$MODE" = "train" ]; then
   echo "  $OUT/eval-ans/index.html   the trained agent's eval report (maps like the paper's Figure 4)"
   echo "  $OUT/eval-ans-det/index.html  the trained SLAM + global policy with the deterministic local policy"
   echo "  $OUT/eval-fbe/index.html   FBE's eval report"
+  [ ${#shipped[@]} -gt 0 ] && echo "  $OUT/eval-shipped/index.html  the shipped weights (models/ans-small) on the same episodes"
   echo "  $OUT/train/{slam,global,local}.pt  the trained weights (ans eval/explore --policy ans --weights DIR)"
   echo "  $OUT/train/metrics.csv     the training metrics; checkpoint/ resumes with ans trainer --resume"
   echo "  $OUT/logs/                 server, trainer and worker logs"

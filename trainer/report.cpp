@@ -214,13 +214,7 @@ std::filesystem::path write_html_report(const std::filesystem::path& run_dir, co
     << "</title><style>body{font-family:sans-serif;margin:20px} .plot{display:inline-block;margin:8px}"
        " table{border-collapse:collapse} td{border:1px solid #ccc;padding:2px 8px}</style></head><body>";
   h << "<h1>ans trainer run " << html_escape(run_dir.string()) << "</h1><p>" << records << " records</p>";
-  if (!last.empty()) {
-    h << "<h2>Latest value of each metric</h2><table>";
-    for (auto it = last.begin(); it != last.end(); ++it) {
-      h << "<tr><td>" << html_escape(it.key()) << "</td><td>" << html_escape(it.value().dump()) << "</td></tr>";
-    }
-    h << "</table>";
-  }
+  // The comparison first: what a user reads the report for.
   if (!evals.empty()) h << eval_tables(run_dir, evals);
   h << "<h2>Plots</h2>";
   h << plot("SLAM loss (train, held-out)", pick({"slam_loss", "heldout_slam_loss"}));
@@ -235,6 +229,20 @@ std::filesystem::path write_html_report(const std::filesystem::path& run_dir, co
   h << plot("Frames/s received and trained", pick({"frames_received_per_s", "frames_trained_per_s"}));
   h << plot("SLAM updates per env step (achieved vs target)", pick({"slam_ratio", "slam_ratio_target"}));
   h << plot("Share of trainer wall time in network math", pick({"network_share"}));
+  if (!last.empty()) {
+    // Below the comparison and the curves; numbers to 4 significant digits.
+    h << "<h2>Latest value of each metric</h2><table>";
+    for (auto it = last.begin(); it != last.end(); ++it) {
+      std::string v = it.value().dump();
+      if (it.value().is_number_float()) {
+        char buf[32];
+        std::snprintf(buf, sizeof buf, "%.4g", it.value().get<double>());
+        v = buf;
+      }
+      h << "<tr><td>" << html_escape(it.key()) << "</td><td>" << html_escape(v) << "</td></tr>";
+    }
+    h << "</table>";
+  }
   h << "</body></html>\n";
   const auto out = run_dir / "report.html";
   std::ofstream f(out);
