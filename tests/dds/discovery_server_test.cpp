@@ -3,12 +3,12 @@
 // discovery` runs) is up. Domain id 105, server port 17105.
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <thread>
 
 #include "dds/endpoint.h"
 #include "dds/topics.h"
 #include "idl/stepPubSubTypes.h"
+#include "tests/dds/batch_publisher.h"
 #include "tests/dds/child_process.h"
 
 namespace ans::dds {
@@ -39,22 +39,10 @@ TEST(DiscoveryServer, ClientsMatchOnlyThroughTheServer) {
   ASSERT_EQ(server.line(), "ready");
   ASSERT_TRUE(w.wait_for_matched(1, 60s)) << "no match through the discovery server";
 
-  // The writer knows the reader now, but the reader may not know the writer yet (matching is not symmetric in
-  // time), and a VOLATILE sample it gets before that is not delivered: write until the reader reports one.
-  std::atomic<bool> writing{true};
-  std::thread writer([&] {
-    msg::ObservationBatch batch;
-    batch.worker("any");
-    batch.envs().resize(1);
-    for (std::uint64_t i = 1; writing.load(); ++i) {
-      batch.request_id(i);
-      w.write(batch);
-      std::this_thread::sleep_for(20ms);
-    }
-  });
+  // The writer knows the reader now, but the reader may not know the writer yet: write until it reports a sample.
+  test::BatchPublisher publisher(w, 1);
   EXPECT_EQ(reader.line(), "received 1");
-  writing.store(false);
-  writer.join();
+  publisher.stop();
   EXPECT_EQ(reader.wait(), 0);
   EXPECT_EQ(server.stop(), 0);
 }

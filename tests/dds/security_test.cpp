@@ -4,15 +4,14 @@
 // inject step requests. Domain ids 106, 107.
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cstdlib>
 #include <filesystem>
 #include <set>
-#include <thread>
 
 #include "dds/endpoint.h"
 #include "dds/topics.h"
 #include "idl/stepPubSubTypes.h"
+#include "tests/dds/batch_publisher.h"
 #include "tests/dds/child_process.h"
 
 namespace ans::dds {
@@ -79,17 +78,7 @@ TEST(Security, OnlyParticipantsWithValidCertificatesExchangeData) {
     ASSERT_EQ(p->line(), "ready");
   }
 
-  std::atomic<bool> publishing{true};
-  std::thread publisher([&] {
-    msg::ObservationBatch batch;
-    batch.worker("any");
-    batch.envs().resize(2);
-    for (std::uint64_t i = 1; publishing.load(); ++i) {
-      batch.request_id(i);
-      observations.write(batch);
-      std::this_thread::sleep_for(20ms);
-    }
-  });
+  test::BatchPublisher publisher(observations, 2);
 
   // Positive controls: a valid worker reads observations and its step requests arrive.
   EXPECT_EQ(sub_good.line(), "received 1") << "a worker with valid certificates got no observation";
@@ -103,8 +92,7 @@ TEST(Security, OnlyParticipantsWithValidCertificatesExchangeData) {
   while (std::chrono::steady_clock::now() < until) {
     if (requests.take_wait(req, 100ms, &sender)) senders.insert(sender);
   }
-  publishing.store(false);
-  publisher.join();
+  publisher.stop();
 
   EXPECT_EQ(senders.size(), 1u) << "step requests arrived from a participant without valid certificates";
   // Only the valid injector (the valid subscriber has exited after its sample).
