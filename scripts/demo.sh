@@ -11,7 +11,9 @@
 # reused.
 # Knobs (environment): MODE=train|dds|explore DATA=data/scenes OUT=out/demo TRAIN_COUNT=4 VAL_COUNT=7 EPISODES=1
 #   STEPS=1000 VIDEO=1 SEED=1 DOMAIN=42; MODE=train: TRAIN_SECONDS=600 ARCH=small WORKERS=2 WORKER_ENVS=2
-#   TRAIN_STEPS=250 (steps of a training episode), TRAINER_ARGS="" (more `ans trainer` options, e.g.
+#   TRAIN_STEPS=250 (steps of a training episode), EXPERT_FRAME=estimate (the imitation expert's pose: estimate,
+#   a deviation that lets the local policy learn in minutes, or true = the reference; docs/LEARNING.md),
+#   TRAINER_ARGS="" (more `ans trainer` options, e.g.
 #   "--obstacle-pos-weight 10"), EVAL_ARGS="" (more `ans eval --policy ans` options, e.g. "--global-goals mean
 #   --pose-estimator-always" for the goal and pose handling before issue 6, or "--new-goal-when-reached");
 #   ANS=path/to/ans skips the install and build (own build dir).
@@ -33,6 +35,7 @@ ARCH=${ARCH:-small}
 WORKERS=${WORKERS:-2}
 WORKER_ENVS=${WORKER_ENVS:-2}
 TRAIN_STEPS=${TRAIN_STEPS:-250}  # 10 global decisions an episode: a PPO column of 10 (see --ppo-steps below)
+EXPERT_FRAME=${EXPERT_FRAME:-estimate}
 read -r -a trainer_extra <<<"${TRAINER_ARGS:-}"
 read -r -a eval_extra <<<"${EVAL_ARGS:-}"
 
@@ -86,7 +89,8 @@ if [ "$MODE" = "train" ]; then
   pids+=($trainer_pid)
   for w in $(seq 1 "$WORKERS"); do
     echo "demo: learning worker $w (ans agent --policy ans --arch $ARCH --train, $WORKER_ENVS environments)"
-    nice -n 10 "$ANS" --log-level info agent --policy ans --arch "$ARCH" --train --envs "$WORKER_ENVS" --steps "$TRAIN_STEPS" \
+    nice -n 10 "$ANS" --log-level info agent --policy ans --arch "$ARCH" --train --expert-frame "$EXPERT_FRAME" \
+      --envs "$WORKER_ENVS" --steps "$TRAIN_STEPS" \
       --threads 1 --seed $((SEED + w)) "${common[@]}" >"$OUT/logs/worker$w.log" 2>&1 &
     pids+=($!)
   done

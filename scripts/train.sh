@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Trains the small Active Neural SLAM agent the way models/ans-small was trained (models/ans-small/README.md):
 # a generated train split, an `ans server`, two learning workers (`ans agent --policy ans --train`) and
-# `ans trainer` on localhost over DDS for SECONDS, then copies the exported weights, slam_pose.json and the
-# report into OUT/model. One stage per call: INIT=DIR (a previous stage's OUT/train or a shipped model name)
+# `ans trainer` on localhost over DDS for SECONDS_TRAIN, then packs the exported weights (fp16) with slam_pose.json
+# and the report into OUT/model. One stage per call: INIT=DIR (a previous stage's OUT/train or a shipped model name)
 # continues from those weights with fresh optimisers, as the shipped weights' second stage did.
 # Knobs (environment): SECONDS_TRAIN=3600 OUT=out/train-small DATA=data/train-scenes SCENES=12 SEED=1 STEPS=500
 #   DOMAIN=61 INIT="" EXPERT_FRAME=estimate (true = the reference's expert) TRAINER_ARGS="" (more trainer options)
@@ -62,6 +62,7 @@ wait "$trainer" || { echo "train: the trainer failed, see $OUT/logs/trainer.log"
 grep 'trainer done' "$OUT/logs/trainer.log" | sed 's/^/train: /' || true
 stop_all
 trap - EXIT
-mkdir -p "$OUT/model"
-cp "$OUT"/train/{slam,global,local}.pt "$OUT/train/slam_pose.json" "$OUT/train/report.html" "$OUT/model/"
-echo "train: weights in $OUT/model (ans explore|eval --policy ans --arch small --weights $OUT/model)"
+# The shipped form (models/NAME): fp16 tensors, half the size, loaded back as float32.
+"$ANS" trainer pack --arch small --weights "$OUT/train" --out "$OUT/model" >/dev/null
+cp "$OUT/train/report.html" "$OUT/model/"
+echo "train: weights in $OUT/model (fp16; ans explore|eval --policy ans --arch small --weights $OUT/model)"

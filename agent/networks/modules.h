@@ -142,9 +142,12 @@ class LocalPolicyNetImpl : public torch::nn::Module {
 TORCH_MODULE(LocalPolicyNet);
 
 // Loads parameters and buffers saved with save_weights (or torch::save of the same module type and arch) into
-// `module`; throws ans::Error naming the file on a missing file or mismatched names / shapes.
+// `module`, float32 or fp16 files alike; throws ans::Error naming the file on a missing file or mismatched names /
+// shapes.
 void load_weights(torch::nn::Module& module, const std::string& path);
-void save_weights(const torch::nn::Module& module, const std::string& path);
+// fp16: floating-point tensors stored in half precision (half the size: shipped models, models/), loaded back as
+// the module's float32.
+void save_weights(const torch::nn::Module& module, const std::string& path, bool fp16 = false);
 // The same archive in memory: what the trainer broadcasts to workers (idl/weights.idl). `what` names the source in
 // errors (e.g. "weights 'slam' v12").
 std::string weights_to_bytes(const torch::nn::Module& module);

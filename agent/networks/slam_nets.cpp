@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "agent/networks/modules.h"
+#include "agent/networks/pack.h"
 #include "agent/networks/precision.h"
 #include "agent/networks/spatial.h"
 #include "common/error.h"
@@ -180,10 +181,51 @@ SlamOutput NeuralSlamImpl::forward_with_prev(const torch::Tensor& ego_prev, cons
   return out;
 }
 
-void save_weights(const torch::nn::Module& module, const std::string& path) {
+namespace {
+
+// Module::save / Module::load's layout (parameters and buffers by name, one nested archive per child), with
+// floating-point tensors stored as `float_type` (fp16 for shipped weights) and converted to the module's dtype on
+// load, shapes checked (copy_ alone would broadcast a mismatch).
+void write_module(const torch::nn::Module& m, torch::serialize::OutputArchive& a, c10::ScalarType float_type) {
+  auto stored = [&](const torch::Tensor& t) { return t.is_floating_point() ? t.to(float_type) : t; };
+  for (const auto& p : m.named_parameters(/*recurse=*/false)) a.write(p.key(), stored(p.value()), false);
+  for (const auto& b : m.named_buffers(/*recurse=*/false)) a.write(b.key(), stored(b.value()), true);
+  for (const auto& c : m.named_children()) {
+    if (!c.value()->is_serializable()) continue;
+    torch::serialize::OutputArchive child(a.compilation_unit());
+    write_module(*c.value(), child, float_type);
+    a.write(c.key(), child);
+  }
+}
+
+void read_module(torch::nn::Module& m, torch::serialize::InputArchive& a, const std::string& prefix) {
+  auto take = [&](const std::string& key, torch::Tensor& into, bool is_buffer) {
+    torch::Tensor t;
+    a.read(key, t, is_buffer);
+    require(t.sizes() == into.sizes(), "tensor " + prefix + key + " has another shape");
+    into.copy_(t.to(into.device(), into.scalar_type()));
+  };
+  for (auto& p : m.named_parameters(false)) take(p.key(), p.value(), false);
+  for (auto& b : m.named_buffers(false)) take(b.key(), b.value(), true);
+  for (auto& c : m.named_children()) {
+    if (!c.value()->is_serializable()) continue;
+    torch::serialize::InputArchive child;
+    a.read(c.key(), child);
+    read_module(*c.value(), child, prefix + c.key() + ".");
+  }
+}
+
+}  // namespace
+
+void save_weights(const torch::nn::Module& module, const std::string& path, bool fp16) {
   try {
     torch::serialize::OutputArchive archive;
-    module.save(archive);
+    if (fp16) {
+      torch::NoGradGuard no_grad;
+      write_module(module, archive, torch::kHalf);
+    } else {
+      module.save(archive);
+    }
     const std::string tmp = path + ".tmp";
     archive.save_to(tmp);
     std::filesystem::rename(tmp, path);
@@ -198,10 +240,13 @@ void load_weights(torch::nn::Module& module, const std::string& path) {
     const auto params = module.parameters();
     torch::serialize::InputArchive archive;
     archive.load_from(path, params.empty() ? torch::Device(torch::kCPU) : params.front().device());
-    module.load(archive);
+    torch::NoGradGuard no_grad;
+    read_module(module, archive, "");
   } catch (const c10::Error& e) {
     const std::string msg = e.what_without_backtrace();
     throw Error("weights '" + path + "': does not match this network: " + msg.substr(0, msg.find('\n')));
+  } catch (const Error& e) {
+    throw Error("weights '" + path + "': does not match this network: " + e.what());
   }
 }
 
@@ -224,6 +269,25 @@ void weights_from_bytes(torch::nn::Module& module, const std::string& bytes, con
     const std::string msg = e.what_without_backtrace();
     throw Error(what + ": does not match this network: " + msg.substr(0, msg.find('\n')));
   }
+}
+
+void pack_weights_dir(const std::string& arch_name, const std::filesystem::path& in,
+                      const std::filesystem::path& out) {
+  const Arch arch = Arch::by_name(arch_name);
+  std::filesystem::create_directories(out);
+  auto pack = [&](torch::nn::Module& m, const char* file) {
+    load_weights(m, (in / file).string());
+    save_weights(m, (out / file).string(), /*fp16=*/true);
+  };
+  NeuralSlam slam(arch);
+  GlobalPolicyNet global(arch);
+  LocalPolicyNet local(arch);
+  pack(*slam, "slam.pt");
+  pack(*global, "global.pt");
+  pack(*local, "local.pt");
+  if (std::filesystem::exists(in / "slam_pose.json"))
+    std::filesystem::copy_file(in / "slam_pose.json", out / "slam_pose.json",
+                               std::filesystem::copy_options::overwrite_existing);
 }
 
 }  // namespace ans::networks

@@ -3,6 +3,7 @@
 // slam.pt / global.pt / local.pt into the run folder (docs/LEARNING.md "Trainer"). `ans trainer report --run DIR`
 // rewrites the HTML report of a run (with `--eval NAME=DIR`: a comparison of `ans eval` reports).
 // SIGINT/SIGTERM: checkpoint, report, clean exit.
+#include <array>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -10,6 +11,7 @@
 
 #include "apps/ans/commands.h"
 #include "apps/ans/dds_options.h"
+#include "agent/networks/pack.h"
 #include "apps/ans/models.h"
 #include "common/error.h"
 #include "common/log.h"
@@ -131,9 +133,20 @@ void add_trainer_command(CLI::App& app) {
     for (const auto& e : *report_evals) evals.push_back(trainer::parse_eval_link(e));
     std::printf("%s\n", trainer::write_html_report(*report_dir, evals).string().c_str());
   });
+  auto pack_args = std::make_shared<std::array<std::string, 3>>();  // arch, in, out
+  (*pack_args)[0] = "small";
+  auto* pack = cmd->add_subcommand("pack", "Re-save a weights folder with fp16 tensors (shipped models, models/NAME)");
+  pack->add_option("--arch", (*pack_args)[0], "network sizes: paper|small|tiny")->capture_default_str();
+  pack->add_option("--weights", (*pack_args)[1], "folder with slam.pt, global.pt, local.pt (and slam_pose.json)")
+      ->required();
+  pack->add_option("--out", (*pack_args)[2], "output folder")->required();
+  pack->callback([pack_args] {
+    networks::pack_weights_dir((*pack_args)[0], (*pack_args)[1], (*pack_args)[2]);
+    std::printf("%s: slam.pt, global.pt, local.pt in fp16\n", (*pack_args)[2].c_str());
+  });
   cmd->require_subcommand(0, 1);
-  cmd->callback([a, cmd, report] {
-    if (report->parsed()) return;
+  cmd->callback([a, cmd, report, pack] {
+    if (report->parsed() || pack->parsed()) return;
     require(!a->run_dir.empty(), "trainer: --run is required");
     run(*a);
   });

@@ -132,5 +132,31 @@ TEST(Weights, RoundTripGivesIdenticalOutputs) {
   std::filesystem::remove(path);
 }
 
+// Shipped models are stored in fp16: half the bytes, loaded back as float32 with the fp16-rounded values.
+TEST(Weights, Fp16FilesAreHalfTheSizeAndLoadAsFloat) {
+  const Arch a = Arch::tiny();
+  const auto dir = std::filesystem::temp_directory_path() / ("ans_networks_fp16_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  torch::manual_seed(3);
+  LocalPolicyNet src(a);
+  save_weights(*src, (dir / "f32.pt").string());
+  save_weights(*src, (dir / "f16.pt").string(), /*fp16=*/true);
+  const auto f32 = std::filesystem::file_size(dir / "f32.pt"), f16 = std::filesystem::file_size(dir / "f16.pt");
+  EXPECT_LT(f16, 0.6 * f32) << f16 << " vs " << f32 << " bytes";
+  torch::manual_seed(4);
+  LocalPolicyNet dst(a);
+  load_weights(*dst, (dir / "f16.pt").string());
+  const auto ps = src->named_parameters(), pd = dst->named_parameters();
+  ASSERT_EQ(ps.size(), pd.size());
+  for (const auto& p : ps) {
+    const torch::Tensor d = pd[p.key()];
+    EXPECT_EQ(d.scalar_type(), torch::kFloat32) << p.key();
+    EXPECT_TRUE(torch::equal(d, p.value().to(torch::kHalf).to(torch::kFloat32))) << p.key();
+  }
+  GlobalPolicyNet wrong(a);
+  EXPECT_THROW(load_weights(*wrong, (dir / "f16.pt").string()), Error);
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace ans::networks
