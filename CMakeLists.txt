@@ -61,3 +61,6 @@ add_subdirectory(apps)
 if(ANS_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
+
+# Shipped models (`--weights NAME`): found at <prefix>/share/ans/models/NAME after an install.
+install(DIRECTORY models/ DESTINATION share/ans/models)

@@ -19,6 +19,8 @@ COPY scripts/install-deps.sh /tmp/install-deps.sh
 RUN apt-get update && /tmp/install-deps.sh --runtime && rm -rf /var/lib/apt/lists/* /tmp/install-deps.sh
 # ans finds its QoS profiles next to its binary.
 COPY --from=build /src/build/ans /src/build/ans_profiles.xml /usr/local/bin/
+# Shipped models (`--weights ans-small`) where ans looks for them: <binary>/../share/ans/models.
+COPY --from=build /src/models /usr/local/share/ans/models
 # Fail the build, not the first run, if a runtime library is missing.
 RUN ldd /usr/local/bin/ans | (! grep "not found") && ans version
 
