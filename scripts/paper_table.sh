@@ -3,10 +3,10 @@
 # generated val scenes, in-process (`ans explore`, noise on), every policy on the same episodes and seed, written
 # by `ans results` into OUT/results.md and OUT/results.html.
 # Rows: Random, FBE (depth-projection mapper + frontier goals), ANS w/o local policy (deterministic planner
-# actions), ANS w/o pose estimator (raw odometry), ANS (network local policy; the pose estimator where its
-# slam_pose.json verdict says it helps). Missing: the paper's "ANS w/o global policy (FBE goals)" row.
+# actions), ANS w/o global policy (frontier goals on the Neural SLAM map), ANS w/o pose estimator (raw odometry),
+# ANS (network local policy; the pose estimator where its slam_pose.json verdict says it helps).
 # Knobs: WEIGHTS=ans-small (folder or shipped model name) ARCH=small VAL_COUNT=14 VAL_SEED=2 EPISODES=4 STEPS=1000
-#   DATA=data/val-table OUT=out/paper-table POLICIES="random fbe ans-det ans-nopose ans" ANS=path/to/ans
+#   DATA=data/val-table OUT=out/paper-table POLICIES="random fbe ans-det ans-frontier ans-nopose ans" ANS=...
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -18,7 +18,7 @@ EPISODES=${EPISODES:-4}
 STEPS=${STEPS:-1000}
 DATA=${DATA:-data/val-table}
 OUT=${OUT:-out/paper-table}
-POLICIES=${POLICIES:-random fbe ans-det ans-nopose ans}
+POLICIES=${POLICIES:-random fbe ans-det ans-frontier ans-nopose ans}
 
 if [ -z "${ANS:-}" ]; then
   scripts/install-deps.sh
@@ -37,6 +37,7 @@ for p in $POLICIES; do
     random) args=(--policy random); name="Random" ;;
     fbe) args=(--policy fbe); name="FBE" ;;
     ans-det) args=("${learned[@]}" --local deterministic); name="ANS w/o local policy (deterministic)" ;;
+    ans-frontier) args=("${learned[@]}" --global-goals frontier); name="ANS w/o global policy (FBE goals)" ;;
     ans-nopose) args=("${learned[@]}" --no-pose-estimator); name="ANS w/o pose estimator" ;;
     ans) args=("${learned[@]}"); name="ANS" ;;
     *) echo "paper_table: unknown policy '$p'" >&2; exit 2 ;;

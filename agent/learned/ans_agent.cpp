@@ -11,6 +11,8 @@ void AnsConfig::validate() const {
   networks::Arch::by_name(arch);
   require(goal_interval_steps >= 1, "ans: goal_interval_steps must be >= 1");
   require(reward_per_m2 >= 0.0, "ans: reward_per_m2 must be >= 0");
+  require(mode == Mode::Eval || eval_goals != GoalChoice::Frontier,
+          "ans: frontier goals (the ablation without the global policy) are for eval only: PPO needs the policy's goals");
   planner.validate();
 }
 
@@ -23,7 +25,8 @@ Mode parse_mode(std::string_view s) {
 GoalChoice parse_goal_choice(std::string_view s) {
   if (s == "sample") return GoalChoice::Sample;
   if (s == "mean") return GoalChoice::Mean;
-  throw Error("ans: global goals '" + std::string(s) + "' is not sample or mean");
+  if (s == "frontier") return GoalChoice::Frontier;
+  throw Error("ans: global goals '" + std::string(s) + "' is not sample, mean or frontier");
 }
 
 ExpertFrame parse_expert_frame(std::string_view s) {
@@ -72,6 +75,7 @@ void AnsAgent::reset(std::size_t env, const nav::GridSpec& map, std::uint64_t se
   require(map.width == s.width && map.height == s.height && std::abs(map.cell_m - s.cell_m) < 1e-12,
           "ans: the stack's map differs from the agent's map config");
   impl_->planner.reset(e.planner, map);
+  if (impl_->frontier) impl_->frontier->reset(env, map, seed);
   if (e.visited.data.size() != static_cast<std::size_t>(map.size())) e.visited = nav::Grid<std::uint8_t>(map, 0);
   e.visited.spec = map;
   std::fill(e.visited.data.begin(), e.visited.data.end(), std::uint8_t{0});
@@ -96,6 +100,7 @@ void AnsAgent::reset(std::size_t env, const policies::EpisodeStart& episode) {
 
 void AnsAgent::observe(std::size_t env, const Pose2& before, const Pose2& after, motion::Action action) {
   impl_->planner.observe_motion(impl_->envs.at(env).planner, before, after, action == motion::Action::Forward);
+  if (impl_->frontier) impl_->frontier->observe(env, before, after, action);
 }
 
 motion::Action AnsAgent::act(std::size_t env, const policies::PolicyInput& in) {

@@ -26,7 +26,9 @@ enum class LocalMode { Network, Deterministic };
 // How an eval-mode agent picks its long-term goal: drawn from the policy's Gaussian (the reference, which samples in
 // eval too; reproducible: each env draws from its own episode-seeded Rng) or its mean (deterministic; an untrained
 // policy's mean is a near-constant offset from the agent).
-enum class GoalChoice { Sample, Mean };
+// Eval goals: Sample / Mean of the global policy's Gaussian, or Frontier = the paper's ablation "ANS w/o global
+// policy": the FBE goal (closest frontier on the predicted map, agent/policies FbePolicy) replaces it.
+enum class GoalChoice { Sample, Mean, Frontier };
 // Where the imitation expert stands (expert.h): True = the reference (ground truth placed and planned from the true
 // pose); Estimate = a deviation: the same ground-truth projections placed and planned from the agent's ESTIMATED
 // pose, the frame of the local policy's inputs, so a drifting estimate does not turn labels against the inputs.
@@ -57,7 +59,7 @@ struct AnsConfig {
 
 Mode parse_mode(std::string_view s);             // "train" | "eval"
 LocalMode parse_local_mode(std::string_view s);  // "network" | "deterministic"
-GoalChoice parse_goal_choice(std::string_view s);  // "sample" | "mean"
+GoalChoice parse_goal_choice(std::string_view s);  // "sample" | "mean" | "frontier"
 ExpertFrame parse_expert_frame(std::string_view s);  // "true" | "estimate"
 
 // Per-episode / per-run timing of the agent side (for benchmarks and EpisodeSummary).

@@ -20,6 +20,15 @@ void AnsAgent::Impl::act(std::span<const std::size_t> env_ids, std::span<const p
     if (!e.has_goal || e.steps_since_goal >= config.goal_interval_steps) dec.push_back(j);
   }
   decide(env_ids, in, parallel);
+  // The ablation without the global policy: FBE keeps its own long-term goal on the predicted map at the
+  // estimated pose (re-chosen every goal_interval_steps, or when reached or unreachable), and it replaces the
+  // network's goal at every step.
+  if (frontier) {
+    for (std::size_t j = 0; j < k; ++j) {
+      frontier->act(env_ids[j], in[j]);
+      if (const auto g = frontier->long_term_goal(env_ids[j])) envs[env_ids[j]].goal = *g;
+    }
+  }
   bins.assign(3 * k, 0);
   reached.assign(k, 0);
   plan_all.resize(k);

@@ -22,6 +22,7 @@
 #include "agent/networks/binning.h"
 #include "agent/networks/modules.h"
 #include "agent/networks/spatial.h"
+#include "agent/policies/planner_policy.h"
 #include "common/error.h"
 #include "common/files.h"
 #include "common/log.h"
@@ -113,6 +114,7 @@ struct AnsAgent::Impl {
   std::vector<std::size_t> plan_all;           // 0..k-1
   mapping::MapperConfig map_config;            // the stack's (the server's vision range of the supervision)
   bool sample_goals;                           // goals drawn from the Gaussian (train, or eval with Sample)
+  std::unique_ptr<policies::FbePolicy> frontier;  // GoalChoice::Frontier: its goals replace the global policy's
   bool use_pose;                               // apply the pose estimator's correction
 
   Impl(std::size_t num_envs, const AnsConfig& c, const mapping::MapperConfig& map)
@@ -138,6 +140,12 @@ struct AnsAgent::Impl {
         sample_goals(c.mode == Mode::Train || c.eval_goals == GoalChoice::Sample),
         use_pose(c.pose_estimator) {
     require(n >= 1, "ans: no environments");
+    if (c.mode == Mode::Eval && c.eval_goals == GoalChoice::Frontier) {
+      policies::FbeConfig fc;
+      fc.planner = c.planner;
+      fc.goal_interval_steps = c.goal_interval_steps;
+      frontier = std::make_unique<policies::FbePolicy>(num_envs, fc);
+    }
     const auto f = torch::TensorOptions().dtype(torch::kFloat32).device(device);
     const std::int64_t N = static_cast<std::int64_t>(n);
     ego_prev = torch::zeros({N, 2, V, V}, f);

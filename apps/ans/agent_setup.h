@@ -81,9 +81,10 @@ struct LearnedOptions {
                  "was no better than raw odometry (held-out pairs or recent training episodes; the reference always "
                  "applies it)");
     cmd.add_option("--global-goals", global_goals,
-                   "--policy ans, eval: long-term goals drawn from the global policy (sample, as the reference) or "
-                   "its mean")
-        ->check(CLI::IsMember({"sample", "mean"}))
+                   "--policy ans, eval: long-term goals drawn from the global policy (sample, as the reference), "
+                   "its mean, or the closest frontier on the predicted map (frontier: the paper's ablation "
+                   "'ANS w/o global policy')")
+        ->check(CLI::IsMember({"sample", "mean", "frontier"}))
         ->capture_default_str();
     cmd.add_option("--expert-frame", expert_frame,
                    "--policy ans --train: the imitation expert plans on the ground truth from the true pose (true, "

@@ -373,6 +373,37 @@ TEST(AnsAgent, EstimateFrameExpertAgreesWithThePolicysInputs) {
   EXPECT_THROW(parse_expert_frame("truth"), Error);
 }
 
+// The ablation "ANS w/o global policy": FBE's goals on the agent's own (predicted) map drive the planner; eval only.
+TEST(AnsAgent, FrontierGoalsReplaceTheGlobalPolicysInEvalOnly) {
+  EXPECT_EQ(parse_goal_choice("frontier"), GoalChoice::Frontier);
+  AnsConfig train = tiny(Mode::Train);
+  train.eval_goals = GoalChoice::Frontier;
+  EXPECT_THROW(train.validate(), Error);
+  const auto scene = sim::SceneModel::build(sim::testing::box_room(5.0f, 4.0f));
+  const policies::ExploreConfig c = explore_config(40);
+  auto goals = [&](GoalChoice choice) {
+    AnsConfig ac = tiny(Mode::Eval, LocalMode::Deterministic);
+    ac.eval_goals = choice;
+    AnsAgent agent(1, ac, c.mapper);
+    policies::Explorer ex(c, motion::MotionModel::builtin("locobot"), agent, &agent);
+    std::vector<Eigen::Vector2d> out;
+    Recorder rec;
+    rec.hook = [&](std::span<const StepSample>) {
+      if (const auto g = agent.long_term_goal(0)) out.push_back(*g);
+    };
+    agent.set_sink(&rec);
+    ex.run(std::vector<sim::EpisodeSpec>{episode(scene, {1.0, 1.0, 0.3}, 4)});
+    return out;
+  };
+  const auto network = goals(GoalChoice::Mean), frontier = goals(GoalChoice::Frontier);
+  ASSERT_FALSE(network.empty());
+  ASSERT_FALSE(frontier.empty());
+  int differ = 0;
+  for (std::size_t i = 0; i < std::min(network.size(), frontier.size()); ++i)
+    differ += (network[i] - frontier[i]).norm() > 0.05;
+  EXPECT_GT(differ, 0) << "frontier goals never replaced the global policy's";
+}
+
 // Weights from a folder drive the networks: an agent with seed 1 that loads seed 3's folder predicts what seed 3
 // predicts, not what seed 1 does.
 TEST(AnsAgent, WeightsFromADirChangeThePredictions) {
