@@ -87,6 +87,7 @@ struct Learner::Impl {
     s.lr = cfg.slam_lr;
     s.obstacle_pos_weight = cfg.obstacle_pos_weight;
     s.batch = cfg.slam_batch;
+    s.depth_input = cfg.mapper_input == networks::MapperInput::Depth;
     return s;
   }
   PpoConfig ppo_config() const {
@@ -104,6 +105,7 @@ struct Learner::Impl {
   SlamMemoryConfig memory_config(SlamMemoryConfig m) const {
     m.frame_size = arch.frame_size;
     m.vision_range = arch.vision_range;
+    m.frames = cfg.mapper_input == networks::MapperInput::Rgb;
     return m;
   }
   SlamMemoryConfig heldout_config() const {
@@ -111,6 +113,7 @@ struct Learner::Impl {
     m.frame_size = arch.frame_size;
     m.vision_range = arch.vision_range;
     m.codec = FrameCodec::Raw;
+    m.frames = cfg.mapper_input == networks::MapperInput::Rgb;
     m.capacity = cfg.heldout_max;
     m.max_bytes = cfg.heldout_max * SlamMemory::raw_sample_bytes(arch.frame_size, arch.vision_range);
     return m;
@@ -139,7 +142,14 @@ struct Learner::Impl {
     const std::size_t cells = 2 * static_cast<std::size_t>(arch.vision_range) * arch.vision_range;
     gt_cells.resize(cells);
     service::codec::unpack_bits(curr.proj_bits, gt_cells);
-    SlamSampleView v{prev.rgb, curr.rgb, gt_cells, curr.odometry, curr.true_change};
+    gt_prev_cells.clear();
+    if (prev.has_supervision && prev.proj_bits.size() == curr.proj_bits.size()) {
+      gt_prev_cells.resize(cells);
+      service::codec::unpack_bits(prev.proj_bits, gt_prev_cells);
+    } else if (cfg.mapper_input == networks::MapperInput::Depth) {
+      return;  // the pose estimator needs both projections (training workers always send them)
+    }
+    SlamSampleView v{prev.rgb, curr.rgb, gt_cells, gt_prev_cells, curr.odometry, curr.true_change};
     const bool held = cfg.heldout_every > 0 && (counters.slam_pairs + counters.heldout_pairs) % cfg.heldout_every ==
                                                    static_cast<std::uint64_t>(cfg.heldout_every - 1);
     if (held) {
@@ -315,7 +325,7 @@ struct Learner::Impl {
   std::map<StreamKey, torch::Tensor> hidden;  // the trainer's GRU state per stream
   Rng rng;
   SlamBatch batch;
-  std::vector<float> gt_cells;  // a pair's ground truth, unpacked (reused)
+  std::vector<float> gt_cells, gt_prev_cells;  // a pair's ground truth, unpacked (reused)
   LearnerCounters counters;
   std::deque<std::pair<double, double>> recent_pose;  // (pose, odometry) error at the end of recent episodes, m
   // The newest held-out pose MSE of the estimator, of raw odometry, and the pairs they are over (export_weights).
@@ -442,6 +452,12 @@ std::vector<std::pair<std::string, std::string>> Learner::next_weights() {
 void Learner::init_weights(const std::filesystem::path& dir) {
   require(impl_->counters.slam_updates + impl_->counters.local_updates + impl_->counters.ppo_updates == 0,
           "trainer: initial weights must be loaded before any update");
+  // A warm start across mapper inputs is allowed (rgb weights' policies and pose estimator fine-tune on depth
+  // projections), but said.
+  if (const networks::MapperInput from = networks::read_slam_info(dir.string()); from != impl_->cfg.mapper_input)
+    log::info("trainer", "initial weights ", dir.string(), " were trained with --mapper-input ",
+              networks::mapper_input_name(from), "; this run trains --mapper-input ",
+              networks::mapper_input_name(impl_->cfg.mapper_input));
   // load() replaces the tensors' data in place, so the optimisers keep training the same parameters.
   networks::load_weights(*impl_->slam_net, (dir / "slam.pt").string());
   networks::load_weights(*impl_->global_net, (dir / "global.pt").string());
@@ -459,6 +475,7 @@ void Learner::export_weights(const std::filesystem::path& dir) const {
   put(*impl_->slam_net, "slam.pt");
   put(*impl_->global_net, "global.pt");
   put(*impl_->local_net, "local.pt");
+  networks::write_slam_info(dir.string(), impl_->cfg.mapper_input);
   // Whether the pose estimator beat raw odometry on the held-out pairs at the last metrics record: agents loading
   // this folder use the correction only then (learned::AnsConfig::pose_if_better).
   const auto& p = impl_->last_pose;
@@ -514,6 +531,7 @@ void Learner::save(const std::filesystem::path& dir, bool with_memory) const {
   try {
     std::filesystem::create_directories(next);
     save_checkpoint((next / "checkpoint.pt").string(), p);
+    networks::write_slam_info(next.string(), m.cfg.mapper_input);
     if (with_memory) {
       const auto file = next / "memory.bin";
       std::ofstream out(file, std::ios::binary);
@@ -551,6 +569,9 @@ void Learner::load(const std::filesystem::path& checkpoint_dir) {
               old.string());
     dir = old;
   }
+  if (const networks::MapperInput saved = networks::read_slam_info(dir.string()); saved != m.cfg.mapper_input)
+    throw Error("checkpoint '" + dir.string() + "': trained with --mapper-input " + networks::mapper_input_name(saved) +
+                ", this trainer runs --mapper-input " + networks::mapper_input_name(m.cfg.mapper_input));
   CheckpointParts p = m.parts();
   load_checkpoint((dir / "checkpoint.pt").string(), p);
   auto get = [&](const char* k) -> int64_t {

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "agent/learned/samples.h"
+#include "agent/networks/arch.h"
 #include "trainer/slam_memory.h"
 
 namespace ans::trainer {
@@ -32,6 +33,9 @@ struct TrainerConfig {
   std::string arch = "small";     // paper | small | tiny (networks::Arch::by_name)
   std::uint64_t seed = 1;
   SlamMemoryConfig memory;        // frame_size / vision_range are taken from the arch
+  // Depth: the maps are the workers' depth projections and only the pose estimator trains (networks/arch.h);
+  // the memory then keeps no frames. Written to exported weights and checkpoints (slam.json).
+  networks::MapperInput mapper_input = networks::MapperInput::Rgb;
   double slam_lr = 1e-4;
   double obstacle_pos_weight = 1.0;  // positive-cell weight of the obstacle BCE; 1 = the reference (slam_update.h)
   int slam_batch = 72;

@@ -42,7 +42,7 @@ void SlamMemoryConfig::validate() const {
 }
 
 size_t SlamMemory::raw_sample_bytes(int S, int V) {
-  return sizeof(Header) + static_cast<size_t>(2) * V * V / 8 + static_cast<size_t>(2) * S * S * 3;
+  return sizeof(Header) + static_cast<size_t>(2) * 2 * V * V / 8 + static_cast<size_t>(2) * S * S * 3;
 }
 
 SlamMemory::SlamMemory(const SlamMemoryConfig& config)
@@ -108,11 +108,14 @@ void SlamMemory::decode(const uint8_t* data, size_t bytes, uint8_t* out) const {
 
 void SlamMemory::push(const SlamSampleView& s) {
   const size_t cells = static_cast<size_t>(cfg_.vision_range) * cfg_.vision_range;
-  require(s.rgb_prev.size() == frame_bytes_ && s.rgb_curr.size() == frame_bytes_,
+  require(!cfg_.frames || (s.rgb_prev.size() == frame_bytes_ && s.rgb_curr.size() == frame_bytes_),
           "slam memory: frames must be frame_size x frame_size x 3 bytes");
   require(s.gt_ego.size() == 2 * cells, "slam memory: ground truth must be 2 x V x V floats");
-  const std::vector<uint8_t> prev = encode(s.rgb_prev), curr = encode(s.rgb_curr);
-  const size_t bytes = sizeof(Header) + bits_bytes_ + prev.size() + curr.size();
+  require(s.gt_ego_prev.empty() || s.gt_ego_prev.size() == 2 * cells,
+          "slam memory: the previous ground truth must be 2 x V x V floats (or none)");
+  std::vector<uint8_t> prev, curr;
+  if (cfg_.frames) prev = encode(s.rgb_prev), curr = encode(s.rgb_curr);
+  const size_t bytes = sizeof(Header) + 2 * bits_bytes_ + prev.size() + curr.size();
   const size_t at = allocate(bytes);
   uint8_t* p = arena_.get() + at;
   Header h{{static_cast<float>(s.odometry.x), static_cast<float>(s.odometry.y), static_cast<float>(s.odometry.theta)},
@@ -121,19 +124,24 @@ void SlamMemory::push(const SlamSampleView& s) {
            static_cast<uint32_t>(prev.size()), static_cast<uint32_t>(curr.size())};
   std::memcpy(p, &h, sizeof h);
   uint8_t* bits = p + sizeof h;
-  std::memset(bits, 0, bits_bytes_);
+  std::memset(bits, 0, 2 * bits_bytes_);
   for (size_t k = 0; k < 2 * cells; ++k) {
     if (s.gt_ego[k] > 0.5f) bits[k >> 3] |= static_cast<uint8_t>(1u << (k & 7));
   }
-  std::memcpy(bits + bits_bytes_, prev.data(), prev.size());
-  std::memcpy(bits + bits_bytes_ + prev.size(), curr.data(), curr.size());
+  uint8_t* bits_prev = bits + bits_bytes_;
+  for (size_t k = 0; k < s.gt_ego_prev.size(); ++k) {
+    if (s.gt_ego_prev[k] > 0.5f) bits_prev[k >> 3] |= static_cast<uint8_t>(1u << (k & 7));
+  }
+  std::memcpy(bits + 2 * bits_bytes_, prev.data(), prev.size());
+  std::memcpy(bits + 2 * bits_bytes_ + prev.size(), curr.data(), curr.size());
   ring_[(head_ + count_) % ring_.size()] = {at, static_cast<uint32_t>(bytes), next_id_++};
   ++count_;
   live_bytes_ += bytes;
 }
 
 namespace {
-constexpr uint32_t kMemoryMagic = 0x314d5341;  // "ASM1"
+constexpr uint32_t kMemoryMagicV1 = 0x314d5341;  // "ASM1": one map per sample
+constexpr uint32_t kMemoryMagic = 0x324d5341;    // "ASM2": the current and the previous frame's map
 template <typename T>
 void put(std::ostream& o, const T& v) { o.write(reinterpret_cast<const char*>(&v), sizeof v); }
 template <typename T>
@@ -164,7 +172,9 @@ void SlamMemory::load(std::istream& in, const std::string& what) {
   int32_t S = 0, V = 0, codec = 0;
   uint64_t n = 0, next = 0;
   get(in, magic, what);
-  require(magic == kMemoryMagic, what + ": not a slam memory file");
+  require(magic == kMemoryMagic || magic == kMemoryMagicV1, what + ": not a slam memory file");
+  const bool v1 = magic == kMemoryMagicV1;
+  require(!v1 || cfg_.frames, what + ": an older memory (one map per sample) cannot train --mapper-input depth");
   get(in, S, what), get(in, V, what), get(in, codec, what), get(in, n, what), get(in, next, what);
   require(S == cfg_.frame_size && V == cfg_.vision_range && codec == static_cast<int32_t>(cfg_.codec),
           what + ": written with another frame size, vision range or codec");
@@ -173,13 +183,28 @@ void SlamMemory::load(std::istream& in, const std::string& what) {
     uint64_t id = 0;
     uint32_t bytes = 0;
     get(in, id, what), get(in, bytes, what);
-    require(bytes >= sizeof(Header) + bits_bytes_, what + ": corrupt sample size");
-    const size_t at = allocate(bytes);
-    in.read(reinterpret_cast<char*>(arena_.get() + at), bytes);
+    require(bytes >= sizeof(Header) + (v1 ? 1 : 2) * bits_bytes_, what + ": corrupt sample size");
+    // v1: header + map + frames -> header + map + zero map + frames.
+    const uint32_t stored = v1 ? static_cast<uint32_t>(bytes + bits_bytes_) : bytes;
+    const size_t at = allocate(stored);
+    uint8_t* p = arena_.get() + at;
+    if (v1) {
+      const size_t head = sizeof(Header) + bits_bytes_;
+      in.read(reinterpret_cast<char*>(p), static_cast<std::streamsize>(head));
+      std::memset(p + head, 0, bits_bytes_);
+      in.read(reinterpret_cast<char*>(p + head + bits_bytes_), static_cast<std::streamsize>(bytes - head));
+    } else {
+      in.read(reinterpret_cast<char*>(p), bytes);
+    }
     require(in.good(), what + ": truncated");
-    ring_[(head_ + count_) % ring_.size()] = {at, bytes, id};
+    Header h;
+    std::memcpy(&h, p, sizeof h);
+    require(sizeof(Header) + 2 * bits_bytes_ + h.prev_bytes + h.curr_bytes == stored &&
+                (cfg_.frames || h.prev_bytes + h.curr_bytes == 0),
+            what + ": corrupt sample (frame sizes do not add up)");
+    ring_[(head_ + count_) % ring_.size()] = {at, stored, id};
     ++count_;
-    live_bytes_ += bytes;
+    live_bytes_ += stored;
   }
   next_id_ = next;
 }
@@ -188,9 +213,10 @@ void SlamMemory::gather(std::span<const size_t> indices, SlamBatch& out) const {
   for (size_t i : indices) require(i < count_, "slam memory: gather index out of range");
   const size_t n = indices.size(), cells2 = 2 * static_cast<size_t>(cfg_.vision_range) * cfg_.vision_range;
   out.size = static_cast<int>(n);
-  out.rgb_prev.resize(n * frame_bytes_);
-  out.rgb_curr.resize(n * frame_bytes_);
+  out.rgb_prev.resize(cfg_.frames ? n * frame_bytes_ : 0);
+  out.rgb_curr.resize(cfg_.frames ? n * frame_bytes_ : 0);
   out.gt_ego.resize(n * cells2);
+  out.gt_ego_prev.resize(n * cells2);
   out.odometry.resize(n * 3);
   out.true_change.resize(n * 3);
   tbb::parallel_for(size_t{0}, n, [&](size_t b) {
@@ -203,7 +229,11 @@ void SlamMemory::gather(std::span<const size_t> indices, SlamBatch& out) const {
     const uint8_t* bits = p + sizeof h;
     float* gt = out.gt_ego.data() + b * cells2;
     for (size_t k = 0; k < cells2; ++k) gt[k] = static_cast<float>((bits[k >> 3] >> (k & 7)) & 1u);
-    const uint8_t* frames = bits + bits_bytes_;
+    const uint8_t* bits_prev = bits + bits_bytes_;
+    float* gt_prev = out.gt_ego_prev.data() + b * cells2;
+    for (size_t k = 0; k < cells2; ++k) gt_prev[k] = static_cast<float>((bits_prev[k >> 3] >> (k & 7)) & 1u);
+    if (!cfg_.frames) return;
+    const uint8_t* frames = bits + 2 * bits_bytes_;
     decode(frames, h.prev_bytes, out.rgb_prev.data() + b * frame_bytes_);
     decode(frames + h.prev_bytes, h.curr_bytes, out.rgb_curr.data() + b * frame_bytes_);
   });

@@ -3,8 +3,8 @@
 // (ground-truth egocentric map, true pose change) samples, stored compactly in one preallocated byte arena.
 // No LibTorch here (plain buffers; trainer/slam_update.h turns a batch into tensors).
 //
-// Per sample: a 32-byte header (odometry and true change as floats, frame sizes), the 2 x V x V ground truth as
-// bits (the projection is binary), and both frames as uint8 RGB (raw) or PNG/JPEG bytes. The reference stores
+// Per sample: a 32-byte header (odometry and true change as floats, frame sizes), the 2 x V x V ground truth of the
+// current and of the previous frame as bits (the projection is binary), and both frames as uint8 RGB (raw) or PNG/JPEG bytes. The reference stores
 // floats: ~425 KB a sample, ~212 GB for 500,000. Raw uint8 is 99,360 B (49.7 GB for 500,000 at 128 x 128, V = 64),
 // so the default codec is JPEG (docs/LEARNING.md has measured sizes). The FIFO drops the oldest samples when either
 // `capacity` samples or `max_bytes` of arena are used. Not thread-safe: one trainer thread owns it.
@@ -32,12 +32,16 @@ struct SlamMemoryConfig {
   int vision_range = 64;           // ground truth is 2 x V x V
   FrameCodec codec = FrameCodec::Jpeg;
   int jpeg_quality = 90;
+  // false: no frames are stored (--mapper-input depth trains the pose estimator on the projections alone); batches
+  // then have empty rgb_prev / rgb_curr.
+  bool frames = true;
   void validate() const;
 };
 
 struct SlamSampleView {
   std::span<const uint8_t> rgb_prev, rgb_curr;  // S x S x 3
   std::span<const float> gt_ego;                // 2 x V x V (obstacle, explored); > 0.5 counts as 1
+  std::span<const float> gt_ego_prev;           // the previous frame's, same layout; empty = unknown (zeros)
   Pose2 odometry;                               // noisy pose change prev -> curr (previous frame)
   Pose2 true_change;                            // ground-truth pose change
 };
@@ -46,7 +50,7 @@ struct SlamSampleView {
 struct SlamBatch {
   int size = 0;
   std::vector<uint8_t> rgb_prev, rgb_curr;  // N x S x S x 3
-  std::vector<float> gt_ego;                // N x 2 x V x V, 0/1
+  std::vector<float> gt_ego, gt_ego_prev;   // N x 2 x V x V, 0/1
   std::vector<float> odometry, true_change; // N x 3 (dx, dy, dtheta)
 };
 
@@ -63,12 +67,13 @@ class SlamMemory {
   size_t bytes_used() const { return live_bytes_; }  // encoded bytes of live samples
   size_t bytes_per_slot() const { return sizeof(Record); }  // bookkeeping per sample besides its bytes
 
-  // Bytes of one raw-encoded sample (header + bit-packed maps + two uint8 frames).
+  // Bytes of one raw-encoded sample (header + two bit-packed maps + two uint8 frames).
   static size_t raw_sample_bytes(int frame_size, int vision_range);
 
   // The live samples in age order, as encoded (no re-encoding), with the id counter: checkpoints. load() replaces
   // the contents; it throws ans::Error naming `what` when the file was written with another frame size, vision
-  // range or codec, or is truncated.
+  // range or codec, or is truncated. Files of the previous format (one map per sample) load with the previous
+  // frame's map unknown (zeros) into a memory that stores frames.
   void save(std::ostream& out) const;
   void load(std::istream& in, const std::string& what);
 

@@ -17,8 +17,10 @@ void SlamUpdateConfig::validate() const {
 SlamTensors to_tensors(const SlamBatch& b, int S, int V, const torch::Device& device) {
   const int64_t N = b.size;
   const size_t n = static_cast<size_t>(N);
-  require(N > 0 && b.rgb_prev.size() == n * S * S * 3 && b.rgb_curr.size() == n * S * S * 3 &&
-              b.gt_ego.size() == n * 2 * V * V && b.odometry.size() == n * 3 && b.true_change.size() == n * 3,
+  const bool frames = !b.rgb_prev.empty() || !b.rgb_curr.empty();
+  require(N > 0 && (!frames || (b.rgb_prev.size() == n * S * S * 3 && b.rgb_curr.size() == n * S * S * 3)) &&
+              b.gt_ego.size() == n * 2 * V * V && (b.gt_ego_prev.empty() || b.gt_ego_prev.size() == n * 2 * V * V) &&
+              b.odometry.size() == n * 3 && b.true_change.size() == n * 3,
           "slam update: batch buffers do not match the network's frame_size / vision_range");
   auto u8 = [&](const std::vector<uint8_t>& v) {
     const auto t = torch::from_blob(const_cast<uint8_t*>(v.data()), {N, S, S, 3}, torch::kUInt8);
@@ -28,10 +30,13 @@ SlamTensors to_tensors(const SlamBatch& b, int S, int V, const torch::Device& de
     return torch::from_blob(const_cast<float*>(v.data()), shape, torch::kFloat32).to(device, /*copy=*/true);
   };
   SlamTensors t;
-  t.rgb_prev = u8(b.rgb_prev);
-  t.rgb_curr = u8(b.rgb_curr);
+  if (frames) {
+    t.rgb_prev = u8(b.rgb_prev);
+    t.rgb_curr = u8(b.rgb_curr);
+  }
   t.odometry = f32(b.odometry, {N, 3});
   t.gt_ego = f32(b.gt_ego, {N, 2, V, V});
+  if (!b.gt_ego_prev.empty()) t.gt_ego_prev = f32(b.gt_ego_prev, {N, 2, V, V});
   auto err = f32(b.true_change, {N, 3}) - t.odometry;
   err.select(1, 2).copy_(torch::atan2(err.select(1, 2).sin(), err.select(1, 2).cos()));
   t.pose_error = err;
@@ -46,7 +51,23 @@ SlamTrainer::SlamTrainer(networks::NeuralSlam net, const SlamUpdateConfig& confi
       frame_size_(net_->arch().frame_size),
       vision_range_(net_->arch().vision_range) {}
 
+networks::SlamOutput SlamTrainer::forward(const SlamTensors& t) {
+  if (cfg_.depth_input) {
+    require(t.gt_ego_prev.defined(), "slam update: --mapper-input depth needs the previous frames' projections");
+    return net_->forward_projections(t.gt_ego_prev, t.gt_ego, t.odometry);
+  }
+  require(t.rgb_prev.defined() && t.rgb_curr.defined(), "slam update: the batch has no frames for the mapper");
+  return net_->forward(t.rgb_prev, t.rgb_curr, t.odometry);
+}
+
 SlamLosses SlamTrainer::losses(const SlamTensors& t, const networks::SlamOutput& out, torch::Tensor* total) {
+  const double pose_odometry = t.pose_error.square().mean().item<double>();
+  if (cfg_.depth_input) {  // the maps are the projections: only the pose estimator learns
+    const auto pose = F::mse_loss(out.pose_correction, t.pose_error);
+    const auto sum = cfg_.pose_coef * pose;
+    if (total) *total = sum;
+    return {0.0, 0.0, pose.item<double>(), sum.item<double>(), pose_odometry};
+  }
   const auto gt_obstacle = t.gt_ego.select(1, 0);
   const auto obstacle =
       cfg_.obstacle_pos_weight == 1.0
@@ -58,14 +79,13 @@ SlamLosses SlamTrainer::losses(const SlamTensors& t, const networks::SlamOutput&
   const auto pose = F::mse_loss(out.pose_correction, t.pose_error);
   const auto sum = cfg_.obstacle_coef * obstacle + cfg_.explored_coef * explored + cfg_.pose_coef * pose;
   if (total) *total = sum;
-  const double pose_odometry = t.pose_error.square().mean().item<double>();
   return {obstacle.item<double>(), explored.item<double>(), pose.item<double>(), sum.item<double>(), pose_odometry};
 }
 
 SlamLosses SlamTrainer::update(const SlamBatch& batch) {
   net_->train();
   const SlamTensors t = to_tensors(batch, frame_size_, vision_range_, device_);
-  const auto out = net_->forward(t.rgb_prev, t.rgb_curr, t.odometry);
+  const auto out = forward(t);
   torch::Tensor total;
   const SlamLosses l = losses(t, out, &total);
   optimizer_.zero_grad();
@@ -78,7 +98,7 @@ SlamLosses SlamTrainer::evaluate(const SlamBatch& batch, MapScores* obstacle, Ma
   torch::NoGradGuard no_grad;
   net_->eval();
   const SlamTensors t = to_tensors(batch, frame_size_, vision_range_, device_);
-  const auto out = net_->forward(t.rgb_prev, t.rgb_curr, t.odometry);
+  const auto out = forward(t);
   const SlamLosses l = losses(t, out, nullptr);
   auto score = [&](int ch, MapScores* s) {
     if (!s) return;

@@ -18,6 +18,8 @@ struct SlamUpdateConfig {
   double obstacle_pos_weight = 1.0;
   int batch = 72;
   int updates_per_step = 10;  // schedule: SLAM updates per step of all environments
+  // --mapper-input depth (networks/arch.h): the maps are the batch's projections, only the pose loss trains.
+  bool depth_input = false;
   void validate() const;
 };
 
@@ -27,9 +29,9 @@ struct SlamLosses {
 };
 
 struct SlamTensors {
-  torch::Tensor rgb_prev, rgb_curr;  // [N, 3, S, S] float in [0, 1]
+  torch::Tensor rgb_prev, rgb_curr;  // [N, 3, S, S] float in [0, 1]; undefined when the batch has no frames
   torch::Tensor odometry;            // [N, 3]
-  torch::Tensor gt_ego;              // [N, 2, V, V]
+  torch::Tensor gt_ego, gt_ego_prev;  // [N, 2, V, V] (gt_ego_prev undefined when the batch has none)
   torch::Tensor pose_error;          // [N, 3] = true change - odometry (angle wrapped): the correction's target
 };
 SlamTensors to_tensors(const SlamBatch& batch, int frame_size, int vision_range, const torch::Device& device);
@@ -45,6 +47,7 @@ class SlamTrainer {
 
  private:
   SlamLosses losses(const SlamTensors& t, const networks::SlamOutput& out, torch::Tensor* total);
+  networks::SlamOutput forward(const SlamTensors& t);
   networks::NeuralSlam net_;
   SlamUpdateConfig cfg_;
   torch::optim::Adam optimizer_;

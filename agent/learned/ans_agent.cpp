@@ -133,6 +133,10 @@ bool AnsAgent::apply_weights(const std::string& model, std::uint64_t version, co
   return impl_->weights.apply(model, version, bytes);
 }
 void AnsAgent::load_weights_dir(const std::string& dir) {
+  const networks::MapperInput trained = networks::read_slam_info(dir);
+  if (trained != impl_->config.mapper_input)
+    throw Error("weights " + dir + ": trained with --mapper-input " + networks::mapper_input_name(trained) +
+                ", this agent runs --mapper-input " + networks::mapper_input_name(impl_->config.mapper_input));
   impl_->weights.load_dir(dir);
   const std::filesystem::path verdict = std::filesystem::path(dir) / "slam_pose.json";
   if (!impl_->config.pose_estimator || !impl_->config.pose_if_better || !std::filesystem::exists(verdict)) return;
@@ -158,7 +162,10 @@ void AnsAgent::load_weights_dir(const std::string& dir) {
 }
 
 bool AnsAgent::pose_correction_used() const { return impl_->use_pose; }
-void AnsAgent::save_weights_dir(const std::string& dir) const { impl_->weights.save_dir(dir); }
+void AnsAgent::save_weights_dir(const std::string& dir) const {
+  impl_->weights.save_dir(dir);
+  networks::write_slam_info(dir, impl_->config.mapper_input);
+}
 std::string AnsAgent::weights_bytes(const std::string& model) const { return impl_->weights.bytes(model); }
 std::uint64_t AnsAgent::weights_version(const std::string& model) const { return impl_->weights.version(model); }
 const AnsConfig& AnsAgent::config() const { return impl_->config; }

@@ -15,6 +15,7 @@
 
 #include "agent/learned/sink.h"
 #include "agent/mapping/mapper.h"
+#include "agent/networks/arch.h"
 #include "agent/planning/planner.h"
 #include "agent/policies/agent_stack.h"
 #include "agent/policies/policy.h"
@@ -44,6 +45,9 @@ struct AnsConfig {
   // that measured no gain once goals are sampled (docs/LEARNING.md "Agent", docs/BENCHMARKS.md).
   bool new_goal_when_reached = false;
   ExpertFrame expert_frame = ExpertFrame::True;  // Mode::Train with supervision only
+  // Rgb: the mapper network (the reference); Depth: the depth projection is the egocentric map (networks/arch.h).
+  // Weights carry theirs in slam.json; load_weights_dir refuses a mismatch.
+  networks::MapperInput mapper_input = networks::MapperInput::Rgb;
   bool pose_estimator = true;      // false: the ablation "w/o pose estimation" (raw odometry)
   // load_weights_dir: when the folder's slam_pose.json (written by the trainer) says the estimator's held-out pose
   // MSE, or its recent training episodes' end-of-episode error, was not below raw odometry's, use raw odometry

@@ -116,6 +116,8 @@ struct AnsAgent::Impl {
   bool sample_goals;                           // goals drawn from the Gaussian (train, or eval with Sample)
   std::unique_ptr<policies::FbePolicy> frontier;  // GoalChoice::Frontier: its goals replace the global policy's
   bool use_pose;                               // apply the pose estimator's correction
+  std::unique_ptr<nav::DepthProjector> projector;  // MapperInput::Depth: depth frame -> egocentric map
+  std::vector<float> projections;              // MapperInput::Depth: round order, k x 2 x V x V
 
   Impl(std::size_t num_envs, const AnsConfig& c, const mapping::MapperConfig& map)
       : config((c.validate(), c)),
@@ -140,6 +142,13 @@ struct AnsAgent::Impl {
         sample_goals(c.mode == Mode::Train || c.eval_goals == GoalChoice::Sample),
         use_pose(c.pose_estimator) {
     require(n >= 1, "ans: no environments");
+    if (c.mapper_input == networks::MapperInput::Depth) {
+      nav::ProjectionConfig pc = map.projection;
+      pc.vision_range = V;
+      pc.cell_m = arch.cell_m;
+      projector = std::make_unique<nav::DepthProjector>(pc);
+      projections.assign(n * 2 * V * V, 0.0f);
+    }
     if (c.mode == Mode::Eval && c.eval_goals == GoalChoice::Frontier) {
       policies::FbeConfig fc;
       fc.planner = c.planner;

@@ -25,6 +25,11 @@ void AnsAgent::Impl::perceive(std::span<const std::size_t> env_ids, std::span<co
     if (o.rgb.empty() || o.width != o.height || o.rgb.size() != static_cast<std::size_t>(o.width) * o.height * 3)
       throw Error("ans: env " + std::to_string(env_ids[r]) + " has no square RGB frame (" + std::to_string(o.width) +
                   " x " + std::to_string(o.height) + ")");
+    if (projector && o.depth_m.size() != static_cast<std::size_t>(projector->config().width) *
+                                             projector->config().height)
+      throw Error("ans: env " + std::to_string(env_ids[r]) + ": --mapper-input depth needs a " +
+                  std::to_string(projector->config().width) + " x " + std::to_string(projector->config().height) +
+                  " depth frame (the map's camera), got " + std::to_string(o.depth_m.size()) + " values");
   }
   parallel(round_k, [&](std::size_t r) {
     downscale_rgb(obs[r].rgb, obs[r].width, {staging + r * frame_bytes, frame_bytes}, S);
@@ -36,8 +41,19 @@ void AnsAgent::Impl::perceive(std::span<const std::size_t> env_ids, std::span<co
   {
     torch::NoGradGuard no_grad;
     networks::NeuralSlam& slam = weights.slam;
+    // The local policy reads this round's frames (act) in both modes.
     frames = networks::frames_to_tensor(rgb_u8.narrow(0, 0, k), device, /*channels_last=*/true);
-    const torch::Tensor ego = slam->mapper(frames);
+    torch::Tensor ego;
+    if (projector) {
+      // Timed as network math: it replaces the mapper.
+      const std::size_t cells2 = 2 * static_cast<std::size_t>(V) * V;
+      parallel(round_k, [&](std::size_t r) {
+        projector->project(obs[r].depth_m, {projections.data() + r * cells2, cells2});
+      });
+      ego = torch::from_blob(projections.data(), {k, 2, V, V}, torch::kFloat32).to(device, /*copy=*/true);
+    } else {
+      ego = slam->mapper(frames);
+    }
     idx_a.clear(), idx_b.clear(), idx_c.clear(), odo.clear();
     for (std::size_t r = 0; r < round_k; ++r) {
       idx_c.push_back(static_cast<std::int64_t>(env_ids[r]));

@@ -1,6 +1,11 @@
 #include "agent/networks/arch.h"
 
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
 #include "common/error.h"
+#include "common/files.h"
 
 namespace ans::networks {
 namespace {
@@ -42,6 +47,35 @@ void Arch::validate() const {
   require(local.hidden > local.embeddings_dim(), p + "local.hidden must exceed the embeddings' width");
   require(local.dropout >= 0 && local.dropout < 1, p + "local.dropout must be in [0, 1)");
   require(local.actions >= 2, p + "local.actions must be >= 2");
+}
+
+MapperInput parse_mapper_input(std::string_view name) {
+  if (name == "rgb") return MapperInput::Rgb;
+  if (name == "depth") return MapperInput::Depth;
+  throw Error("mapper input '" + std::string(name) + "': unknown (expected rgb or depth)");
+}
+
+const char* mapper_input_name(MapperInput input) { return input == MapperInput::Depth ? "depth" : "rgb"; }
+
+void write_slam_info(const std::string& dir, MapperInput input) {
+  const std::filesystem::path path = std::filesystem::path(dir) / "slam.json";
+  std::ofstream out(path);
+  out << nlohmann::json{{"mapper_input", mapper_input_name(input)}}.dump(1) << "\n";
+  out.close();
+  require(out.good(), "weights: cannot write " + path.string());
+}
+
+MapperInput read_slam_info(const std::string& dir) {
+  const std::filesystem::path path = std::filesystem::path(dir) / "slam.json";
+  if (!std::filesystem::exists(path)) return MapperInput::Rgb;
+  const nlohmann::json j = read_json_file(path);
+  if (!j.is_object() || !j.contains("mapper_input") || !j["mapper_input"].is_string())
+    throw Error("weights: " + path.string() + " has no string 'mapper_input'");
+  try {
+    return parse_mapper_input(j["mapper_input"].get<std::string>());
+  } catch (const Error& e) {
+    throw Error("weights: " + path.string() + ": " + e.what());
+  }
 }
 
 Arch Arch::paper() { return Arch{}; }

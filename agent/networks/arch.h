@@ -8,6 +8,18 @@
 
 namespace ans::networks {
 
+// What the Neural SLAM module's egocentric map comes from. Rgb: the mapper network on the RGB frame (the reference).
+// Depth: a deviation (--mapper-input depth): the depth frame's geometric projection (server/nav/projection.h, the
+// same the FBE baseline maps with) replaces the mapper network; the pose estimator then learns its odometry
+// correction from two consecutive projections, the global and local policies are unchanged (the local policy still
+// sees RGB). Recorded in a weights folder's slam.json (write_slam_info) so an agent cannot mix the two.
+enum class MapperInput { Rgb, Depth };
+MapperInput parse_mapper_input(std::string_view name);  // "rgb" | "depth"; throws ans::Error otherwise
+const char* mapper_input_name(MapperInput input);
+// slam.json in a weights folder: {"mapper_input": "rgb" | "depth"}. Folders without it hold rgb weights.
+void write_slam_info(const std::string& dir, MapperInput input);
+MapperInput read_slam_info(const std::string& dir);  // throws ans::Error naming the file when malformed
+
 // ResNet-style trunk (BasicBlocks): conv 7x7/2 -> max-pool 3x3/2 -> 4 stages of widths w, 2w, 4w, 8w (stride 2 from
 // the second on). width 64, blocks {2,2,2,2} is ResNet18's conv1..layer4 (512 x 4 x 4 for a 128 x 128 frame).
 struct ResNetArch {

@@ -79,6 +79,10 @@ class NeuralSlamImpl : public torch::nn::Module {
   // With the previous prediction already known (the worker keeps it from the last step): one mapper pass.
   SlamOutput forward_with_prev(const torch::Tensor& ego_prev, const torch::Tensor& rgb_curr,
                                const torch::Tensor& odometry);
+  // MapperInput::Depth: the egocentric maps are given (depth projections of both frames, [N, 2, V, V]); only the
+  // pose estimator runs. out.ego is ego_curr.
+  SlamOutput forward_projections(const torch::Tensor& ego_prev, const torch::Tensor& ego_curr,
+                                 const torch::Tensor& odometry);
   const Arch& arch() const { return arch_; }
   MapperNet mapper{nullptr};
   PoseEstimatorNet pose{nullptr};

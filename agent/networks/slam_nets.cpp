@@ -166,6 +166,22 @@ SlamOutput NeuralSlamImpl::forward(const torch::Tensor& rgb_prev, const torch::T
   return forward_with_prev(ego_prev, rgb_curr, odometry);
 }
 
+SlamOutput NeuralSlamImpl::forward_projections(const torch::Tensor& ego_prev, const torch::Tensor& ego_curr,
+                                               const torch::Tensor& odometry) {
+  require(odometry.dim() == 2 && odometry.size(1) == 3 && odometry.size(0) == ego_curr.size(0) &&
+              ego_prev.sizes() == ego_curr.sizes(),
+          "neural slam: projections must be two [N, 2, V, V] and odometry [N, 3] of one batch size");
+  SlamOutput out;
+  out.ego = ego_curr;
+  torch::Tensor prev_in_curr;
+  {
+    torch::NoGradGuard no_grad;
+    prev_in_curr = warp_ego_to_current(ego_prev.detach(), odometry, arch_.cell_m);
+  }
+  out.pose_correction = pose(ego_curr.detach(), prev_in_curr);
+  return out;
+}
+
 SlamOutput NeuralSlamImpl::forward_with_prev(const torch::Tensor& ego_prev, const torch::Tensor& rgb_curr,
                                              const torch::Tensor& odometry) {
   require(odometry.dim() == 2 && odometry.size(1) == 3 && odometry.size(0) == rgb_curr.size(0),
@@ -285,9 +301,9 @@ void pack_weights_dir(const std::string& arch_name, const std::filesystem::path&
   pack(*slam, "slam.pt");
   pack(*global, "global.pt");
   pack(*local, "local.pt");
-  if (std::filesystem::exists(in / "slam_pose.json"))
-    std::filesystem::copy_file(in / "slam_pose.json", out / "slam_pose.json",
-                               std::filesystem::copy_options::overwrite_existing);
+  for (const char* info : {"slam_pose.json", "slam.json"})
+    if (std::filesystem::exists(in / info))
+      std::filesystem::copy_file(in / info, out / info, std::filesystem::copy_options::overwrite_existing);
 }
 
 }  // namespace ans::networks

@@ -11,6 +11,7 @@
 
 #include "apps/ans/commands.h"
 #include "apps/ans/dds_options.h"
+#include "agent/networks/arch.h"
 #include "agent/networks/pack.h"
 #include "apps/ans/models.h"
 #include "common/error.h"
@@ -25,7 +26,7 @@ namespace {
 
 struct TrainerArgs {
   trainer::TrainerRunConfig run;
-  std::string run_dir, init_weights, codec = "jpeg";
+  std::string run_dir, init_weights, codec = "jpeg", mapper_input = "rgb";
   double memory_gb = 8.0;
   int threads = 0;
   std::string precision = "auto";
@@ -40,6 +41,7 @@ void run(TrainerArgs& a) {
   require(a.memory_gb > 0, "trainer: --memory-gb must be positive");
   c.learner.memory.max_bytes = static_cast<std::size_t>(a.memory_gb * (1ull << 30));
   c.learner.memory.codec = trainer::parse_frame_codec(a.codec);
+  c.learner.mapper_input = networks::parse_mapper_input(a.mapper_input);
   c.learner.train_slam = !a.no_slam, c.learner.train_local = !a.no_local, c.learner.train_global = !a.no_global;
   c.checkpoint_memory = !a.no_checkpoint_memory;
   c.dds = a.dds.config("ans-trainer", "trainer");
@@ -69,6 +71,12 @@ void add_trainer_command(CLI::App& app) {
   cmd->add_option("--run", a->run_dir, "run folder: checkpoint/, metrics.jsonl/.csv, report.html, slam/global/local.pt");
   cmd->add_option("--arch", l.arch, "network sizes: paper|small|tiny")->capture_default_str();
   cmd->add_flag("--resume", a->run.resume, "continue the run's checkpoint exactly");
+  cmd->add_option("--mapper-input", a->mapper_input,
+                  "rgb: the mapper network learns the map from RGB (the reference); depth: the workers' depth "
+                  "projections are the map and only the pose estimator learns (a deviation; workers need the same "
+                  "--mapper-input)")
+      ->check(CLI::IsMember({"rgb", "depth"}))
+      ->capture_default_str();
   cmd->add_option("--init-weights", a->init_weights,
                   "start a new run from slam.pt, global.pt, local.pt in this folder (a finished run, or a shipped "
                   "model's name, e.g. ans-small); optimisers start fresh");

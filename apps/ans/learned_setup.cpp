@@ -49,6 +49,7 @@ LearnedAgent make_learned_agent(const LearnedOptions& o, bool train, std::size_t
   c.eval_goals = learned::parse_goal_choice(o.global_goals);
   c.expert_frame = learned::parse_expert_frame(o.expert_frame);
   c.new_goal_when_reached = o.new_goal_when_reached;
+  c.mapper_input = networks::parse_mapper_input(o.mapper_input);
   c.seed = o.seed;
   auto agent = std::make_unique<learned::AnsAgent>(envs, c, map);
   if (!o.weights.empty()) agent->load_weights_dir(resolve_weights(o.weights));

@@ -76,7 +76,7 @@ void slam_gather(benchmark::State& st, networks::Arch a) {
   const size_t cells = 2 * static_cast<size_t>(a.vision_range) * a.vision_range;
   for (int i = 0; i < b.size; ++i)
     memory.push({{b.rgb_prev.data() + i * frame, frame}, {b.rgb_curr.data() + i * frame, frame},
-                 {b.gt_ego.data() + i * cells, cells}, Pose2{0.1, 0, 0}, Pose2{0.12, 0, 0}});
+                 {b.gt_ego.data() + i * cells, cells}, {}, Pose2{0.1, 0, 0}, Pose2{0.12, 0, 0}});
   Rng rng(3);
   trainer::SlamBatch out;
   for (auto _ : st) {

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "agent/networks/modules.h"
 #include "agent/worker/trainer_link.h"
 #include "common/error.h"
 #include "server/sim/simulator.h"
@@ -216,6 +217,61 @@ TEST(Learner, HeldOutMetricsAndThePoseVerdictTravelWithTheWeights) {
   EXPECT_NEAR(j["episode_pose_error_m"].get<double>(), 0.3, 1e-12);
   EXPECT_NEAR(j["episode_odometry_error_m"].get<double>(), 0.2, 1e-12);
   EXPECT_EQ(j["episodes"].get<int>(), 2);
+  std::filesystem::remove_all(dir);
+}
+
+// --mapper-input depth: SLAM updates train the pose estimator on the projections (the mapper network is left as
+// it was), no frames are kept, and the mode travels with weights and checkpoints (slam.json).
+TEST(Learner, DepthMapperInputTrainsOnlyThePoseEstimator) {
+  TrainerConfig c = tiny();
+  c.mapper_input = networks::MapperInput::Depth;
+  c.heldout_every = 4;
+  c.slam_updates = 100, c.slam_per_steps = 1, c.max_credit = 1000;
+  c.train_local = false;
+  const auto dir = std::filesystem::temp_directory_path() / ("ans-learner-depth-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  Learner l(c);
+  l.export_weights(dir / "before");
+  for (auto& s : sim_samples(30)) ASSERT_FALSE(l.add_step("w", std::move(s)).has_value());
+  for (int k = 0; k < 5; ++k) ASSERT_EQ(l.train_once(), "slam");
+  EXPECT_FALSE(l.memory().config().frames);
+  std::map<std::string, double> m;
+  for (const auto& [k, v] : l.take_metrics()) m[k] = v;
+  EXPECT_EQ(m["slam_obstacle_loss"], 0.0);
+  EXPECT_GT(m["slam_pose_loss"], 0.0);
+  EXPECT_EQ(m["obstacle_iou"], 1.0);  // the map is the projection
+  l.export_weights(dir / "after");
+  EXPECT_EQ(networks::read_slam_info((dir / "after").string()), networks::MapperInput::Depth);
+  const networks::Arch arch = networks::Arch::by_name("tiny");
+  networks::NeuralSlam before(arch), after(arch);
+  networks::load_weights(*before, (dir / "before" / "slam.pt").string());
+  networks::load_weights(*after, (dir / "after" / "slam.pt").string());
+  auto same = [](const torch::nn::Module& a, const torch::nn::Module& b) {
+    const auto pa = a.parameters(), pb = b.parameters();
+    for (std::size_t i = 0; i < pa.size(); ++i)
+      if (!torch::equal(pa[i], pb[i])) return false;
+    return true;
+  };
+  EXPECT_TRUE(same(*before->mapper, *after->mapper));
+  EXPECT_FALSE(same(*before->pose, *after->pose));
+  l.save(dir / "checkpoint");
+  TrainerConfig rgb = c;
+  rgb.mapper_input = networks::MapperInput::Rgb;
+  Learner other(rgb);
+  try {
+    other.load(dir / "checkpoint");
+    ADD_FAILURE() << "a depth checkpoint resumed as rgb";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--mapper-input depth"), std::string::npos) << e.what();
+  }
+  Learner same_mode(c);
+  EXPECT_NO_THROW(same_mode.load(dir / "checkpoint"));
+  EXPECT_EQ(same_mode.memory().size(), l.memory().size());
+  // A warm start across inputs is allowed: rgb-trained weights fine-tune as depth.
+  Learner rgb_learner(rgb);
+  rgb_learner.export_weights(dir / "rgb");
+  Learner warm(c);
+  EXPECT_NO_THROW(warm.init_weights(dir / "rgb"));
   std::filesystem::remove_all(dir);
 }
 

@@ -1,6 +1,8 @@
 // The SLAM memory: byte counts, exact round trips, FIFO by count and by bytes (with arena wrap-around), codecs.
 #include <cmath>
+#include <cstring>
 #include <random>
+#include <sstream>
 
 #include "common/error.h"
 #include "trainer/slam_memory.h"
@@ -15,7 +17,7 @@ struct Owned {
   std::vector<uint8_t> prev, curr;
   std::vector<float> gt;
   Pose2 odo, truth;
-  SlamSampleView view() const { return {prev, curr, gt, odo, truth}; }
+  SlamSampleView view() const { return {prev, curr, gt, {}, odo, truth}; }
 };
 
 Owned make_sample(uint64_t id, int s = S, int v = V) {
@@ -63,8 +65,8 @@ SlamMemoryConfig config(FrameCodec codec, size_t capacity, size_t max_bytes) {
 }
 
 TEST(SlamMemory, RawSampleByteCount) {
-  // 32-byte header + 2 x 64 x 64 bits + two 128 x 128 x 3 frames.
-  EXPECT_EQ(SlamMemory::raw_sample_bytes(128, 64), 32u + 1024u + 2u * 49152u);
+  // 32-byte header + 2 x 64 x 64 bits for the current and the previous frame + two 128 x 128 x 3 frames.
+  EXPECT_EQ(SlamMemory::raw_sample_bytes(128, 64), 32u + 2u * 1024u + 2u * 49152u);
   // So 500,000 raw samples need 49.7 GB: over the 8 GB target, hence the JPEG default.
   EXPECT_GT(500000.0 * SlamMemory::raw_sample_bytes(128, 64), 8e9);
   SlamMemory m(config(FrameCodec::Raw, 10, 1 << 20));
@@ -138,6 +140,93 @@ TEST(SlamMemory, SamplingIsReproducible) {
   m.sample(6, r2, b);
   EXPECT_EQ(a.odometry, b.odometry);
   EXPECT_EQ(a.rgb_curr, b.rgb_curr);
+}
+
+// The previous frame's map travels with the sample (the depth-input pose estimator's other input); a memory
+// without frames (--mapper-input depth) stores the maps and poses only.
+TEST(SlamMemory, PreviousMapsRoundTripAndFramelessMemoriesStoreNoFrames) {
+  for (const bool frames : {true, false}) {
+    SlamMemoryConfig c = config(FrameCodec::Raw, 10, 1 << 20);
+    c.frames = frames;
+    SlamMemory m(c);
+    std::vector<Owned> owned;
+    std::vector<std::vector<float>> prev_maps;
+    for (uint64_t id = 0; id < 3; ++id) {
+      owned.push_back(make_sample(id));
+      prev_maps.push_back(make_sample(id + 7).gt);
+    }
+    for (uint64_t id = 0; id < 3; ++id) {
+      SlamSampleView v = owned[id].view();
+      v.gt_ego_prev = prev_maps[id];
+      if (!frames) v.rgb_prev = v.rgb_curr = {};  // not needed, not stored
+      m.push(v);
+    }
+    EXPECT_EQ(m.bytes_used(), 3 * (frames ? SlamMemory::raw_sample_bytes(S, V) : 32u + 2u * 2 * V * V / 8));
+    SlamBatch b;
+    const std::vector<size_t> idx{2, 0};
+    m.gather(idx, b);
+    ASSERT_EQ(b.gt_ego_prev.size(), 2u * 2 * V * V);
+    EXPECT_EQ(std::vector<float>(b.gt_ego_prev.begin(), b.gt_ego_prev.begin() + 2 * V * V), prev_maps[2]);
+    EXPECT_EQ(std::vector<float>(b.gt_ego_prev.begin() + 2 * V * V, b.gt_ego_prev.end()), prev_maps[0]);
+    if (frames) {
+      expect_matches(b, 0, owned[2], 0);
+    } else {
+      EXPECT_TRUE(b.rgb_prev.empty() && b.rgb_curr.empty());
+      for (size_t k = 0; k < owned[2].gt.size(); ++k) ASSERT_EQ(b.gt_ego[k], owned[2].gt[k]);
+    }
+  }
+}
+
+// A memory.bin of the previous format (magic ASM1: one map per sample), written byte by byte here as that
+// version did, loads with the previous frame's map unknown (zeros); a frameless memory refuses it.
+TEST(SlamMemory, TheOlderFormatLoadsWithUnknownPreviousMaps) {
+  const size_t bits = 2 * V * V / 8, frame = static_cast<size_t>(S) * S * 3;
+  std::ostringstream f;
+  auto put = [&](const auto& v) { f.write(reinterpret_cast<const char*>(&v), sizeof v); };
+  put(uint32_t{0x314d5341}), put(int32_t{S}), put(int32_t{V}), put(int32_t{0} /* raw */);
+  put(uint64_t{2}), put(uint64_t{9});
+  std::vector<Owned> owned{make_sample(4), make_sample(5)};
+  for (uint64_t k = 0; k < 2; ++k) {
+    const Owned& o = owned[k];
+    put(uint64_t{7 + k}), put(static_cast<uint32_t>(32 + bits + 2 * frame));
+    const float header[6] = {static_cast<float>(o.odo.x), static_cast<float>(o.odo.y), static_cast<float>(o.odo.theta),
+                             static_cast<float>(o.truth.x), static_cast<float>(o.truth.y),
+                             static_cast<float>(o.truth.theta)};
+    f.write(reinterpret_cast<const char*>(header), sizeof header);
+    put(static_cast<uint32_t>(frame)), put(static_cast<uint32_t>(frame));
+    std::vector<uint8_t> packed(bits, 0);
+    for (size_t i = 0; i < o.gt.size(); ++i)
+      if (o.gt[i] > 0.5f) packed[i >> 3] |= static_cast<uint8_t>(1u << (i & 7));
+    f.write(reinterpret_cast<const char*>(packed.data()), static_cast<std::streamsize>(bits));
+    f.write(reinterpret_cast<const char*>(o.prev.data()), static_cast<std::streamsize>(frame));
+    f.write(reinterpret_cast<const char*>(o.curr.data()), static_cast<std::streamsize>(frame));
+  }
+  SlamMemory m(config(FrameCodec::Raw, 10, 1 << 20));
+  std::istringstream in(f.str());
+  m.load(in, "v1 memory");
+  ASSERT_EQ(m.size(), 2u);
+  EXPECT_EQ(m.id(1), 8u);
+  EXPECT_EQ(m.pushed(), 9u);
+  SlamBatch b;
+  const std::vector<size_t> idx{0, 1};
+  m.gather(idx, b);
+  expect_matches(b, 0, owned[0], 0);
+  expect_matches(b, 1, owned[1], 0);
+  for (float v : b.gt_ego_prev) ASSERT_EQ(v, 0.0f);
+  // Saved again, it is the current format and round-trips.
+  std::stringstream again;
+  m.save(again);
+  SlamMemory m2(config(FrameCodec::Raw, 10, 1 << 20));
+  m2.load(again, "v2 memory");
+  SlamBatch b2;
+  m2.gather(idx, b2);
+  EXPECT_EQ(b2.rgb_curr, b.rgb_curr);
+  EXPECT_EQ(b2.gt_ego, b.gt_ego);
+  SlamMemoryConfig frameless = config(FrameCodec::Raw, 10, 1 << 20);
+  frameless.frames = false;
+  SlamMemory m3(frameless);
+  std::istringstream in3(f.str());
+  EXPECT_THROW(m3.load(in3, "v1 memory"), Error);
 }
 
 TEST(SlamMemory, RejectsBadInput) {

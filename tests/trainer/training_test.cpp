@@ -35,7 +35,7 @@ void push_corridor(SlamMemory& m, int d, double turn) {
     for (int j = 0; j < V; ++j) gt[static_cast<size_t>(V) * V + i * V + j] = 1.0f;  // explored up to the wall
   }
   for (int j = 0; j < V; ++j) gt[static_cast<size_t>(V - d) * V + j] = 1.0f;  // the wall row
-  m.push({rgb, rgb, gt, {0.25, 0.0, turn}, {0.24, 0.01, turn + 0.02}});
+  m.push({rgb, rgb, gt, {}, {0.25, 0.0, turn}, {0.24, 0.01, turn + 0.02}});
 }
 
 SlamMemory corridor_memory() {

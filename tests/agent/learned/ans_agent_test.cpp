@@ -212,6 +212,75 @@ TEST(AnsAgent, SamplesCoverEveryStepAndEveryDecision) {
   EXPECT_GT(e.odometry_error_m, 0.0);  // locobot noise
 }
 
+// --mapper-input depth: every round's egocentric map is the depth frame's projection (the simulator's own
+// ground-truth patch, cropped to the tiny arch's V = 32; the depth travels at millimetre resolution, so a few
+// boundary cells may differ); with the mapper network on RGB (random weights) it is not.
+TEST(AnsAgent, DepthMapperInputMapsTheDepthProjection) {
+  const auto scene = sim::SceneModel::build(sim::testing::box_room(5.0f, 4.0f));
+  for (const networks::MapperInput input : {networks::MapperInput::Depth, networks::MapperInput::Rgb}) {
+    const policies::ExploreConfig c = explore_config(20);
+    AnsConfig ac = tiny();
+    ac.mapper_input = input;
+    AnsAgent agent(1, ac, c.mapper);
+    policies::Explorer ex(c, motion::MotionModel::builtin("locobot"), agent, &agent);
+    const int V = agent.vision_range(), Vs = 64;
+    ASSERT_EQ(V, 32);
+    std::size_t differing = 0, cells = 0;
+    double mass = 0.0;
+    Recorder rec;
+    rec.hook = [&](std::span<const StepSample>) {
+      const std::span<const float> gt = ex.simulator().gt_projection(0);
+      ASSERT_EQ(gt.size(), static_cast<std::size_t>(2 * Vs * Vs));
+      const std::span<const float> p = agent.prediction(0);
+      for (int ch = 0; ch < 2; ++ch)
+        for (int i = 0; i < V; ++i)
+          for (int j = 0; j < V; ++j) {
+            const float want = gt[ch * Vs * Vs + (Vs - V + i) * Vs + (Vs - V) / 2 + j];
+            const float got = p[ch * V * V + i * V + j];
+            differing += std::abs(want - got) > 0.1f;
+            mass += want;
+            ++cells;
+          }
+    };
+    agent.set_sink(&rec);
+    ex.run(std::vector<sim::EpisodeSpec>{episode(scene, {1.0, 2.0, 0.0}, 5)});
+    ASSERT_EQ(cells, 21u * 2 * V * V);
+    EXPECT_GT(mass, 200.0);
+    if (input == networks::MapperInput::Depth) {
+      EXPECT_LT(differing, cells / 100) << differing << " of " << cells << " cells differ";
+    } else {
+      EXPECT_GT(differing, cells / 10) << "an untrained RGB mapper cannot reproduce the projection";
+    }
+  }
+}
+
+// slam.json records the mapper input; an agent refuses weights trained for the other one, in both directions.
+TEST(AnsAgent, WeightsOfTheOtherMapperInputAreRefused) {
+  const mapping::MapperConfig map = explore_config(1).mapper;
+  AnsConfig depth = tiny();
+  depth.mapper_input = networks::MapperInput::Depth;
+  AnsAgent rgb_agent(1, tiny(), map), depth_agent(1, depth, map);
+  const std::string rgb_dir = ::testing::TempDir() + "/ans_weights_rgb", depth_dir = ::testing::TempDir() + "/ans_weights_depth";
+  rgb_agent.save_weights_dir(rgb_dir);
+  depth_agent.save_weights_dir(depth_dir);
+  EXPECT_EQ(networks::read_slam_info(depth_dir), networks::MapperInput::Depth);
+  EXPECT_NO_THROW(rgb_agent.load_weights_dir(rgb_dir));
+  EXPECT_NO_THROW(depth_agent.load_weights_dir(depth_dir));
+  try {
+    depth_agent.load_weights_dir(rgb_dir);
+    ADD_FAILURE() << "rgb weights loaded into a depth agent";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--mapper-input rgb"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(rgb_agent.load_weights_dir(depth_dir), Error);
+  // A folder without slam.json holds rgb weights (every folder written before the option).
+  std::filesystem::remove(rgb_dir + "/slam.json");
+  EXPECT_NO_THROW(rgb_agent.load_weights_dir(rgb_dir));
+  EXPECT_THROW(depth_agent.load_weights_dir(rgb_dir), Error);
+  std::ofstream(depth_dir + "/slam.json") << "{\"mapper_input\": \"lidar\"}";
+  EXPECT_THROW(networks::read_slam_info(depth_dir), Error);
+}
+
 TEST(AnsAgent, NewWeightsApplyAtTheNextRoundAndBadBlobsKeepTheOld) {
   const mapping::MapperConfig map = explore_config(1).mapper;
   AnsConfig other = tiny();
