@@ -19,6 +19,7 @@
 
 #include "common/error.h"
 #include "common/log.h"
+#include "dds/checked_type.h"
 #include "dds/participant.h"
 #include "dds/wakeup.h"
 
@@ -68,7 +69,7 @@ class Writer {
   Writer(Participant& participant, const std::string& topic, const std::string& profile, Wakeup* wakeup = nullptr,
          DataSharingUse data_sharing = DataSharingUse::kParticipant)
       : participant_(participant), listener_(wakeup) {
-    auto* t = participant.topic(topic, new PubSub());
+    auto* t = participant.topic(topic, new CheckedType<PubSub>());
     eprosima::fastdds::dds::DataWriterQos qos;
     require(participant.publisher()->get_datawriter_qos_from_profile(profile, qos) ==
                 eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK,
@@ -146,8 +147,8 @@ class Reader {
          PeerCallback on_peer = {}, const std::string& only_worker = "")
       : participant_(participant), listener_(wakeup != nullptr ? wakeup : &own_wakeup_, std::move(on_peer)) {
     eprosima::fastdds::dds::TopicDescription* t =
-        only_worker.empty() ? participant.topic(topic, new PubSub())
-                            : participant.topic_for_worker(topic, new PubSub(), only_worker);
+        only_worker.empty() ? participant.topic(topic, new CheckedType<PubSub>())
+                            : participant.topic_for_worker(topic, new CheckedType<PubSub>(), only_worker);
     using eprosima::fastdds::dds::StatusMask;
     eprosima::fastdds::dds::DataReaderQos qos;
     require(participant.subscriber()->get_datareader_qos_from_profile(profile, qos) ==

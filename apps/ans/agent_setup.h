@@ -56,7 +56,7 @@ struct LearnedOptions {
   std::string arch = "small", weights, local = "network";
   std::string global_goals = "sample";  // eval: sample | mean (learned::GoalChoice)
   std::string expert_frame = "true";    // --train: true | estimate (learned::ExpertFrame)
-  std::string mapper_input = "rgb";     // rgb | depth (networks::MapperInput)
+  std::string mapper_input = "auto";    // rgb | depth (networks::MapperInput) | auto: the weights' slam.json
   bool no_pose_estimator = false;
   bool new_goal_when_reached = false;  // a deviation: a new decision when a goal is reached early (off = reference)
   bool pose_estimator_always = false;  // apply the correction even when slam_pose.json says it is not better
@@ -79,8 +79,9 @@ struct LearnedOptions {
     cmd.add_option("--mapper-input", mapper_input,
                    "--policy ans: the egocentric map from the mapper network on RGB (rgb, the reference) or the depth "
                    "frame's projection, with the pose estimator learning from consecutive projections (depth, a "
-                   "deviation; must match the weights' slam.json and the trainer's --mapper-input)")
-        ->check(CLI::IsMember({"rgb", "depth"}))
+                   "deviation; must match the weights and the trainer's --mapper-input); auto: what the --weights "
+                   "folder's slam.json says (rgb without weights)")
+        ->check(CLI::IsMember({"auto", "rgb", "depth"}))
         ->capture_default_str();
     cmd.add_flag("--no-pose-estimator", no_pose_estimator, "--policy ans: raw odometry (the paper's ablation)");
     cmd.add_flag("--pose-estimator-always", pose_estimator_always,

@@ -49,10 +49,13 @@ LearnedAgent make_learned_agent(const LearnedOptions& o, bool train, std::size_t
   c.eval_goals = learned::parse_goal_choice(o.global_goals);
   c.expert_frame = learned::parse_expert_frame(o.expert_frame);
   c.new_goal_when_reached = o.new_goal_when_reached;
-  c.mapper_input = networks::parse_mapper_input(o.mapper_input);
+  const std::string weights = o.weights.empty() ? std::string() : resolve_weights(o.weights);
+  c.mapper_input = o.mapper_input != "auto"  ? networks::parse_mapper_input(o.mapper_input)
+                   : weights.empty()         ? networks::MapperInput::Rgb
+                                             : networks::read_slam_info(weights);
   c.seed = o.seed;
   auto agent = std::make_unique<learned::AnsAgent>(envs, c, map);
-  if (!o.weights.empty()) agent->load_weights_dir(resolve_weights(o.weights));
+  if (!weights.empty()) agent->load_weights_dir(weights);
   LearnedAgent out;
   out.ans = agent.get();
   out.perception = agent.get();

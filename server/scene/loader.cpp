@@ -1,5 +1,14 @@
 #include "server/scene/loader.h"
 
+#include <cctype>
+
+#include <fstream>
+#include <stdexcept>
+#include <vector>
+#include <iterator>
+#include <sstream>
+#include <set>
+
 #include <assimp/material.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
@@ -14,6 +23,18 @@
 
 #include "common/error.h"
 #include "common/log.h"
+
+// assimp 5.2 as Debian builds it aborts the whole process on a failed internal assertion (ai_assert), e.g. in its
+// triangulation of a malformed glTF (found by tests/fuzz/mesh_loader_fuzz). This definition interposes the
+// library's (libassimp calls it through the PLT; the executables export it, server/scene/CMakeLists.txt): the
+// failure becomes an exception, which Importer::ReadFile swallows into a failed import, so a bad mesh is one
+// error line instead of a dead server.
+namespace Assimp {
+void aiAssertViolation(const char* failed, const char* file, int line) {
+  throw std::runtime_error(std::string("assimp assertion '") + failed + "' failed at " + file + ":" +
+                           std::to_string(line));
+}
+}  // namespace Assimp
 
 namespace ans::scene {
 
@@ -192,10 +213,76 @@ size_t clean_geometry(Mesh& mesh) {
 
 }  // namespace
 
+namespace {
+// Inputs that make assimp 5.2 loop forever instead of failing are refused before it sees them (found by
+// tests/fuzz/mesh_loader_fuzz; docs/RELIABILITY.md "Fuzzing"): its PLY reader spins on a header that never ends or
+// has a line it does not know (an unknown property type), so a PLY header must follow the PLY grammar.
+void check_ply_header(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  const std::string what = "cannot load mesh " + path.string() + ": ";
+  static const std::set<std::string> kTypes = {"char",  "uchar",  "short", "ushort", "int",    "uint",
+                                               "float", "double", "int8",  "uint8",  "int16",  "uint16",
+                                               "int32", "uint32", "float32", "float64"};
+  std::string line;
+  std::size_t bytes = 0;
+  for (int n = 1; std::getline(in, line); ++n) {
+    bytes += line.size() + 1;
+    require(bytes <= 64 * 1024, what + "its PLY header has no end_header in the first 64 KiB");
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    require(std::all_of(line.begin(), line.end(), [](unsigned char c) { return c == '\t' || (c >= 0x20 && c < 0x7f); }),
+            what + "PLY header line " + std::to_string(n) + " has a control or non-ASCII character");
+    std::istringstream words(line);
+    std::vector<std::string> w{std::istream_iterator<std::string>(words), std::istream_iterator<std::string>()};
+    const std::string at = what + "PLY header line " + std::to_string(n) + ": ";
+    if (n == 1) {
+      require(line == "ply", what + "not a PLY file (its first line is not 'ply')");  // assimp: any case
+      continue;
+    }
+    if (w.empty() || w[0] == "comment" || w[0] == "obj_info") continue;
+    if (w[0] == "end_header") {
+      require(w.size() == 1, what + "PLY header line " + std::to_string(n) + ": 'end_header' must stand alone");
+      return;
+    }
+    if (w[0] == "format") {
+      require(w.size() == 3 && (w[1] == "ascii" || w[1] == "binary_little_endian" || w[1] == "binary_big_endian"),
+              at + "expected 'format ascii|binary_little_endian|binary_big_endian VERSION'");
+    } else if (w[0] == "element") {
+      require(w.size() == 3 && !w[2].empty() && std::all_of(w[2].begin(), w[2].end(), ::isdigit),
+              at + "expected 'element NAME COUNT'");
+    } else if (w[0] == "property") {
+      const bool list = w.size() == 5 && w[1] == "list" && kTypes.count(w[2]) && kTypes.count(w[3]);
+      require(list || (w.size() == 3 && kTypes.count(w[1])), at + "unknown property '" + line.substr(0, 80) + "'");
+    } else {
+      require(false, at + "unknown keyword '" + w[0].substr(0, 40) + "'");
+    }
+  }
+  require(false, what + "its PLY header has no end_header");
+}
+
+// assimp picks its PLY reader by the extension, or, when the extension's importer declines the file (a .glb
+// without the glTF magic), by content with "ply" near the start, case-insensitively. So: a .glb must be binary
+// glTF, and a .ply, or a file that starts like one, must have a well-formed PLY header.
+void check_known_assimp_hangs(const fs::path& path) {
+  auto lower = [](std::string x) {
+    std::transform(x.begin(), x.end(), x.begin(), [](unsigned char c) { return std::tolower(c); });
+    return x;
+  };
+  const std::string ext = lower(path.extension().string());
+  char magic[4] = {};
+  std::ifstream in(path, std::ios::binary);
+  in.read(magic, 4);
+  const std::string head(magic, static_cast<std::size_t>(in.gcount()));
+  if (ext == ".glb")
+    require(head == "glTF", "cannot load mesh " + path.string() + ": not a binary glTF file (no 'glTF' magic)");
+  if (ext == ".ply" || lower(head.substr(0, 3)) == "ply") check_ply_header(path);
+}
+}  // namespace
+
 Mesh load_mesh(const fs::path& path, const LoadOptions& options) {
   options.validate();
   std::error_code ec;
   require(fs::is_regular_file(path, ec), "cannot read mesh file " + path.string() + ": no such file");
+  check_known_assimp_hangs(path);
 
   Assimp::Importer importer;
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);

@@ -54,6 +54,10 @@ Manifest read_manifest(const std::filesystem::path& path) {
   require(j.is_object() && j.contains("scenes") && j["scenes"].is_array(),
           "manifest " + path.string() + ": expected an object with a \"scenes\" array");
   Manifest m;
+  // Optional fields of the wrong type are a bad manifest (named), not a JSON library exception.
+  require(!j.contains("split") || j["split"].is_string(), "manifest " + path.string() + ": \"split\" must be a string");
+  require(!j.contains("seed") || j["seed"].is_number_unsigned(),
+          "manifest " + path.string() + ": \"seed\" must be a non-negative integer");
   m.split = j.value("split", "");
   m.seed = j.value("seed", uint64_t{0});
   if (j.contains("generator")) m.generator = j["generator"];

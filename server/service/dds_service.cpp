@@ -143,16 +143,9 @@ struct DdsService::Impl {
   void handle_control() {
     const msg::EpisodeControl& c = control_in;
     const std::uint64_t rid = c.request_id();
-    const std::string who = "control " + std::to_string(rid) + " from " + sender;
-    if (c.worker().to_string() != sender) {
-      return reject(sender, rid,
-                    {RejectCode::kNotOwner, who + ": claims to be worker '" + c.worker().to_string() + "'"});
-    }
-    if (c.env_ids().size() > msg::kMaxEnvsPerBatch) {
-      return reject(sender, rid, {RejectCode::kOversize, who + ": " + std::to_string(c.env_ids().size()) +
-                                                             " env ids, at most " +
-                                                             std::to_string(msg::kMaxEnvsPerBatch)});
-    }
+    const std::string claimed = c.worker().to_string(), scene = c.scene().to_string();
+    const ControlView view{sender, claimed, rid, static_cast<std::uint32_t>(c.kind()), c.env_ids(), scene};
+    if (auto rej = validate_control(view, sessions)) return reject(sender, rid, *rej);
     switch (c.kind()) {
       case msg::CONTROL_JOIN:
         // Its observation topic's writer, then hold the join until it and the answer writers have matched the
@@ -168,21 +161,14 @@ struct DdsService::Impl {
         return;
       case msg::CONTROL_RESET: return handle_reset();
       case msg::CONTROL_RELEASE:
-        for (std::uint32_t env : c.env_ids()) {
-          if (!sessions.release(sender, env)) {
-            return reject(sender, rid, {RejectCode::kNotOwner,
-                                        who + ": environment " + std::to_string(env) + " is not assigned to it"});
-          }
-        }
+        for (std::uint32_t env : c.env_ids()) sessions.release(sender, env);  // validated: all owned
         return;
       case msg::CONTROL_GOODBYE:
         sessions.leave(sender, LeaveReason::kGoodbye);
         observations.erase(sender);
         return;
-      case msg::CONTROL_ASSIGN: break;
+      case msg::CONTROL_ASSIGN: break;  // refused by validate_control
     }
-    reject(sender, rid, {RejectCode::kMalformed, who + ": control kind " + std::to_string(c.kind()) +
-                                                     " is not a worker request"});
   }
 
   bool answers_reach(const std::string& worker) const {
@@ -224,21 +210,7 @@ struct DdsService::Impl {
     const msg::EpisodeControl& c = control_in;
     const std::uint64_t rid = c.request_id();
     const std::string who = "reset " + std::to_string(rid) + " from " + sender;
-    if (sessions.find(sender) == nullptr) return reject(sender, rid, {RejectCode::kNoSession, who + ": not joined"});
-    if (c.env_ids().empty()) return reject(sender, rid, {RejectCode::kMalformed, who + ": no environment"});
-    for (std::uint32_t env : c.env_ids()) {
-      if (!pool.contains(env)) {
-        return reject(sender, rid, {RejectCode::kUnknownEnv, who + ": unknown environment id " + std::to_string(env)});
-      }
-      if (!pool.owns(sender, env)) {
-        return reject(sender, rid, {RejectCode::kNotOwner,
-                                    who + ": environment " + std::to_string(env) + " is not assigned to it"});
-      }
-    }
-    const std::string scene = c.scene().to_string();
-    if (!scene.empty() && std::find(pool.scenes().begin(), pool.scenes().end(), scene) == pool.scenes().end()) {
-      return reject(sender, rid, {RejectCode::kMalformed, who + ": scene '" + scene + "' is not served here"});
-    }
+    const std::string scene = c.scene().to_string();  // the checks: validate_control
     if (sim == nullptr) return reject(sender, rid, {RejectCode::kNotServing, who + ": no simulator connected"});
     const std::vector<EnvId> envs(c.env_ids().begin(), c.env_ids().end());
     begin_batch(rid, 0);

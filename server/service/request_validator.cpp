@@ -1,5 +1,6 @@
 #include "server/service/request_validator.h"
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -48,6 +49,48 @@ std::optional<Rejection> validate_step(const StepRequestView& r, const SessionMa
     }
   }
   return std::nullopt;
+}
+
+std::optional<Rejection> validate_control(const ControlView& c, const SessionManager& sessions) {
+  const std::string sender(c.sender);
+  const std::string what = c.kind == kControlReset ? "reset " : "control ";
+  const std::string who = what + std::to_string(c.request_id) + " from " + sender;
+  auto reject = [&](RejectCode code, const std::string& why) {
+    return std::optional<Rejection>(Rejection{code, who + ": " + why});
+  };
+  if (c.claimed != c.sender) return reject(RejectCode::kNotOwner, "claims to be worker '" + std::string(c.claimed) + "'");
+  if (c.env_ids.size() > kMaxControlEnvs) {
+    return reject(RejectCode::kOversize, std::to_string(c.env_ids.size()) + " env ids, at most " +
+                                             std::to_string(kMaxControlEnvs));
+  }
+  const EnvPool& pool = sessions.pool();
+  switch (c.kind) {
+    case kControlJoin:
+    case kControlGoodbye: return std::nullopt;
+    case kControlReset: {
+      if (sessions.find(sender) == nullptr) return reject(RejectCode::kNoSession, "not joined");
+      if (c.env_ids.empty()) return reject(RejectCode::kMalformed, "no environment");
+      for (std::uint32_t env : c.env_ids) {
+        if (!pool.contains(env)) return reject(RejectCode::kUnknownEnv, "unknown environment id " + std::to_string(env));
+        if (!pool.owns(sender, env)) {
+          return reject(RejectCode::kNotOwner, "environment " + std::to_string(env) + " is not assigned to it");
+        }
+      }
+      const std::string scene(c.scene);
+      if (!scene.empty() && std::find(pool.scenes().begin(), pool.scenes().end(), scene) == pool.scenes().end())
+        return reject(RejectCode::kMalformed, "scene '" + scene + "' is not served here");
+      return std::nullopt;
+    }
+    case kControlRelease:
+      for (std::uint32_t env : c.env_ids) {
+        if (!pool.owns(sender, env)) {
+          return reject(RejectCode::kNotOwner, "environment " + std::to_string(env) + " is not assigned to it");
+        }
+      }
+      return std::nullopt;
+    default: break;
+  }
+  return reject(RejectCode::kMalformed, "control kind " + std::to_string(c.kind) + " is not a worker request");
 }
 
 }  // namespace ans::service

@@ -27,4 +27,22 @@ struct StepRequestView {
 // every action in the set.
 std::optional<Rejection> validate_step(const StepRequestView& request, const SessionManager& sessions);
 
+// A worker's episode control (idl/control.idl EpisodeControl), the fields the checks need. kind is the wire's
+// ControlKind value (0 JOIN, 1 ASSIGN, 2 RESET, 3 RELEASE, 4 GOODBYE; anything else is malformed).
+struct ControlView {
+  std::string_view sender, claimed;
+  std::uint64_t request_id = 0;
+  std::uint32_t kind = 0;
+  std::span<const std::uint32_t> env_ids;
+  std::string_view scene;  // RESET: "" = keep
+};
+inline constexpr std::uint32_t kControlJoin = 0, kControlAssign = 1, kControlReset = 2, kControlRelease = 3,
+                               kControlGoodbye = 4;
+inline constexpr std::size_t kMaxControlEnvs = 16;  // = msg::kMaxEnvsPerBatch
+
+// In order: claimed == sender, at most kMaxControlEnvs ids, a worker request kind; RESET: joined, non-empty, every
+// id known and owned, the scene served (scenes: the pool's); RELEASE: every id owned. JOIN and GOODBYE need nothing
+// more here (the session manager decides a join). Nothing is changed.
+std::optional<Rejection> validate_control(const ControlView& control, const SessionManager& sessions);
+
 }  // namespace ans::service

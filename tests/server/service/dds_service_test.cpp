@@ -9,7 +9,10 @@
 #include <thread>
 
 #include "common/error.h"
+#include "dds/endpoint.h"
+#include "dds/topics.h"
 #include "idl/step.h"
+#include "idl/stepPubSubTypes.h"
 #include "server/service/worker_client.h"
 #include "tests/dds/shm_files.h"
 #include "tests/server/service/fixtures.h"
@@ -139,6 +142,73 @@ TEST(DdsService, MalformedTrafficIsRejectedAndServingContinues) {
   EXPECT_EQ(batch.envs().size(), 2u);
   ASSERT_EQ(w2.step(other, std::vector<std::uint8_t>{2, 2}, batch, 5s), std::nullopt);
   EXPECT_EQ(batch.envs()[0].env_id(), other[0]);
+}
+
+// Raw bytes under the StepRequest type name on the step-request topic: what a broken or hostile publisher sends.
+struct RawSample {
+  std::vector<std::uint8_t> bytes;
+};
+class RawStepRequestType : public eprosima::fastdds::dds::TopicDataType {
+ public:
+  using type = RawSample;
+  RawStepRequestType() {
+    setName(msg::StepRequestPubSubType().getName());
+    m_typeSize = 4096;
+    m_isGetKeyDefined = false;
+  }
+  bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* p) override {
+    const auto& b = static_cast<RawSample*>(data)->bytes;
+    std::memcpy(p->data, b.data(), b.size());
+    p->length = static_cast<std::uint32_t>(b.size());
+    return true;
+  }
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t*, void*) override { return false; }
+  std::function<std::uint32_t()> getSerializedSizeProvider(void* data) override {
+    return [data] { return static_cast<std::uint32_t>(static_cast<RawSample*>(data)->bytes.size()); };
+  }
+  void* createData() override { return new RawSample(); }
+  void deleteData(void* data) override { delete static_cast<RawSample*>(data); }
+  bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) override { return false; }
+};
+
+// Samples the generated code cannot decode (a boolean of 7, a bad encapsulation header) are dropped where they
+// arrive; before dds/checked_type.h the first one threw out of the server's take() and, left in the history, made
+// every later take throw: the server stopped serving. A decodable request behind them from the same publisher is
+// answered (with the rejection it deserves), and a joined worker keeps stepping.
+TEST(DdsService, UndecodableSamplesAreDroppedAndServingContinues) {
+  RecordingSeam seam;
+  DdsService service(service_config(181, 4), &seam);
+  service.start();
+  WorkerClient worker(worker_config(181));
+  const std::vector<EnvId> envs = join_when_found(worker, 2);
+  ASSERT_EQ(envs.size(), 2u);
+  dds::Participant raw_participant(worker_config(181));
+  dds::Writer<RawStepRequestType> raw(raw_participant, dds::topics::kStepRequest, dds::profiles::kRequestWriter);
+  ASSERT_TRUE(raw.wait_for_matched(1, 10s));
+  msg::StepRequest valid;
+  valid.worker(raw_participant.guid_prefix());
+  valid.request_id(1);
+  valid.seq(1);
+  valid.env_ids({0});
+  valid.actions({0});
+  msg::StepRequestPubSubType codec;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(codec.getSerializedSizeProvider(&valid)());
+  ASSERT_TRUE(codec.serialize(&valid, &payload));
+  RawSample bad_bool{{payload.data, payload.data + payload.length}};
+  bad_bool.bytes.back() = 7;  // want_supervision, the last field
+  RawSample bad_header = bad_bool;
+  bad_header.bytes[0] = 0x42;
+  RawSample ok{{payload.data, payload.data + payload.length}};
+  const std::uint64_t rejections = service.stats().rejections;
+  ASSERT_TRUE(raw.write(bad_bool));
+  ASSERT_TRUE(raw.write(bad_header));
+  ASSERT_TRUE(raw.write(ok));  // not joined: rejected, which proves the server read past the bad ones
+  for (int i = 0; i < 500 && service.stats().rejections == rejections; ++i) std::this_thread::sleep_for(10ms);
+  EXPECT_EQ(service.stats().rejections, rejections + 1);
+  msg::ObservationBatch batch;
+  ASSERT_EQ(worker.reset(envs, "", 3, batch, 5s), std::nullopt);
+  ASSERT_EQ(worker.step(envs, std::vector<std::uint8_t>{0, 1}, batch, 5s), std::nullopt);
+  EXPECT_EQ(batch.envs().size(), 2u);
 }
 
 TEST(DdsService, WithoutSimulatorAnswersNotServing) {
