@@ -15,6 +15,8 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 option(ANS_BUILD_TESTS "Build the tests" ON)
 option(ANS_BUILD_BENCHMARKS "Build the Google Benchmark suite" ON)
 option(ANS_WERROR "Treat warnings as errors" OFF)
+# scripts/fuzz.sh: clang, its own build folder; tests/fuzz targets link libFuzzer (the sanitizers come with the flags).
+option(ANS_FUZZ "Build tests/fuzz as libFuzzer targets (clang)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(AnsHelpers)

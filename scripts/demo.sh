@@ -13,6 +13,8 @@
 #   STEPS=1000 VIDEO=1 SEED=1 DOMAIN=42; MODE=train: TRAIN_SECONDS=600 ARCH=small WORKERS=2 WORKER_ENVS=2
 #   TRAIN_STEPS=250 (steps of a training episode), EXPERT_FRAME=estimate (the imitation expert's pose: estimate,
 #   a deviation that lets the local policy learn in minutes, or true = the reference; docs/LEARNING.md),
+#   MAPPER_INPUT=depth (the depth projection is the map, as the shipped weights; rgb = the reference's mapper
+#   network, which does not learn a useful map in ten CPU minutes: docs/LEARNING.md "Mapper input"),
 #   TRAINER_ARGS="" (more `ans trainer` options, e.g.
 #   "--obstacle-pos-weight 10"), EVAL_ARGS="" (more `ans eval --policy ans` options, e.g. "--global-goals mean
 #   --pose-estimator-always" for the goal and pose handling before issue 6, or "--new-goal-when-reached");
@@ -36,6 +38,7 @@ WORKERS=${WORKERS:-2}
 WORKER_ENVS=${WORKER_ENVS:-2}
 TRAIN_STEPS=${TRAIN_STEPS:-250}  # 10 global decisions an episode: a PPO column of 10 (see --ppo-steps below)
 EXPERT_FRAME=${EXPERT_FRAME:-estimate}
+MAPPER_INPUT=${MAPPER_INPUT:-depth}
 read -r -a trainer_extra <<<"${TRAINER_ARGS:-}"
 read -r -a eval_extra <<<"${EVAL_ARGS:-}"
 
@@ -80,17 +83,17 @@ if [ "$MODE" = "train" ]; then
   nice -n 10 "$ANS" --log-level warn server --scenes "$DATA/train" --envs $((WORKERS * WORKER_ENVS)) --seed "$SEED" \
     --max-steps "$TRAIN_STEPS" --threads 1 "${common[@]}" >"$OUT/logs/server-train.log" 2>&1 &
   pids+=($!)
-  echo "demo: ans trainer --arch $ARCH for $TRAIN_SECONDS s into $OUT/train"
+  echo "demo: ans trainer --arch $ARCH --mapper-input $MAPPER_INPUT for $TRAIN_SECONDS s into $OUT/train"
   # PPO columns of one training episode's decisions (TRAIN_STEPS / 25), 4 columns an update.
   "$ANS" --log-level info trainer --arch "$ARCH" --run "$OUT/train" --seconds "$TRAIN_SECONDS" --seed "$SEED" \
     --ppo-steps $((TRAIN_STEPS / 25)) --ppo-envs 4 --broadcast-every-s 30 --metrics-every-s 10 \
-    --no-checkpoint-memory "${trainer_extra[@]}" "${common[@]}" >"$OUT/logs/trainer.log" 2>&1 &
+    --mapper-input "$MAPPER_INPUT" --no-checkpoint-memory "${trainer_extra[@]}" "${common[@]}" >"$OUT/logs/trainer.log" 2>&1 &
   trainer_pid=$!
   pids+=($trainer_pid)
   for w in $(seq 1 "$WORKERS"); do
     echo "demo: learning worker $w (ans agent --policy ans --arch $ARCH --train, $WORKER_ENVS environments)"
     nice -n 10 "$ANS" --log-level info agent --policy ans --arch "$ARCH" --train --expert-frame "$EXPERT_FRAME" \
-      --envs "$WORKER_ENVS" --steps "$TRAIN_STEPS" \
+      --mapper-input "$MAPPER_INPUT" --envs "$WORKER_ENVS" --steps "$TRAIN_STEPS" \
       --threads 1 --seed $((SEED + w)) "${common[@]}" >"$OUT/logs/worker$w.log" 2>&1 &
     pids+=($!)
   done

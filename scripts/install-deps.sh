@@ -12,6 +12,8 @@ PKGS=(
   libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev
   zlib1g-dev iproute2
   chromium
+  # scripts/fuzz.sh: clang with libFuzzer and the sanitizer runtimes, llvm-symbolizer for their reports.
+  clang libclang-rt-14-dev llvm-14
   libtorch-dev
   # OpenBLAS on libgomp (LibTorch's OpenMP pool, so no thread oversubscription) instead of the reference BLAS that
   # libtorch-dev pulls in: LibTorch's Linear layers and transposed convolutions go through BLAS sgemm

@@ -7,6 +7,7 @@
 //       subscribe  print "received 1" after the first batch, or "received 0" on SIGTERM or when timeout_ms has
 //                  passed since the later of its start and its reader's first match
 //       inject     write StepRequests every 20 ms (until SIGTERM)
+//       garbage    write undecodable and invalid StepRequests / EpisodeControls every 20 ms (until SIGTERM)
 //       discovery  run a discovery server on address=A port=P (until SIGTERM)
 // Prints "ready" once its endpoints exist; exits 0 on SIGTERM after deleting every DDS entity.
 #include <algorithm>
@@ -21,7 +22,9 @@
 #include "dds/endpoint.h"
 #include "dds/shutdown.h"
 #include "dds/topics.h"
+#include "idl/controlPubSubTypes.h"
 #include "idl/stepPubSubTypes.h"
+#include "tests/dds/raw_type.h"
 
 namespace {
 using namespace std::chrono_literals;
@@ -112,6 +115,34 @@ int run(const std::string& mode, std::map<std::string, std::string>& opt) {
     for (std::uint64_t i = 1; !ans::dds::ShutdownSignal::wait_for(20ms); ++i) {
       req.request_id(i);
       w.write(req);
+    }
+  } else if (mode == "garbage") {
+    // A malformed publisher (scripts/soak.sh): every 20 ms, in turn, an undecodable StepRequest (a boolean of 7), an
+    // undecodable EpisodeControl (a bad encapsulation header), a decodable StepRequest over the IDL bound and with
+    // a bad action, and a RESET for an unknown environment. A server must answer or drop each and serve on.
+    ans::dds::Writer<ans::test::RawType<msg::StepRequestPubSubType>> steps(p, ans::dds::topics::kStepRequest,
+                                                                           ans::dds::profiles::kRequestWriter);
+    ans::dds::Writer<ans::test::RawType<msg::EpisodeControlPubSubType>> controls(p, ans::dds::topics::kControl,
+                                                                                 ans::dds::profiles::kControlWriter);
+    msg::StepRequest req;
+    req.worker(p.guid_prefix());
+    req.env_ids(std::vector<std::uint32_t>(17, 0));
+    req.actions(std::vector<std::uint8_t>(17, 9));
+    msg::EpisodeControl reset;
+    reset.worker(p.guid_prefix());
+    reset.kind(msg::CONTROL_RESET);
+    reset.env_ids({4000000000u});
+    ready();
+    for (std::uint64_t i = 1; !ans::dds::ShutdownSignal::wait_for(20ms); ++i) {
+      req.request_id(i), req.seq(i), reset.request_id(i);
+      ans::test::RawSample s = ans::test::serialized<msg::StepRequestPubSubType>(req);
+      ans::test::RawSample c = ans::test::serialized<msg::EpisodeControlPubSubType>(reset);
+      switch (i % 4) {
+        case 0: s.bytes.back() = 7; steps.write(s); break;
+        case 1: c.bytes[0] = 0x42; controls.write(c); break;
+        case 2: steps.write(s); break;
+        default: controls.write(c); break;
+      }
     }
   } else if (mode == "subscribe") {
     ans::dds::Reader<msg::ObservationBatchPubSubType> r(p, ans::dds::topics::kObservation, ans::dds::profiles::kObservationReader);

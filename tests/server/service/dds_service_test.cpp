@@ -14,6 +14,7 @@
 #include "idl/step.h"
 #include "idl/stepPubSubTypes.h"
 #include "server/service/worker_client.h"
+#include "tests/dds/raw_type.h"
 #include "tests/dds/shm_files.h"
 #include "tests/server/service/fixtures.h"
 
@@ -144,33 +145,6 @@ TEST(DdsService, MalformedTrafficIsRejectedAndServingContinues) {
   EXPECT_EQ(batch.envs()[0].env_id(), other[0]);
 }
 
-// Raw bytes under the StepRequest type name on the step-request topic: what a broken or hostile publisher sends.
-struct RawSample {
-  std::vector<std::uint8_t> bytes;
-};
-class RawStepRequestType : public eprosima::fastdds::dds::TopicDataType {
- public:
-  using type = RawSample;
-  RawStepRequestType() {
-    setName(msg::StepRequestPubSubType().getName());
-    m_typeSize = 4096;
-    m_isGetKeyDefined = false;
-  }
-  bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* p) override {
-    const auto& b = static_cast<RawSample*>(data)->bytes;
-    std::memcpy(p->data, b.data(), b.size());
-    p->length = static_cast<std::uint32_t>(b.size());
-    return true;
-  }
-  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t*, void*) override { return false; }
-  std::function<std::uint32_t()> getSerializedSizeProvider(void* data) override {
-    return [data] { return static_cast<std::uint32_t>(static_cast<RawSample*>(data)->bytes.size()); };
-  }
-  void* createData() override { return new RawSample(); }
-  void deleteData(void* data) override { delete static_cast<RawSample*>(data); }
-  bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) override { return false; }
-};
-
 // Samples the generated code cannot decode (a boolean of 7, a bad encapsulation header) are dropped where they
 // arrive; before dds/checked_type.h the first one threw out of the server's take() and, left in the history, made
 // every later take throw: the server stopped serving. A decodable request behind them from the same publisher is
@@ -183,7 +157,7 @@ TEST(DdsService, UndecodableSamplesAreDroppedAndServingContinues) {
   const std::vector<EnvId> envs = join_when_found(worker, 2);
   ASSERT_EQ(envs.size(), 2u);
   dds::Participant raw_participant(worker_config(181));
-  dds::Writer<RawStepRequestType> raw(raw_participant, dds::topics::kStepRequest, dds::profiles::kRequestWriter);
+  dds::Writer<test::RawType<msg::StepRequestPubSubType>> raw(raw_participant, dds::topics::kStepRequest, dds::profiles::kRequestWriter);
   ASSERT_TRUE(raw.wait_for_matched(1, 10s));
   msg::StepRequest valid;
   valid.worker(raw_participant.guid_prefix());
@@ -191,14 +165,11 @@ TEST(DdsService, UndecodableSamplesAreDroppedAndServingContinues) {
   valid.seq(1);
   valid.env_ids({0});
   valid.actions({0});
-  msg::StepRequestPubSubType codec;
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(codec.getSerializedSizeProvider(&valid)());
-  ASSERT_TRUE(codec.serialize(&valid, &payload));
-  RawSample bad_bool{{payload.data, payload.data + payload.length}};
+  const test::RawSample ok = test::serialized<msg::StepRequestPubSubType>(valid);
+  test::RawSample bad_bool = ok;
   bad_bool.bytes.back() = 7;  // want_supervision, the last field
-  RawSample bad_header = bad_bool;
+  test::RawSample bad_header = ok;
   bad_header.bytes[0] = 0x42;
-  RawSample ok{{payload.data, payload.data + payload.length}};
   const std::uint64_t rejections = service.stats().rejections;
   ASSERT_TRUE(raw.write(bad_bool));
   ASSERT_TRUE(raw.write(bad_header));
