@@ -122,6 +122,7 @@ struct DdsService::Impl {
     }
     for (const PeerNote& n : batch) {
       std::erase_if(pending_joins, [&](const PendingJoin& j) { return j.worker == n.peer; });
+      joined.erase(n.peer);
       sessions.leave(n.peer, n.event == dds::PeerEvent::kLivelinessLost ? LeaveReason::kLivelinessLost
                                                                           : LeaveReason::kUnmatched);
       observations.erase(n.peer);
@@ -157,6 +158,13 @@ struct DdsService::Impl {
                                            observation_data_sharing ? dds::DataSharingUse::kProfile
                                                                     : dds::DataSharingUse::kParticipant));
         }
+        // A JOIN is idempotent by its request id: a worker re-sends it when no answer came (its first one may have
+        // reached us before our reader knew its writer, and been dropped), and a repeat gets the same answer.
+        if (const auto done = joined.find(sender); done != joined.end() && done->second.request_id == rid)
+          return send_assignment(sender, rid, done->second.envs);
+        if (std::any_of(pending_joins.begin(), pending_joins.end(),
+                        [&](const PendingJoin& j) { return j.worker == sender && j.request_id == rid; }))
+          return;
         pending_joins.push_back({sender, rid, c.count(), Clock::now() + kJoinMatchWait});
         return;
       case msg::CONTROL_RESET: return handle_reset();
@@ -166,6 +174,7 @@ struct DdsService::Impl {
       case msg::CONTROL_GOODBYE:
         sessions.leave(sender, LeaveReason::kGoodbye);
         observations.erase(sender);
+        joined.erase(sender);
         return;
       case msg::CONTROL_ASSIGN: break;  // refused by validate_control
     }
@@ -197,13 +206,18 @@ struct DdsService::Impl {
       if (sessions.find(j.worker) == nullptr) observations.erase(j.worker);
       return reject(j.worker, j.request_id, *r.rejection);
     }
+    joined[j.worker] = {j.request_id, r.assigned};
+    send_assignment(j.worker, j.request_id, r.assigned);
+  }
+
+  void send_assignment(const std::string& worker, std::uint64_t request_id, const std::vector<EnvId>& envs) {
     msg::EpisodeControl a;
-    a.worker(j.worker);
-    a.request_id(j.request_id);
+    a.worker(worker);
+    a.request_id(request_id);
     a.kind(msg::CONTROL_ASSIGN);
-    a.count(static_cast<std::uint32_t>(r.assigned.size()));
-    a.env_ids(std::vector<std::uint32_t>(r.assigned.begin(), r.assigned.end()));
-    if (!assignments.write(a)) log::warn("service", "could not send the assignment to ", j.worker);
+    a.count(static_cast<std::uint32_t>(envs.size()));
+    a.env_ids(std::vector<std::uint32_t>(envs.begin(), envs.end()));
+    if (!assignments.write(a)) log::warn("service", "could not send the assignment to ", worker);
   }
 
   void handle_reset() {
@@ -470,6 +484,11 @@ struct DdsService::Impl {
   std::uint64_t coalesced_rounds = 0;
   std::uint64_t coalesced_requests = 0;
   std::vector<PendingJoin> pending_joins;
+  struct JoinAnswer {
+    std::uint64_t request_id = 0;
+    std::vector<EnvId> envs;
+  };
+  std::map<std::string, JoinAnswer> joined;  // each worker's last granted JOIN, answered again on a repeat
   msg::EpisodeControl control_in;
   std::unique_ptr<msg::ObservationBatch> batch = std::make_unique<msg::ObservationBatch>();
   std::uint64_t steps = 0;

@@ -10,6 +10,12 @@
 
 namespace ans::service {
 namespace {
+// await()'s timeout, told apart from a rejection so join() can send its request again.
+struct NoAnswer : Error {
+  using Error::Error;
+};
+}  // namespace
+namespace {
 using Clock = std::chrono::steady_clock;
 }
 
@@ -58,8 +64,8 @@ struct WorkerClient::Impl {
       }
       const auto now = Clock::now();
       if (now >= deadline) {
-        throw Error("worker " + me + ": no answer from the server to request " + std::to_string(rid) + " within " +
-                    std::to_string(timeout.count()) + " ms");
+        throw NoAnswer("worker " + me + ": no answer from the server to request " + std::to_string(rid) + " within " +
+                       std::to_string(timeout.count()) + " ms");
       }
       seen = wakeup.wait_for(seen, std::chrono::duration_cast<std::chrono::microseconds>(deadline - now));
     }
@@ -101,15 +107,37 @@ bool WorkerClient::wait_for_server(std::chrono::milliseconds timeout) {
 }
 
 std::vector<EnvId> WorkerClient::join(std::size_t count, std::chrono::milliseconds timeout) {
+  return send_join(next_request_id(), count, timeout);
+}
+
+std::vector<EnvId> WorkerClient::send_join(std::uint64_t request_id, std::size_t count,
+                                           std::chrono::milliseconds timeout) {
   msg::EpisodeControl c;
   c.worker(id());
-  c.request_id(next_request_id());
+  c.request_id(request_id);
   c.kind(msg::CONTROL_JOIN);
   c.count(static_cast<std::uint32_t>(count));
-  require(impl_->controls.write(c), "worker " + id() + ": could not send the join request");
   msg::EpisodeControl assignment;
-  if (auto rej = impl_->await(c.request_id(), nullptr, &assignment, timeout)) {
-    throw Error("worker " + id() + ": join refused: " + rej->reason);
+  // Matching is not symmetric in time: our writer may know the server's control reader before that reader knows
+  // our writer, and a VOLATILE reader drops what came before. So the JOIN is sent again (same request id: the
+  // server answers a repeat with the same assignment) after 250 ms, 500 ms, 1 s, ... until the timeout.
+  const auto deadline = Clock::now() + timeout;
+  for (std::chrono::milliseconds wait{250};; wait *= 2) {
+    require(impl_->controls.write(c), "worker " + id() + ": could not send the join request");
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+    try {
+      if (auto rej = impl_->await(c.request_id(), nullptr, &assignment, std::min(wait, std::max(left, std::chrono::milliseconds(1))))) {
+        throw Error("worker " + id() + ": join refused: " + rej->reason);
+      }
+      break;
+    } catch (const NoAnswer&) {
+      if (Clock::now() >= deadline) {
+        throw Error("worker " + id() + ": no answer from the server to the join request " +
+                    std::to_string(c.request_id()) + " within " + std::to_string(timeout.count()) + " ms");
+      }
+      log::info("worker", id(), ": no answer to join request ", c.request_id(), " after ", wait.count(),
+                " ms; sending it again");
+    }
   }
   joined_ = true;
   // The server answered once its observation writer for us matched our reader; our side matches it about then.

@@ -52,6 +52,9 @@ class WorkerClient {
 
   // Asks for `count` environments; throws ans::Error with the server's reason (or a timeout) when refused.
   std::vector<EnvId> join(std::size_t count, std::chrono::milliseconds timeout);
+  // join() with a given request id: a repeat of the same id is answered with the same environments (the server
+  // keeps each worker's last granted join), which is what lets join() send its request again safely.
+  std::vector<EnvId> send_join(std::uint64_t request_id, std::size_t count, std::chrono::milliseconds timeout);
   // Starts an episode on `envs` and waits for their first observations. Returns the rejection, if any.
   std::optional<Rejection> reset(std::span<const EnvId> envs, const std::string& scene, std::uint64_t episode_id,
                                  msg::ObservationBatch& out, std::chrono::milliseconds timeout);

@@ -1,16 +1,19 @@
 // The trainer's intake of rollout messages: arbitrary CDR bytes through the generated deserialisers (StepSamples,
 // GlobalSampleMsg, EpisodeSummaryMsg; the first byte picks one and the sender), then what the intake and the
 // learner do with them: wire::from_msg, then Learner::add_step / add_global / add_episode (tiny arch) and, every
-// few inputs, a due update. Rejections are reasons, never exceptions.
+// few inputs, a due update. Rejections are reasons, never exceptions. Builds without LibTorch (scripts/fuzz.sh:
+// LibTorch 1.13's headers do not compile with clang 14 in C++20) stop at wire::from_msg.
 #include "agent/worker/trainer_wire.h"
 #include "idl/rolloutPubSubTypes.h"
 #include "tests/fuzz/cdr.h"
 #include "tests/fuzz/fuzz_util.h"
 #include "tests/trainer/samples.h"
+#if ANS_FUZZ_LEARNER
 #include "trainer/learner.h"
+#endif
 
 namespace {
-
+#if ANS_FUZZ_LEARNER
 ans::trainer::Learner& learner() {
   static ans::trainer::Learner* l = [] {
     ans::trainer::TrainerConfig c;
@@ -26,6 +29,10 @@ ans::trainer::Learner& learner() {
   }();
   return *l;
 }
+#define ANS_LEARNER(call) (void)learner().call
+#else
+#define ANS_LEARNER(call) (void)0
+#endif
 
 const char* const kSenders[] = {"worker-a", "worker-b"};
 
@@ -44,7 +51,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         if (!ans::fuzz::from_cdr<ans::msg::StepSamplesPubSubType>(cdr, m)) return;
         for (const auto& sm : m.samples()) {
           ans::learned::StepSample s;
-          if (!wire::from_msg(sm, s)) (void)learner().add_step(who, std::move(s));
+          if (!wire::from_msg(sm, s)) ANS_LEARNER(add_step(who, std::move(s)));
         }
         break;
       }
@@ -52,18 +59,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         ans::msg::GlobalSampleMsg m;
         if (!ans::fuzz::from_cdr<ans::msg::GlobalSampleMsgPubSubType>(cdr, m)) return;
         ans::learned::GlobalSample g;
-        if (!wire::from_msg(m, g)) (void)learner().add_global(who, std::move(g));
+        if (!wire::from_msg(m, g)) ANS_LEARNER(add_global(who, std::move(g)));
         break;
       }
       default: {
         ans::msg::EpisodeSummaryMsg m;
         if (!ans::fuzz::from_cdr<ans::msg::EpisodeSummaryMsgPubSubType>(cdr, m)) return;
         ans::learned::EpisodeSummary e;
-        if (!wire::from_msg(m, e)) learner().add_episode(who, e);
+        if (!wire::from_msg(m, e)) ANS_LEARNER(add_episode(who, e));
         break;
       }
     }
-    if (++inputs % 64 == 0) (void)learner().train_once();
+    if (++inputs % 64 == 0) ANS_LEARNER(train_once());
   });
   return 0;
 }

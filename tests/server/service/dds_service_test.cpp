@@ -182,6 +182,27 @@ TEST(DdsService, UndecodableSamplesAreDroppedAndServingContinues) {
   EXPECT_EQ(batch.envs().size(), 2u);
 }
 
+// A JOIN is idempotent by request id (the worker re-sends one that got no answer): the repeat gets the same
+// environments and assigns nothing more; a new request id joins for more.
+TEST(DdsService, ARepeatedJoinIsAnsweredWithTheSameEnvironments) {
+  RecordingSeam seam;
+  DdsService service(service_config(182, 6), &seam);
+  service.start();
+  WorkerClient worker(worker_config(182));
+  ASSERT_TRUE(worker.wait_for_server(10s));
+  const std::uint64_t rid = worker.next_request_id();
+  const std::vector<EnvId> first = worker.send_join(rid, 2, 5s);
+  ASSERT_EQ(first.size(), 2u);
+  EXPECT_EQ(worker.send_join(rid, 2, 5s), first);
+  for (int i = 0; i < 100 && service.stats().envs_assigned != 2; ++i) std::this_thread::sleep_for(10ms);
+  EXPECT_EQ(service.stats().envs_assigned, 2u);
+  const std::vector<EnvId> more = worker.join(1, 5s);
+  ASSERT_EQ(more.size(), 1u);
+  EXPECT_EQ(std::count(first.begin(), first.end(), more[0]), 0);
+  for (int i = 0; i < 100 && service.stats().envs_assigned != 3; ++i) std::this_thread::sleep_for(10ms);
+  EXPECT_EQ(service.stats().envs_assigned, 3u);
+}
+
 TEST(DdsService, WithoutSimulatorAnswersNotServing) {
   DdsService service(service_config(112, 2), nullptr);
   service.start();
