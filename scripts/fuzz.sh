@@ -4,6 +4,8 @@
 # its seeds (tests/fuzz/corpus/NAME and the target's built-in ones) and prints one line per target: execs,
 # coverage, corpus, crashes. Crashes, hangs (> 20 s per input) and leaks are saved under OUT/artifacts; the exit
 # status is non-zero if any target has one. Replay one: BUILD/tests/fuzz/NAME OUT/artifacts/NAME-crash-...
+# Built without LibTorch (its 1.13 headers do not compile with clang 14 in C++20): trainer_intake_fuzz stops at the
+# wire decoding here; ctest's build (gcc) runs it through the learner too.
 # Knobs: FUZZ_BUILD=build-fuzz OUT=out/fuzz TARGETS="calib_log_fuzz ..." (default: all) JOBS=2
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -17,7 +19,7 @@ scripts/install-deps.sh >/dev/null
 if [ ! -f "$BUILD/build.ninja" ]; then
   flags="-fsanitize=address,undefined,fuzzer-no-link -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
   CC=clang CXX=clang++ cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DANS_FUZZ=ON \
-    -DANS_BUILD_BENCHMARKS=OFF -DCMAKE_C_FLAGS="$flags" -DCMAKE_CXX_FLAGS="$flags" \
+    -DANS_BUILD_BENCHMARKS=OFF -DCMAKE_DISABLE_FIND_PACKAGE_Torch=ON -DCMAKE_C_FLAGS="$flags" -DCMAKE_CXX_FLAGS="$flags" \
     -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
 fi
 ninja -C "$BUILD" -j "$JOBS" fuzzers >/dev/null
