@@ -13,6 +13,8 @@ void AnsConfig::validate() const {
   require(reward_per_m2 >= 0.0, "ans: reward_per_m2 must be >= 0");
   require(mode == Mode::Eval || eval_goals != GoalChoice::Frontier,
           "ans: frontier goals (the ablation without the global policy) are for eval only: PPO needs the policy's goals");
+  require(mode == Mode::Eval || eval_goals != GoalChoice::Point, "ans: PointGoal (point goals) is for eval only");
+  require(point_stop_radius_m > 0.0, "ans: point_stop_radius_m must be positive");
   planner.validate();
 }
 
@@ -26,7 +28,8 @@ GoalChoice parse_goal_choice(std::string_view s) {
   if (s == "sample") return GoalChoice::Sample;
   if (s == "mean") return GoalChoice::Mean;
   if (s == "frontier") return GoalChoice::Frontier;
-  throw Error("ans: global goals '" + std::string(s) + "' is not sample, mean or frontier");
+  if (s == "point") return GoalChoice::Point;
+  throw Error("ans: global goals '" + std::string(s) + "' is not sample, mean, frontier or point");
 }
 
 ExpertFrame parse_expert_frame(std::string_view s) {

@@ -29,7 +29,9 @@ enum class LocalMode { Network, Deterministic };
 // policy's mean is a near-constant offset from the agent).
 // Eval goals: Sample / Mean of the global policy's Gaussian, or Frontier = the paper's ablation "ANS w/o global
 // policy": the FBE goal (closest frontier on the predicted map, agent/policies FbePolicy) replaces it.
-enum class GoalChoice { Sample, Mean, Frontier };
+// Point = the paper's transfer to PointGoal: the episode's goal (PolicyInput::goal) is the long-term goal at every
+// step, no global policy; the agent stops once its pose estimate is within point_stop_radius_m of the goal.
+enum class GoalChoice { Sample, Mean, Frontier, Point };
 // Where the imitation expert stands (expert.h): True = the reference (ground truth placed and planned from the true
 // pose); Estimate = a deviation: the same ground-truth projections placed and planned from the agent's ESTIMATED
 // pose, the frame of the local policy's inputs, so a drifting estimate does not turn labels against the inputs.
@@ -55,6 +57,7 @@ struct AnsConfig {
   // correction. Weights without that file, blobs from the trainer, and false here keep the reference behaviour.
   bool pose_if_better = true;
   int goal_interval_steps = 25;    // a global decision every this many steps
+  double point_stop_radius_m = 0.2;  // GoalChoice::Point: Stop within this of the goal (by the pose estimate)
   double reward_per_m2 = 0.02;     // global reward = this x newly covered ground-truth m2
   std::uint64_t seed = 1;          // initial (random) weights
   planning::PlannerConfig planner;
@@ -63,7 +66,7 @@ struct AnsConfig {
 
 Mode parse_mode(std::string_view s);             // "train" | "eval"
 LocalMode parse_local_mode(std::string_view s);  // "network" | "deterministic"
-GoalChoice parse_goal_choice(std::string_view s);  // "sample" | "mean" | "frontier"
+GoalChoice parse_goal_choice(std::string_view s);  // "sample" | "mean" | "frontier" | "point"
 ExpertFrame parse_expert_frame(std::string_view s);  // "true" | "estimate"
 
 // Per-episode / per-run timing of the agent side (for benchmarks and EpisodeSummary).

@@ -15,8 +15,16 @@ void AnsAgent::Impl::act(std::span<const std::size_t> env_ids, std::span<const p
                   " acted without this round's observation (use the agent as the stack's perception too)");
   // Global decisions: every goal_interval_steps steps (and at an episode's first step).
   dec.clear();
+  const bool point = config.mode == Mode::Eval && config.eval_goals == GoalChoice::Point;
   for (std::size_t j = 0; j < k; ++j) {
     Env& e = envs[env_ids[j]];
+    if (point) {  // PointGoal: the episode's goal replaces the global policy
+      if (!in[j].goal)
+        throw Error("ans: env " + std::to_string(env_ids[j]) + ": --global-goals point needs PointGoal episodes");
+      e.goal = *in[j].goal;
+      e.has_goal = true;
+      continue;
+    }
     if (!e.has_goal || e.steps_since_goal >= config.goal_interval_steps) dec.push_back(j);
   }
   decide(env_ids, in, parallel);
@@ -76,6 +84,14 @@ void AnsAgent::Impl::act(std::span<const std::size_t> env_ids, std::span<const p
     timing.local_ms += local_ms;
   } else {
     for (std::size_t j = 0; j < k; ++j) out[j] = static_cast<motion::Action>(act_code[j]);
+  }
+  if (point) {
+    for (std::size_t j = 0; j < k; ++j) {
+      const Pose2& p = in[j].T_map_agent;
+      const Eigen::Vector2d& g = envs[env_ids[j]].goal;
+      if (reached[j] || std::hypot(p.x - g.x(), p.y - g.y()) <= config.point_stop_radius_m)
+        out[j] = motion::Action::Stop;
+    }
   }
   for (std::size_t j = 0; j < k; ++j) {
     Env& e = envs[env_ids[j]];

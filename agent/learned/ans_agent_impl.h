@@ -130,7 +130,14 @@ struct AnsAgent::Impl {
           m.bilinear = true;  // as the reference's grid_sample
           return m;
         }()),
-        planner(c.planner),
+        planner([&] {
+          // PointGoal: the planner drives on until well inside the stop radius, so the stop (by the estimate) comes
+          // first rather than a "reached" at the planner's 0.25 m, outside the 0.2 m of success.
+          planning::PlannerConfig p = c.planner;
+          if (c.mode == Mode::Eval && c.eval_goals == GoalChoice::Point)
+            p.goal_radius_m = std::min(p.goal_radius_m, 0.5 * c.point_stop_radius_m);
+          return p;
+        }()),
         gspec(GlobalInputSpec::for_map(map.map_size, arch.global.G)),
         n(num_envs),
         S(arch.frame_size),

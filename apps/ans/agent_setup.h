@@ -91,8 +91,9 @@ struct LearnedOptions {
     cmd.add_option("--global-goals", global_goals,
                    "--policy ans, eval: long-term goals drawn from the global policy (sample, as the reference), "
                    "its mean, or the closest frontier on the predicted map (frontier: the paper's ablation "
-                   "'ANS w/o global policy')")
-        ->check(CLI::IsMember({"sample", "mean", "frontier"}))
+                   "'ANS w/o global policy'); point: PointGoal, the episode's goal replaces the global policy and "
+                   "the agent stops within 0.2 m of it by its pose estimate (the paper's transfer)")
+        ->check(CLI::IsMember({"sample", "mean", "frontier", "point"}))
         ->capture_default_str();
     cmd.add_option("--expert-frame", expert_frame,
                    "--policy ans --train: the imitation expert plans on the ground truth from the true pose (true, "

@@ -52,7 +52,7 @@ void run_eval(const EvalArgs& a) {
   dds::ShutdownSignal signals;
   const auto t0 = std::chrono::steady_clock::now();
   const service::EpisodeCatalog catalog = service::EpisodeCatalog::load(scenes_dir, a.seed);
-  const bool pointgoal = a.policy == "pointgoal";
+  const bool pointgoal = a.policy == "pointgoal" || (a.policy == "ans" && a.learned.global_goals == "point");
 
   // Named episodes: the k-th of every scene in turn (k = 0, 1, ...), as many as asked.
   std::vector<service::NamedEpisode> named;

@@ -95,7 +95,7 @@ void run_explore(const ExploreArgs& a) {
       a.scenes.empty() ? sim::load_scene_file(a.scene, scene_options) : sim::load_scene_folder(a.scenes, scene_options);
   std::map<const sim::SceneModel*, std::string> size_class, scene_id;
   for (const auto& s : scenes) size_class[s.model.get()] = s.size_class, scene_id[s.model.get()] = s.id;
-  const bool pointgoal = a.policy == "pointgoal";
+  const bool pointgoal = a.policy == "pointgoal" || (a.policy == "ans" && a.learned.global_goals == "point");
   const fs::path episodes_file = a.scenes.empty() ? fs::path() : fs::path(a.scenes) / "episodes.json.gz";
   const std::vector<sim::EpisodeSpec> episodes = sim::make_episodes(scenes, a.episodes, a.seed, episodes_file, pointgoal);
 

@@ -507,6 +507,39 @@ TEST(AnsAgent, WeightsFromADirChangeThePredictions) {
   EXPECT_GT(max_diff(loaded, seed1), 1e-3f);
 }
 
+// PointGoal (the paper's transfer): the episode's goal replaces the global policy; with the depth projection as
+// its map the agent plans around a wall, goes through the gap and stops within 0.2 m (noise off: estimate = truth).
+// An episode without a goal is refused.
+TEST(AnsAgent, PointGoalsReplaceTheGlobalPolicyAndTheAgentStopsAtTheGoal) {
+  scene::Mesh m = sim::testing::box_room(6.0f, 4.0f);
+  const int wall = sim::testing::add_material(m, "wall_paint", {0.9f, 0.9f, 0.85f});
+  sim::testing::add_box(m, {2.9f, 0.0f, 0.0f}, {3.1f, 3.0f, 2.5f}, wall);  // gap at y in [3, 4]
+  const auto scene = sim::SceneModel::build(std::move(m));
+  policies::ExploreConfig c = explore_config(500);
+  c.sim.noise_multiplier = 0.0;
+  AnsConfig ac = tiny(Mode::Eval, LocalMode::Deterministic);
+  ac.mapper_input = networks::MapperInput::Depth;
+  ac.eval_goals = GoalChoice::Point;
+  ac.pose_estimator = false;
+  AnsAgent agent(1, ac, c.mapper);
+  policies::Explorer ex(c, motion::MotionModel::builtin("locobot"), agent, &agent);
+  sim::EpisodeSpec e = episode(scene, {1.0, 1.0, 0.0}, 1);
+  e.goal = Eigen::Vector2d(5.0, 1.0);
+  const auto records = ex.run(std::vector<sim::EpisodeSpec>{e});
+  EXPECT_TRUE(records[0].stopped);
+  EXPECT_LT(records[0].goal_distance_m, 0.2);
+  EXPECT_LT(records[0].steps, 500);
+  double max_y = 0.0;
+  for (const Pose2& p : records[0].true_trajectory) max_y = std::max(max_y, p.y);
+  EXPECT_GT(max_y, 3.0);  // went through the gap
+  AnsAgent no_goal(1, ac, c.mapper);
+  policies::Explorer ex2(c, motion::MotionModel::builtin("locobot"), no_goal, &no_goal);
+  EXPECT_THROW(ex2.run(std::vector<sim::EpisodeSpec>{episode(scene, {1.0, 1.0, 0.0}, 2)}), Error);
+  AnsConfig train = ac;
+  train.mode = Mode::Train;
+  EXPECT_THROW(train.validate(), Error);
+}
+
 TEST(AnsAgent, DeterministicLocalPolicyExploresARoom) {
   const auto scene = sim::SceneModel::build(sim::testing::box_room(5.0f, 4.0f));
   const policies::ExploreConfig c = explore_config(100);
