@@ -28,6 +28,7 @@ targets=${TARGETS:-$(cd "$BUILD/tests/fuzz" && ls -- *_fuzz)}
 mkdir -p "$OUT/artifacts"
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/tests/fuzz/lsan.supp:print_suppressions=0}
 failed=0
 for name in $targets; do
   corpus="$OUT/corpus/$name"

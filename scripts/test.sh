@@ -1,10 +1,41 @@
 #!/usr/bin/env bash
-# Installs the dependencies, builds ans and runs every test with ctest.
+# Installs the dependencies, builds ans and runs every test with ctest. Extra arguments go to ctest.
+#   scripts/test.sh                  the Release build in build/ (CI)
+#   scripts/test.sh --sanitize ...   ASan + UBSan, its own build folder build-asan/ (RelWithDebInfo, gcc)
+#   scripts/test.sh --tsan ...       TSan in build-tsan/, the multi-threaded service tests by default
+#                                    (DdsService, SimHost, the trainer's DDS intake); other -R ... to choose
+# TARGETS="a_test b_test" (sanitizer modes) builds only those executables; pass a matching -R.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+mode=release
+case "${1:-}" in
+  --sanitize) mode=asan; shift ;;
+  --tsan) mode=tsan; shift ;;
+esac
 scripts/install-deps.sh
-scripts/build.sh
-# Tests use distinct DDS domain ids, so they run in parallel.
 # Idle OpenMP threads sleep instead of spinning: ctest runs tests in parallel on few cores (common/process.h).
 export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
-ctest --test-dir build --output-on-failure -j"${JOBS:-$(nproc)}" "$@"
+if [ "$mode" = release ]; then
+  scripts/build.sh
+  # Tests use distinct DDS domain ids, so they run in parallel.
+  ctest --test-dir build --output-on-failure -j"${JOBS:-$(nproc)}" "$@"
+  exit
+fi
+
+dir=build-$mode
+if [ "$mode" = asan ]; then
+  flags="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
+  # LibTorch and Fast DDS are not built with ASan: their allocators' leaks at exit are not ours to chase here.
+  export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=0:abort_on_error=1}
+  export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+else
+  flags="-fsanitize=thread -fno-omit-frame-pointer"
+  export TSAN_OPTIONS=${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1}
+  [ $# -gt 0 ] || set -- -R 'DdsService|SimHost|TrainerRun|TrainerDds|Intake'
+fi
+cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DANS_BUILD_BENCHMARKS=OFF \
+  -DCMAKE_C_FLAGS="$flags" -DCMAKE_CXX_FLAGS="$flags" >/dev/null
+targets=()
+for t in ${TARGETS:-}; do targets+=(--target "$t"); done
+cmake --build "$dir" -j"${JOBS:-$(nproc)}" "${targets[@]}"
+ctest --test-dir "$dir" --output-on-failure -j"${JOBS:-$(nproc)}" "$@"
