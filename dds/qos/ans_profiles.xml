@@ -111,6 +111,10 @@
           <announcement_period><nanosec>200000000</nanosec></announcement_period>
         </liveliness>
       </qos>
+      <!-- Repairs within 100 ms, not Fast DDS's default 3 s heartbeat period: a sample the reader dropped (written
+           before that reader knew this writer: matching is not symmetric in time) comes again at the next
+           heartbeat. Seen as ASSIGN arriving 3 s late at a Cyclone DDS client (issue 15). -->
+      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
     </data_writer>
     <data_reader profile_name="ans_control_reader">
       <topic>
@@ -140,6 +144,10 @@
         </resourceLimitsQos>
       </topic>
       <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+      <!-- Repairs within 100 ms, not Fast DDS's default 3 s heartbeat period: a sample the reader dropped (written
+           before that reader knew this writer: matching is not symmetric in time) comes again at the next
+           heartbeat. Seen as ASSIGN arriving 3 s late at a Cyclone DDS client (issue 15). -->
+      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
     </data_writer>
     <data_reader profile_name="ans_error_reader">
       <topic>
