@@ -186,15 +186,8 @@ SlamOutput NeuralSlamImpl::forward_with_prev(const torch::Tensor& ego_prev, cons
                                              const torch::Tensor& odometry) {
   require(odometry.dim() == 2 && odometry.size(1) == 3 && odometry.size(0) == rgb_curr.size(0),
           "neural slam: odometry must be [N, 3] with the frames' batch size");
-  SlamOutput out;
-  out.ego = mapper(rgb_curr);
-  torch::Tensor prev_in_curr;
-  {
-    torch::NoGradGuard no_grad;
-    prev_in_curr = warp_ego_to_current(ego_prev.detach(), odometry, arch_.cell_m);
-  }
-  out.pose_correction = pose(out.ego.detach(), prev_in_curr);
-  return out;
+  // The mapper's prediction (with grad, for its losses) takes the place of the current projection.
+  return forward_projections(ego_prev, mapper(rgb_curr), odometry);
 }
 
 namespace {
