@@ -32,6 +32,7 @@ EpisodeMetrics episode_metrics(const policies::EpisodeRecord& r, const sim::Scen
   m.pct_cov = r.coverage_ratio();
   m.path_length_m = r.path_length_m;
   m.stopped = r.stopped;
+  m.attempts = r.attempts;
   m.pointgoal = pointgoal && r.goal.has_value();
   if (!m.pointgoal || r.true_trajectory.empty()) return m;
   const nav::SceneMaps& maps = scene.maps();
@@ -52,6 +53,7 @@ nlohmann::json to_json(const EpisodeMetrics& m) {
   nlohmann::json j = {{"episode_id", m.episode_id}, {"scene_id", m.scene_id},     {"size_class", m.size_class},
                       {"steps", m.steps},           {"collisions", m.collisions}, {"explorable_m2", m.explorable_m2},
                       {"cov_m2", m.cov_m2},         {"pct_cov", m.pct_cov},       {"path_length_m", m.path_length_m}};
+  if (m.attempts > 1) j["attempts"] = m.attempts;  // run again after its server was lost
   if (m.pointgoal) {
     j["stopped"] = m.stopped;
     j["success"] = m.success;
@@ -123,7 +125,9 @@ void write_html_report(const fs::path& dir, const ReportInfo& info, const nlohma
        "<th>collisions</th><th>explorable (m2)</th><th>Cov (m2)</th><th>%Cov</th><th>path (m)</th><th>Succ</th>"
        "<th>SPL</th></tr>\n";
   for (const auto& m : episodes) {
-    h << "<tr><td class=l>" << html_escape(m.episode_id) << "</td><td class=l>" << html_escape(m.size_class) << "</td><td>"
+    h << "<tr><td class=l>" << html_escape(m.episode_id)
+      << (m.attempts > 1 ? " (retried: run " + std::to_string(m.attempts) + ")" : std::string())
+      << "</td><td class=l>" << html_escape(m.size_class) << "</td><td>"
       << m.steps << "</td><td>" << m.collisions << "</td><td>" << num(m.explorable_m2, 2) << "</td><td>"
       << num(m.cov_m2, 2) << "</td><td>" << num(m.pct_cov) << "</td><td>" << num(m.path_length_m, 2) << "</td><td>"
       << (m.pointgoal ? (m.success ? "yes" : "no") : "-") << "</td><td>" << (m.pointgoal ? num(m.spl) : "-")

@@ -23,6 +23,7 @@ struct EpisodeMetrics {
   bool stopped = false, success = false;
   double final_geodesic_m = -1.0, start_geodesic_m = -1.0, spl = 0.0;
   std::string picture;                      // file name under maps/, "" when none
+  int attempts = 1;                         // > 1: earlier runs were lost with their server and it was run again
 };
 
 struct MetricsOptions {

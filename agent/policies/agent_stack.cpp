@@ -184,9 +184,23 @@ std::vector<EpisodeRecord> run_episodes(AgentStack& stack, EnvBackend& backend, 
   actions.reserve(n);
   auto observation = [&](std::size_t env) { return backend.observation(env); };
   std::size_t next = 0;
-  for (std::size_t env = 0; env < n && next < total; ++env, ++next) {
-    stack.start(env, backend.start(env, next));
-    episode_of[env] = next;
+  std::vector<std::size_t> retry;  // lost episodes to run again, oldest first
+  std::vector<int> attempts(hooks.keep_records ? total : 0, 0);
+  auto has_next = [&] { return !retry.empty() || next < total; };
+  auto start = [&](std::size_t env) {
+    std::size_t index;
+    if (!retry.empty()) {
+      index = retry.front();
+      retry.erase(retry.begin());
+    } else {
+      index = next++;
+    }
+    if (!attempts.empty()) ++attempts[index];
+    episode_of[env] = index;
+    stack.start(env, backend.start(env, index));
+  };
+  for (std::size_t env = 0; env < n && has_next(); ++env) {
+    start(env);
     active.push_back(env);
   }
   stack.observe_all(active, observation);
@@ -197,13 +211,21 @@ std::vector<EpisodeRecord> run_episodes(AgentStack& stack, EnvBackend& backend, 
     started.clear();
     for (std::size_t env = 0; env < n; ++env) {
       if (episode_of[env] == kIdle) continue;
-      if (backend.observation(env).done) {
-        if (hooks.on_episode_end) hooks.on_episode_end(env, stack.record(env));
-        if (hooks.keep_records) out[episode_of[env]] = stack.take_record(env);
+      const AgentObservation o = backend.observation(env);
+      if (o.done) {
+        if (o.lost) {
+          if (hooks.on_episode_lost) hooks.on_episode_lost(env, stack.record(env));
+          if (hooks.retry_lost) retry.push_back(episode_of[env]);
+        } else {
+          if (hooks.on_episode_end) hooks.on_episode_end(env, stack.record(env));
+          if (hooks.keep_records) {
+            out[episode_of[env]] = stack.take_record(env);
+            out[episode_of[env]].attempts = attempts[episode_of[env]];
+          }
+        }
         episode_of[env] = kIdle;
-        if (next < total) {
-          stack.start(env, backend.start(env, next));
-          episode_of[env] = next++;
+        if (has_next()) {
+          start(env);
           started.push_back(env);
         }
       }

@@ -50,6 +50,9 @@ struct AgentObservation {
   int step = 0;
   bool collided = false;
   bool done = false;
+  // With done: the episode was cut off, not finished (a DDS backend lost its server); it is no result. The
+  // reading is the previous one with no motion and no supervision.
+  bool lost = false;
   // Supervision for training (when the backend was asked for it): the ground-truth egocentric projection, bit
   // packed (2 x V x V, observation_codec.h layout), and the true pose change, same frame as odometry. Only the
   // training samples carry it; never an input of the mapper or policy.
@@ -85,6 +88,7 @@ struct EpisodeRecord {
   // PointGoal: final distance to the goal (straight line, world) when a goal was given, else -1.
   double goal_distance_m = -1.0;
   double path_length_m = 0.0;                // along the true trajectory
+  int attempts = 1;                          // runs of this episode: > 1 when earlier runs were lost (retry_lost)
   double covered_m2() const { return curve_m2.empty() ? 0.0 : curve_m2.back(); }
   double coverage_ratio() const { return curve_ratio.empty() ? 0.0 : curve_ratio.back(); }
 };
@@ -185,6 +189,11 @@ struct EpisodeHooks {
   std::function<void(std::size_t env, const EpisodeRecord&)> on_episode_end;  // before the env is reused
   std::function<bool()> stop;  // checked every round: true abandons the episodes in progress and returns
   bool keep_records = true;    // false: return nothing (endless workers; records go to on_episode_end)
+  // An episode cut off (AgentObservation::lost): its record so far, before the env is reused.
+  std::function<void(std::size_t env, const EpisodeRecord&)> on_episode_lost;
+  // Lost episodes are run again (before the episodes not started yet), so every episode gets a result; false: the
+  // loop goes on with the next episode and a lost one has none.
+  bool retry_lost = false;
 };
 
 // Runs every episode of the backend (stack.size() at a time); returns the records in episode order (those of

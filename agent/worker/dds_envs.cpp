@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "common/error.h"
+#include "common/log.h"
 #include "idl/step.h"
 #include "server/service/observation_codec.h"
 
@@ -60,20 +61,51 @@ void DdsEnvs::decode(std::size_t env, const void* p) {
   }
   s.T_world_agent = Pose2{o.world_x_m(), o.world_y_m(), o.world_theta_rad()};
   s.step = static_cast<int>(o.step());
+  s.lost = false;
   s.collided = o.collided();
   s.done = o.done() || s.step >= config_.max_steps;
   s.covered_m2 = o.covered_m2();
   s.coverage_ratio = o.coverage_ratio();
 }
 
+void DdsEnvs::fail_over(const std::string& why) {
+  std::size_t lost = 0;
+  for (Slot& s : slots_) {
+    if (s.done) continue;  // finished (a result) or idle: not lost
+    s.done = s.lost = true;
+    s.odometry = s.true_change = Pose2{};
+    s.has_supervision = s.collided = false;
+    ++lost;
+  }
+  const std::string from = client_.server();
+  log::warn("worker", client_.id(), ": ", why, "; ", lost, " episode", lost == 1 ? "" : "s",
+            " in progress lost, rejoining");
+  envs_ = client_.rejoin(envs_.size(), config_.stop);
+  require(envs_.size() == slots_.size(), "dds envs: the rejoin gave " + std::to_string(envs_.size()) + " envs for " +
+                                             std::to_string(slots_.size()));
+  ++failovers_;
+  lost_episodes_ += lost;
+  log::info("worker", client_.id(), ": moved from ", from, " to ", client_.server(), " after ", failovers_,
+            " failover", failovers_ == 1 ? "" : "s", ", ", lost_episodes_, " episodes lost so far");
+}
+
 policies::EpisodeStart DdsEnvs::start(std::size_t env, std::size_t index) {
   DdsEpisode e = episodes_(index);
-  const service::EnvId id = envs_.at(env);
-  if (auto rej = client_.reset(std::span<const service::EnvId>(&id, 1), e.scene, e.episode_id, *batch_,
-                               config_.timeout)) {
-    throw Error("dds envs: reset of environment " + std::to_string(id) + " to " + e.scene + ":" +
-                std::to_string(e.episode_id) + " refused: " + rej->reason);
+  for (;;) {
+    const service::EnvId id = envs_.at(env);
+    try {
+      if (auto rej = client_.reset(std::span<const service::EnvId>(&id, 1), e.scene, e.episode_id, *batch_,
+                                   config_.timeout)) {
+        throw Error("dds envs: reset of environment " + std::to_string(id) + " to " + e.scene + ":" +
+                    std::to_string(e.episode_id) + " refused: " + rej->reason);
+      }
+      break;
+    } catch (const service::ServerLost& lost) {
+      if (!config_.failover) throw;
+      fail_over(lost.what());
+    }
   }
+  const service::EnvId id = envs_.at(env);
   require(batch_->envs().size() == 1 && batch_->envs()[0].env_id() == id,
           "dds envs: the reset of environment " + std::to_string(id) + " was answered for other environments");
   decode(env, &batch_->envs()[0]);
@@ -104,8 +136,13 @@ void DdsEnvs::step(std::span<const std::size_t> envs, std::span<const motion::Ac
   // batch_ is not cleared: taking a batch resizes envs() to what arrived and overwrites every field, and a
   // vector that already has that size constructs (zero-fills, ~83 KB each) nothing.
   const auto t0 = std::chrono::steady_clock::now();
-  if (auto rej = client_.step(step_ids_, step_actions_, *batch_, config_.timeout, config_.want_supervision)) {
-    throw Error("dds envs: step refused: " + rej->reason);
+  try {
+    if (auto rej = client_.step(step_ids_, step_actions_, *batch_, config_.timeout, config_.want_supervision)) {
+      throw Error("dds envs: step refused: " + rej->reason);
+    }
+  } catch (const service::ServerLost& lost) {
+    if (!config_.failover) throw;
+    return fail_over(lost.what());
   }
   last_rtt_us_ = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
   require(batch_->envs().size() == step_ids_.size(),
@@ -130,6 +167,7 @@ policies::AgentObservation DdsEnvs::observation(std::size_t env) const {
   o.step = s.step;
   o.collided = s.collided;
   o.done = s.done;
+  o.lost = s.lost;
   o.covered_m2 = s.covered_m2;
   o.coverage_ratio = s.coverage_ratio;
   o.T_world_agent = s.T_world_agent;

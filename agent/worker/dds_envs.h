@@ -34,6 +34,11 @@ struct DdsEnvsConfig {
   int max_steps = 1000;  // episodes end here even when the server's episodes are longer
   std::chrono::milliseconds timeout{10000};  // per request
   bool want_supervision = false;  // steps ask for the ground-truth projection + true pose change (training)
+  // When the server is lost (service::ServerLost), the episodes in progress end as lost (AgentObservation::lost)
+  // and the client rejoins (WorkerClient::rejoin: the same server when it is back, else another) instead of
+  // throwing. `stop` (optional) ends the search for a server.
+  bool failover = false;
+  std::function<bool()> stop;
   void validate() const;
 };
 
@@ -53,6 +58,8 @@ class DdsEnvs final : public policies::EnvBackend {
 
   service::EnvId env_id(std::size_t env) const { return envs_.at(env); }
   std::uint64_t steps() const { return steps_; }  // env steps taken through the server
+  std::size_t failovers() const { return failovers_; }          // servers lost and replaced
+  std::size_t lost_episodes() const { return lost_episodes_; }  // episodes cut off by them
   // Round trip of the last step request (send -> observation batch), microseconds.
   double last_round_trip_us() const { return last_rtt_us_; }
   const std::vector<std::uint8_t>& rgb(std::size_t env) const { return slots_.at(env).rgb; }
@@ -66,11 +73,13 @@ class DdsEnvs final : public policies::EnvBackend {
     Pose2 true_change;
     Pose2 odometry, T_world_agent;
     int step = 0;
-    bool collided = false, done = false;
+    bool collided = false, done = true, lost = false;  // idle (done) until started
     double covered_m2 = 0.0, coverage_ratio = 0.0;
   };
   void decode(std::size_t env, const void* observation);  // msg::EnvObservation
   std::size_t slot_of(service::EnvId id) const;
+  // The server is lost: the episodes in progress end as lost, and the envs are replaced by a rejoin's.
+  void fail_over(const std::string& why);
 
   service::WorkerClient& client_;
   std::vector<service::EnvId> envs_;
@@ -84,6 +93,7 @@ class DdsEnvs final : public policies::EnvBackend {
   std::vector<std::size_t> step_slots_;
   std::uint64_t steps_ = 0;
   double last_rtt_us_ = 0.0;
+  std::size_t failovers_ = 0, lost_episodes_ = 0;
 };
 
 }  // namespace ans::worker

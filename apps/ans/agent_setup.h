@@ -39,16 +39,28 @@ inline void add_agent_stack_options(CLI::App& cmd, int& steps, int& map_size, in
   cmd.add_option("--wait", wait_s, "seconds to wait for a server")->capture_default_str();
 }
 
-// Waits for a server, reads its status and joins with `envs` environments. Throws ans::Error naming the domain.
+// Waits for a server that suits `choice` (a name, the scenes needed), joins the one with the most free envs with
+// `envs` environments; `info` gets its status. Throws ans::Error naming the domain and each server's reason.
 inline std::vector<service::EnvId> join_server(service::WorkerClient& client, int domain, std::size_t envs,
-                                               service::ServerInfo& info, std::chrono::seconds wait) {
+                                               const service::ServerChoice& choice, service::ServerInfo& info,
+                                               std::chrono::seconds wait) {
   require(client.wait_for_server(std::chrono::duration_cast<std::chrono::milliseconds>(wait)),
           "no ans server answered on DDS domain " + std::to_string(domain) + " within " +
               std::to_string(wait.count()) + " s");
+  client.set_choice(choice);
+  std::vector<service::EnvId> got = client.join(envs, std::chrono::milliseconds(10000));
   const auto status = client.status(std::chrono::milliseconds(3000));
-  require(status.has_value(), "the server on domain " + std::to_string(domain) + " published no status in 3 s");
+  require(status.has_value(), "server " + client.server() + " on domain " + std::to_string(domain) +
+                                  " published no status in 3 s");
   info = *status;
-  return client.join(envs, std::chrono::milliseconds(10000));
+  return got;
+}
+
+// `--server NAME`: the option `ans agent` and `ans eval` share.
+inline void add_server_choice_option(CLI::App& cmd, std::string& server) {
+  cmd.add_option("--server", server,
+                 "join only the server of this --name (default: the one with the most free environments that "
+                 "serves the scenes needed); after it is lost, wait for it to come back");
 }
 
 // `--policy ans`: the learned agent's options, shared by explore, eval and agent.

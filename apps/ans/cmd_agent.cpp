@@ -24,7 +24,7 @@ namespace ans::cli {
 namespace {
 
 struct AgentArgs {
-  std::string policy = "fbe";
+  std::string policy = "fbe", server;
   int envs = 4, steps = 1000, map_size = 480, threads = 0, wait_s = 30;
   std::size_t episodes = 0;  // 0 = until stopped
   std::uint64_t seed = 1;
@@ -43,8 +43,10 @@ void run_agent(const AgentArgs& a) {
   dds::ShutdownSignal signals;
   service::WorkerClient client(a.dds.config("ans-agent", "worker"));
   service::ServerInfo server;
-  const std::vector<service::EnvId> envs =
-      join_server(client, a.dds.domain, static_cast<std::size_t>(a.envs), server, std::chrono::seconds(a.wait_s));
+  service::ServerChoice choice;
+  choice.name = a.server;
+  const std::vector<service::EnvId> envs = join_server(client, a.dds.domain, static_cast<std::size_t>(a.envs), choice,
+                                                       server, std::chrono::seconds(a.wait_s));
   std::printf("agent %s joined %s: %zu envs [", client.id().c_str(), server.name.c_str(), envs.size());
   for (std::size_t k = 0; k < envs.size(); ++k) std::printf("%s%u", k ? " " : "", envs[k]);
   std::printf("]\n");
@@ -64,6 +66,10 @@ void run_agent(const AgentArgs& a) {
   Rng rng = make_rng(a.seed, 0xA6E47);
   auto episode = [&](std::size_t index) {
     worker::DdsEpisode e;
+    if (client.server() != server.name) {  // moved to another server (failover): its scenes
+      if (auto st = client.status(std::chrono::milliseconds(3000))) server = *st;
+      require(!server.scenes.empty(), "agent: server " + server.name + " lists no scenes");
+    }
     e.scene = server.scenes[rng() % server.scenes.size()];
     e.episode_id = kRandomEpisodeBase + (rng() >> 24);
     e.start.episode_id = e.scene + ":" + std::to_string(e.episode_id);
@@ -74,6 +80,10 @@ void run_agent(const AgentArgs& a) {
   worker::DdsEnvsConfig dc;
   dc.max_steps = a.steps;
   dc.want_supervision = a.train;  // the SLAM samples' ground truth
+  // A lost server costs the episodes in progress; the worker rejoins (its trainer link is another participant and
+  // carries on).
+  dc.failover = true;
+  dc.stop = [] { return dds::ShutdownSignal::requested(); };
   const std::size_t total = a.episodes > 0 ? std::max<std::size_t>(a.episodes, envs.size())
                                            : std::numeric_limits<std::size_t>::max();
   worker::DdsEnvs backend(client, envs, episode, total, dc);
@@ -92,6 +102,9 @@ void run_agent(const AgentArgs& a) {
     log::info("agent", "episode ", r.episode_id, ": ", r.steps, " steps, Cov ", r.covered_m2(), " m2, %Cov ",
               r.coverage_ratio(), " (", finished, " done)");
   };
+  hooks.on_episode_lost = [&](std::size_t, const policies::EpisodeRecord& r) {
+    log::info("agent", "episode ", r.episode_id, " lost after ", r.steps, " steps (its server was lost)");
+  };
   hooks.on_step = [&](std::size_t env) {
     const auto now = Clock::now();
     if (env != 0 || now - last < std::chrono::seconds(5)) return;
@@ -105,8 +118,9 @@ void run_agent(const AgentArgs& a) {
     if (ans.trainer) log::info("agent", trainer_stats(ans));
   };
   policies::run_episodes(stack, backend, hooks);
-  std::printf("agent %s: %zu episodes, mean %%Cov %.3f, %llu env steps; leaving\n", client.id().c_str(), finished,
-              finished ? sum_ratio / finished : 0.0, static_cast<unsigned long long>(backend.steps()));
+  std::printf("agent %s: %zu episodes, mean %%Cov %.3f, %llu env steps, %zu lost in %zu failovers; leaving\n",
+              client.id().c_str(), finished, finished ? sum_ratio / finished : 0.0,
+              static_cast<unsigned long long>(backend.steps()), backend.lost_episodes(), backend.failovers());
   if (ans.trainer) std::printf("%s\n", trainer_stats(ans).c_str());
 }
 
@@ -127,6 +141,7 @@ void add_agent_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--seed", args->seed, "seed of episode choice and policy randomness")->capture_default_str();
   add_agent_stack_options(*cmd, args->steps, args->map_size, args->threads, args->wait_s);
+  add_server_choice_option(*cmd, args->server);
   args->dds.add_to(*cmd);
   cmd->callback([args] { run_agent(*args); });
 }

@@ -192,6 +192,7 @@ void run_bench_dds(const BenchDdsArgs& a) {
     config.pool.num_envs = total_envs;
     config.pool.scenes = catalog.scene_ids();
     config.shm_to_workers = a.transport.shm() && !a.dds.no_shm;
+    config.observation_data_sharing = a.transport.observation_sharing();
     config.coalesce_window = std::chrono::microseconds(a.coalesce_window_us);
     service::DdsService service(config, &host);
     service.start();

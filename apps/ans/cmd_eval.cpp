@@ -32,7 +32,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct EvalArgs {
-  std::string split = "val", scenes, report, policy = "fbe";
+  std::string split = "val", scenes, report, policy = "fbe", server;
   int episodes = 0, envs = 4, steps = 1000, map_size = 480, threads = 0, wait_s = 30;
   std::uint64_t seed = 1;
   DdsOptions dds;
@@ -74,8 +74,11 @@ void run_eval(const EvalArgs& a) {
   service::WorkerClient client(a.dds.config("ans-eval", "eval"));
   service::ServerInfo server;
   const std::size_t want_envs = std::min<std::size_t>(static_cast<std::size_t>(a.envs), named.size());
+  service::ServerChoice choice;
+  choice.name = a.server;
+  choice.scenes = catalog.scene_ids();  // only a server that serves the whole split (also after a failover)
   const std::vector<service::EnvId> envs =
-      join_server(client, a.dds.domain, want_envs, server, std::chrono::seconds(a.wait_s));
+      join_server(client, a.dds.domain, want_envs, choice, server, std::chrono::seconds(a.wait_s));
   for (const auto& s : catalog.scenes())
     require(std::find(server.scenes.begin(), server.scenes.end(), s.id) != server.scenes.end(),
             "eval: scene " + s.id + " of " + scenes_dir.string() + " is not served by " + server.name);
@@ -105,6 +108,8 @@ void run_eval(const EvalArgs& a) {
   };
   worker::DdsEnvsConfig dc;
   dc.max_steps = a.steps;
+  dc.failover = true;  // a lost episode is run again on the next server (hooks.retry_lost)
+  dc.stop = [] { return dds::ShutdownSignal::requested(); };
   worker::DdsEnvs backend(client, envs, episode, named.size(), dc);
 
   const fs::path out(a.report);
@@ -115,6 +120,13 @@ void run_eval(const EvalArgs& a) {
   std::size_t finished = 0;
   policies::EpisodeHooks hooks;
   hooks.stop = [] { return dds::ShutdownSignal::requested(); };
+  hooks.retry_lost = true;
+  std::vector<std::string> servers_used{server.name};
+  hooks.on_episode_lost = [&](std::size_t, const policies::EpisodeRecord& r) {
+    std::printf("[eval] %s lost after %d steps (its server was lost); it will be run again\n", r.episode_id.c_str(),
+                r.steps);
+    std::fflush(stdout);
+  };
   hooks.on_episode_end = [&](std::size_t env, const policies::EpisodeRecord& r) {
     const std::size_t i = index_of.at(r.episode_id);
     const sim::SceneModel& scene = *named[i].spec.scene;
@@ -129,6 +141,8 @@ void run_eval(const EvalArgs& a) {
     pictures[i] = file_name(r.episode_id) + ".png";
     viz::write_png(out / "maps" / pictures[i], viz::render_figure(in));
     ++finished;
+    if (std::find(servers_used.begin(), servers_used.end(), client.server()) == servers_used.end())
+      servers_used.push_back(client.server());
     std::printf("[eval] %zu/%zu %s: %d steps, Cov %.2f m2, %%Cov %.3f\n", finished, named.size(), r.episode_id.c_str(),
                 r.steps, r.covered_m2(), r.coverage_ratio());
     std::fflush(stdout);
@@ -158,7 +172,10 @@ void run_eval(const EvalArgs& a) {
   nlohmann::json run = {{"server", server.name},       {"policy", a.policy}, {"scenes", scenes_dir.string()},
                         {"episodes", metrics.size()},  {"steps", a.steps},   {"envs", envs.size()},
                         {"seed", a.seed},              {"date", date},       {"wall_seconds", seconds},
-                        {"env_steps", backend.steps()}};
+                        {"env_steps", backend.steps()}, {"servers", servers_used},
+                        {"failovers", backend.failovers()},
+                        {"retried_episodes", std::count_if(metrics.begin(), metrics.end(),
+                                                           [](const eval::EpisodeMetrics& m) { return m.attempts > 1; })}};
   if (ans.ans != nullptr)
     run["learned"] = {{"arch", a.learned.arch}, {"local", a.learned.local}, {"weights", a.learned.weights},
                       {"pose_estimator", !a.learned.no_pose_estimator},
@@ -199,6 +216,7 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--seed", args->seed, "the server's --seed (policy randomness follows the episode seeds)")
       ->capture_default_str();
   add_agent_stack_options(*cmd, args->steps, args->map_size, args->threads, args->wait_s);
+  add_server_choice_option(*cmd, args->server);
   args->dds.add_to(*cmd);
   cmd->callback([args] { run_eval(*args); });
 }

@@ -46,6 +46,7 @@ void run_server(const ServerArgs& a) {
   config.pool.num_envs = static_cast<std::size_t>(a.envs);
   config.pool.scenes = catalog.scene_ids();
   config.shm_to_workers = a.transport.shm() && !a.dds.no_shm;
+  config.observation_data_sharing = a.transport.observation_sharing();
   config.max_envs_per_round = static_cast<std::size_t>(a.max_envs_per_round);
   config.coalesce_window = std::chrono::microseconds(a.coalesce_window_us);
   service::DdsService service(config, &host);
@@ -69,7 +70,11 @@ void run_server(const ServerArgs& a) {
     last = now;
     last_steps = st.steps;
   }
-  log::info("server", "signal ", dds::ShutdownSignal::signal_number(), ": leaving");
+  // A planned shutdown hands the workers off: each is told its envs are taken back and rejoins another server at
+  // once, instead of waiting out this server's lease (docs/DDS.md "Several servers").
+  log::info("server", "signal ", dds::ShutdownSignal::signal_number(), ": handing off ", service.stats().workers,
+            " workers, leaving");
+  service.drain(std::chrono::milliseconds(1500));
   service.stop();
 }
 
@@ -88,7 +93,9 @@ void add_server_command(CLI::App& app) {
   cmd->add_option("--motion-model", args->motion_model, "motion model JSON file, or a built-in: locobot|ideal")
       ->capture_default_str();
   cmd->add_option("--threads", args->threads, "render threads, 0 = all cores")->capture_default_str();
-  cmd->add_option("--name", args->name, "server name (status, participant)")->capture_default_str();
+  cmd->add_option("--name", args->name,
+                  "server name (status, participant): workers address it; give each server of a domain its own")
+      ->capture_default_str();
   cmd->add_option("--max-envs-per-round", args->max_envs_per_round,
                   "queued step requests of several workers are stepped together, up to this many envs per step")
       ->capture_default_str();

@@ -47,14 +47,19 @@ struct DdsOptions {
 // See docs/DDS.md (Transports, Data-sharing on the per-worker observation topics) for the measurements.
 struct ServerTransportOption {
   std::string kind = "udp";
+  bool data_sharing = false;
   void add_to(CLI::App& cmd) {
     cmd.add_option("--transport", kind,
-                   "server <-> worker transport on one host: udp|shm (shm: UDP to remote peers); observation "
-                   "batches use data-sharing with same-host workers either way unless --no-shm")
+                   "server <-> worker transport on one host: udp|shm (shm: UDP to remote peers, and observation "
+                   "batches by data-sharing to same-host workers)")
         ->check(CLI::IsMember({"udp", "shm"}))
         ->capture_default_str();
+    cmd.add_flag("--data-sharing", data_sharing,
+                 "udp: still send observation batches to same-host workers by data-sharing (~8% more env steps/s); "
+                 "a server killed mid-write can then abort those workers (docs/DDS.md, \"Several servers\")");
   }
   bool shm() const { return kind == "shm"; }
+  bool observation_sharing() const { return data_sharing || shm(); }
 };
 
 }  // namespace ans::cli

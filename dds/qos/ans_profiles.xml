@@ -3,6 +3,14 @@
      Transports, discovery servers and security are set in code from DdsConfig (dds/participant.cpp).
      Topic -> profile map: docs/DDS.md. Liveliness: 1 s lease so a dead worker is noticed within 2 s. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <!-- No intra-process shortcut: participants of one process talk as those of two do (UDP / data-sharing). The
+       ans processes never talk to themselves (a learning worker's two participants share no topic); only tests
+       and tools that host a server beside its workers did, and there Fast DDS 2.9's intra-process delivery
+       deadlocked (two services creating writers while a worker deleted a reader: StatefulWriter::
+       deliver_sample_to_intraprocesses vs PDP::addWriterProxyData, issue 15). -->
+  <library_settings>
+    <intraprocess_delivery>OFF</intraprocess_delivery>
+  </library_settings>
   <profiles>
     <participant profile_name="ans_participant">
       <rtps>
@@ -37,7 +45,7 @@
         <durability><kind>VOLATILE</kind></durability>
         <!-- Infinite lease: see the note above. -->
         <liveliness><kind>AUTOMATIC</kind></liveliness>
-        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_writer>
     <data_reader profile_name="ans_request_reader">
@@ -174,12 +182,13 @@
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
     </data_writer>
+    <!-- Keyed by server name (idl/control.idl): the latest status of each of up to 64 servers of a domain. -->
     <data_reader profile_name="ans_status_reader">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
         <resourceLimitsQos>
-          <max_samples>1</max_samples><max_instances>1</max_instances>
-          <max_samples_per_instance>1</max_samples_per_instance><allocated_samples>1</allocated_samples>
+          <max_samples>64</max_samples><max_instances>64</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance><allocated_samples>4</allocated_samples>
         </resourceLimitsQos>
       </topic>
       <qos>

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <condition_variable>
 #include <deque>
 #include <map>
 #include <mutex>
@@ -101,12 +102,15 @@ struct DdsService::Impl {
     while (!stopping.load()) {
       seen = wakeup.wait_for(seen, std::chrono::milliseconds(50));
       handle_peer_notes();
+      if (drain_requested.load() && !draining) start_draining();
       while (controls.take(control_in, &sender)) handle_control();
       handle_pending_joins();
       take_requests();
       if (inbox_size > 0 && config.coalesce_window.count() > 0) wait_for_other_workers(seen);
       serve_requests();
-      if (Clock::now() >= next_status) {
+      // Periodically, and soon after the free envs changed, so workers choosing a server see the pool as it is.
+      const std::size_t free_now = draining ? 0 : pool.num_free();
+      if (Clock::now() >= next_status || (free_now != last_status_free && Clock::now() >= last_status + kStatusMinGap)) {
         publish_status();
         next_status = Clock::now() + config.status_period;
       }
@@ -137,18 +141,40 @@ struct DdsService::Impl {
     e.request_id(request_id);
     e.code(static_cast<msg::ErrorCode>(r.code));
     e.reason(r.reason.substr(0, 255));
+    e.server(config.name.substr(0, 64));
     refresh_stats();  // before the reply, so a client that saw the reply sees the count
     if (!errors.write(e)) log::warn("service", "could not send the error reply to ", worker);
   }
 
+  // A deployment of several servers shares the topics: what is addressed to another server is not ours to answer
+  // (not even with an error: the worker may be that server's). "" = any server.
+  bool addressed_here(const std::string& addressee) {
+    if (addressee.empty() || addressee == config.name) return true;
+    ++addressed_elsewhere;
+    return false;
+  }
+
   void handle_control() {
     const msg::EpisodeControl& c = control_in;
+    if (!addressed_here(c.server().to_string())) return;
     const std::uint64_t rid = c.request_id();
     const std::string claimed = c.worker().to_string(), scene = c.scene().to_string();
     const ControlView view{sender, claimed, rid, static_cast<std::uint32_t>(c.kind()), c.env_ids(), scene};
     if (auto rej = validate_control(view, sessions)) return reject(sender, rid, *rej);
     switch (c.kind()) {
-      case msg::CONTROL_JOIN:
+      case msg::CONTROL_JOIN: {
+        if (draining)
+          return reject(sender, rid, {RejectCode::kNotServing, "join " + std::to_string(rid) + " from " + sender +
+                                                                   ": server " + config.name + " is shutting down"});
+        // A JOIN is idempotent by its request id: a worker re-sends it when no answer came (its first one may have
+        // reached us before our reader knew its writer, and been dropped), and a repeat gets the same answer.
+        if (const auto done = joined.find(sender); done != joined.end() && done->second.request_id == rid)
+          return send_assignment(sender, rid, done->second.envs);
+        if (std::any_of(pending_joins.begin(), pending_joins.end(),
+                        [&](const PendingJoin& j) { return j.worker == sender && j.request_id == rid; }))
+          return;
+        // A join that would be refused now is refused at once, with no writer made (and deleted) for it.
+        if (auto rej = sessions.check_join(sender, c.count())) return reject(sender, rid, *rej);
         // Its observation topic's writer, then hold the join until it and the answer writers have matched the
         // newcomer's readers (an answer written before is lost: VOLATILE), or the deadline passes.
         if (observations.find(sender) == observations.end()) {
@@ -158,15 +184,9 @@ struct DdsService::Impl {
                                            observation_data_sharing ? dds::DataSharingUse::kProfile
                                                                     : dds::DataSharingUse::kParticipant));
         }
-        // A JOIN is idempotent by its request id: a worker re-sends it when no answer came (its first one may have
-        // reached us before our reader knew its writer, and been dropped), and a repeat gets the same answer.
-        if (const auto done = joined.find(sender); done != joined.end() && done->second.request_id == rid)
-          return send_assignment(sender, rid, done->second.envs);
-        if (std::any_of(pending_joins.begin(), pending_joins.end(),
-                        [&](const PendingJoin& j) { return j.worker == sender && j.request_id == rid; }))
-          return;
         pending_joins.push_back({sender, rid, c.count(), Clock::now() + kJoinMatchWait});
         return;
+      }
       case msg::CONTROL_RESET: return handle_reset();
       case msg::CONTROL_RELEASE:
         for (std::uint32_t env : c.env_ids()) sessions.release(sender, env);  // validated: all owned
@@ -217,7 +237,37 @@ struct DdsService::Impl {
     a.kind(msg::CONTROL_ASSIGN);
     a.count(static_cast<std::uint32_t>(envs.size()));
     a.env_ids(std::vector<std::uint32_t>(envs.begin(), envs.end()));
+    a.server(config.name.substr(0, 64));
     if (!assignments.write(a)) log::warn("service", "could not send the assignment to ", worker);
+  }
+
+  // drain(): every joined worker is told its environments are taken back; pending joins are refused.
+  void start_draining() {
+    draining = true;
+    for (const PendingJoin& j : pending_joins)
+      reject(j.worker, j.request_id,
+             {RejectCode::kNotServing, "join " + std::to_string(j.request_id) + ": server " + config.name +
+                                           " is shutting down"});
+    pending_joins.clear();
+    for (const WorkerId& w : sessions.workers()) {
+      const std::vector<EnvId> envs = sessions.leave(w, LeaveReason::kShutdown);
+      msg::EpisodeControl r;
+      r.worker(w);
+      r.request_id(0);
+      r.kind(msg::CONTROL_RELEASE);
+      r.count(static_cast<std::uint32_t>(envs.size()));
+      r.env_ids(std::vector<std::uint32_t>(envs.begin(), envs.end()));
+      r.server(config.name.substr(0, 64));
+      if (!assignments.write(r)) log::warn("service", "could not tell worker ", w, " its environments are taken back");
+      joined.erase(w);
+    }
+    log::info("service", config.name, " draining: its workers were told to move");
+    publish_status();
+    {
+      std::lock_guard lock(drain_mutex);
+      drained = true;
+    }
+    drain_cv.notify_all();
   }
 
   void handle_reset() {
@@ -247,6 +297,7 @@ struct DdsService::Impl {
       if (inbox_size == inbox.size()) inbox.emplace_back();
       Inbound& in = inbox[inbox_size];
       if (!requests.take(in.request, &in.sender, &in.times)) return;
+      if (!addressed_here(in.request.server().to_string())) continue;
       in.taken_s = dds::wall_clock_s();
       ++inbox_size;
     }
@@ -421,7 +472,9 @@ struct DdsService::Impl {
     msg::ServerStatus st;
     st.server(config.name.substr(0, 63));
     st.envs_total(static_cast<std::uint32_t>(pool.num_envs()));
-    st.envs_free(static_cast<std::uint32_t>(pool.num_free()));
+    last_status_free = draining ? 0 : pool.num_free();
+    st.envs_free(static_cast<std::uint32_t>(last_status_free));
+    st.draining(draining);
     st.envs_assigned(static_cast<std::uint32_t>(pool.num_assigned()));
     st.workers(static_cast<std::uint32_t>(sessions.num_workers()));
     for (std::size_t i = 0; i < pool.scenes().size() && i < 64; ++i) st.scenes().push_back(pool.scenes()[i]);
@@ -442,6 +495,8 @@ struct DdsService::Impl {
     stats.workers = sessions.num_workers();
     stats.steps = steps;
     stats.rejections = rejections;
+    stats.addressed_elsewhere = addressed_elsewhere;
+    stats.draining = draining;
     stats.stages = stages;
     stats.step_rounds = step_rounds;
     stats.coalesced_rounds = coalesced_rounds;
@@ -493,8 +548,16 @@ struct DdsService::Impl {
   std::unique_ptr<msg::ObservationBatch> batch = std::make_unique<msg::ObservationBatch>();
   std::uint64_t steps = 0;
   std::uint64_t rejections = 0;
+  std::uint64_t addressed_elsewhere = 0;
+  bool draining = false;  // service thread
+  std::atomic<bool> drain_requested{false};
+  std::mutex drain_mutex;
+  std::condition_variable drain_cv;
+  bool drained = false;
   std::uint64_t busy_us = 0;
   Clock::time_point last_status = Clock::now();
+  std::size_t last_status_free = SIZE_MAX;
+  static constexpr std::chrono::milliseconds kStatusMinGap{50};
 
   mutable std::mutex stats_mutex;
   ServiceStats stats;
@@ -521,6 +584,24 @@ void DdsService::start() {
       log::error("service", "service thread stopped: ", e.what());
     }
   });
+}
+
+void DdsService::drain(std::chrono::milliseconds timeout) {
+  if (!impl_->thread.joinable()) return;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  impl_->drain_requested.store(true);
+  impl_->wakeup.notify();
+  {
+    std::unique_lock lock(impl_->drain_mutex);
+    impl_->drain_cv.wait_until(lock, deadline, [&] { return impl_->drained; });
+  }
+  const auto left = std::chrono::duration_cast<std::chrono::nanoseconds>(deadline - std::chrono::steady_clock::now());
+  if (left.count() > 0) {
+    // The releases are reliable: wait until every worker's reader has them (or the time is up).
+    impl_->assignments.get()->wait_for_acknowledgments(
+        eprosima::fastrtps::Duration_t(static_cast<std::int32_t>(left.count() / 1'000'000'000),
+                                       static_cast<std::uint32_t>(left.count() % 1'000'000'000)));
+  }
 }
 
 void DdsService::stop() {

@@ -28,11 +28,13 @@ struct ServiceConfig {
   // only drops its own packets (RELIABLE repairs them), so nobody waits on it. So server <-> worker / eval
   // traffic is UDP, also on one host; true restores SHM + data-sharing (only where no reader can stall or die).
   bool shm_to_workers = false;
-  // Each worker's observation batches go by data-sharing (the writer serialises into a pool in /dev/shm that the
+  // Each worker's observation batches by data-sharing (the writer serialises into a pool in /dev/shm that the
   // worker's reader maps: no fragments, no UDP sends) where Fast DDS allows it: both on one host, the worker's
-  // participant allows data-sharing, no DDS Security (Fast DDS then falls back to the transport, UDP). Off with
-  // dds.transport.data_sharing = false (`--no-shm`). Everything else stays UDP (shm_to_workers). docs/DDS.md.
-  bool observation_data_sharing = true;
+  // participant allows data-sharing, no DDS Security. Off by default since issue 15: a server killed while it
+  // holds the pool's interprocess notification mutex aborts its same-host workers (Fast DDS 2.9's reader listener
+  // throws boost's lock timeout, std::terminate; seen 1 in 12 kill -9 runs under load), and a worker must outlive
+  // its server. On: ~8% more env steps/s on one host (docs/BENCHMARKS.md). `--data-sharing`, or `--transport shm`.
+  bool observation_data_sharing = false;
   // Step requests already queued from several workers are stepped together in one simulator step (one render
   // batch) of at most this many environments; more wait for the next round. Never waits for requests to arrive.
   std::size_t max_envs_per_round = 64;
@@ -60,6 +62,8 @@ struct ServiceStats {
   std::size_t workers = 0;
   std::uint64_t steps = 0;       // environment steps served
   std::uint64_t rejections = 0;  // requests answered with an ErrorReply
+  std::uint64_t addressed_elsewhere = 0;  // requests / controls addressed to another server, ignored
+  bool draining = false;                  // drain() was called: joins refused, workers handed off
   StageTotals stages;
   // Simulator steps that served step requests, and those of them that served several workers' requests at once
   // (coalesced: one Simulator::step for all of them), with the requests they served.
@@ -82,6 +86,10 @@ class DdsService {
   DdsService& operator=(const DdsService&) = delete;
 
   void start();
+  // A planned shutdown (SIGTERM): refuses joins from now on, tells every joined worker its environments are taken
+  // back (a server RELEASE, so it rejoins another server at once instead of waiting for this one's lease to run
+  // out), publishes a draining status, and waits up to `timeout` for the workers to acknowledge. Then stop().
+  void drain(std::chrono::milliseconds timeout);
   void stop();
   ServiceStats stats() const;  // thread-safe snapshot, refreshed by the service thread after each wake-up
   const std::string& participant_id() const;

@@ -41,31 +41,32 @@ SessionManager::SessionManager(EnvPool& pool, SessionConfig config) : pool_(pool
   config_.validate();
 }
 
-SessionManager::JoinResult SessionManager::join(const WorkerId& worker, std::size_t count) {
-  JoinResult r;
+std::optional<Rejection> SessionManager::check_join(const WorkerId& worker, std::size_t count) const {
   const std::string who = "join from worker " + worker;
-  if (worker.empty()) {
-    r.rejection = Rejection{RejectCode::kMalformed, "join with an empty worker id"};
-    return r;
-  }
-  Session* s = find(worker);
+  if (worker.empty()) return Rejection{RejectCode::kMalformed, "join with an empty worker id"};
+  const Session* s = find(worker);
   const std::size_t have = s != nullptr ? s->envs.size() : 0;
   if (count == 0 || have + count > config_.max_envs_per_worker) {
-    r.rejection = Rejection{RejectCode::kOversize, who + ": asks for " + std::to_string(count) + " environments (has " +
-                                                       std::to_string(have) + ", at most " +
-                                                       std::to_string(config_.max_envs_per_worker) + " per worker)"};
-    return r;
+    return Rejection{RejectCode::kOversize, who + ": asks for " + std::to_string(count) + " environments (has " +
+                                                std::to_string(have) + ", at most " +
+                                                std::to_string(config_.max_envs_per_worker) + " per worker)"};
   }
   if (s == nullptr && sessions_.size() >= config_.max_workers) {
-    r.rejection = Rejection{RejectCode::kNoCapacity,
-                            who + ": the server already has " + std::to_string(sessions_.size()) + " workers"};
-    return r;
+    return Rejection{RejectCode::kNoCapacity,
+                     who + ": the server already has " + std::to_string(sessions_.size()) + " workers"};
   }
   if (pool_.num_free() == 0) {
-    r.rejection = Rejection{RejectCode::kNoCapacity, who + ": no free environment (" +
-                                                         std::to_string(pool_.num_envs()) + " all assigned)"};
-    return r;
+    return Rejection{RejectCode::kNoCapacity,
+                     who + ": no free environment (" + std::to_string(pool_.num_envs()) + " all assigned)"};
   }
+  return std::nullopt;
+}
+
+SessionManager::JoinResult SessionManager::join(const WorkerId& worker, std::size_t count) {
+  JoinResult r;
+  r.rejection = check_join(worker, count);
+  if (r.rejection) return r;
+  Session* s = find(worker);
   if (s == nullptr) {
     s = &sessions_[worker];
     s->worker = worker;
@@ -92,6 +93,12 @@ bool SessionManager::release(const WorkerId& worker, EnvId env) {
   if (s == nullptr || !pool_.release(worker, env)) return false;
   s->envs.erase(std::remove(s->envs.begin(), s->envs.end(), env), s->envs.end());
   return true;
+}
+
+std::vector<WorkerId> SessionManager::workers() const {
+  std::vector<WorkerId> out;
+  for (const auto& [w, s] : sessions_) out.push_back(w);
+  return out;
 }
 
 const Session* SessionManager::find(const WorkerId& worker) const {

@@ -40,6 +40,8 @@ class SessionManager {
     std::optional<Rejection> rejection;
   };
   JoinResult join(const WorkerId& worker, std::size_t count);
+  // What join() would refuse now, without changing anything.
+  std::optional<Rejection> check_join(const WorkerId& worker, std::size_t count) const;
 
   // Ends the session and frees its environments (idempotent: an unknown worker frees nothing).
   std::vector<EnvId> leave(const WorkerId& worker, LeaveReason reason);
@@ -49,6 +51,7 @@ class SessionManager {
   const Session* find(const WorkerId& worker) const;
   Session* find(const WorkerId& worker);
   std::size_t num_workers() const { return sessions_.size(); }
+  std::vector<WorkerId> workers() const;
   const EnvPool& pool() const { return pool_; }
   const SessionConfig& config() const { return config_; }
 

@@ -1,14 +1,21 @@
 #pragma once
-// The worker side of the ans DDS protocol (used by `ans agent`, `ans eval`, the trainer and tests): join, reset,
-// step, release, goodbye. Blocking calls with timeouts; one thread at a time. pimpl keeps DDS headers out.
+// The worker side of the ans DDS protocol (used by `ans agent`, `ans eval`, the trainer and tests): choose a server,
+// join, reset, step, release, goodbye, and rejoin after the server is lost. Blocking calls with timeouts; one thread
+// at a time. pimpl keeps DDS headers out.
+//
+// Several servers may share a domain: every request names its server (its --name), and a server ignores what is
+// addressed to another. join() picks the server (ServerChoice: a name, or the one with the most free environments
+// that serves the scenes asked for); the worker's envs always come from that one server.
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "common/error.h"
 #include "dds/config.h"
 #include "server/service/env_pool.h"
 #include "server/service/rejection.h"
@@ -20,13 +27,29 @@ class StepRequest;
 
 namespace ans::service {
 
-// The latest ServerStatus, as a worker sees it.
+// The latest ServerStatus of one server, as a worker sees it.
 struct ServerInfo {
   std::string name;
+  std::string participant;  // the server's participant (GUID prefix): how its departure is noticed
   std::size_t envs_total = 0, envs_free = 0, envs_assigned = 0, workers = 0;
   std::vector<std::string> scenes;
   float load = 0.0f;
   std::uint64_t steps_total = 0;
+  bool draining = false;  // shutting down: refuses joins
+};
+
+// Which server join() may choose.
+struct ServerChoice {
+  std::string name;                 // only this server (`--server NAME`); "" = any
+  std::vector<std::string> scenes;  // it must serve all of these (an eval split's scenes); empty = any scenes
+  bool suits(const ServerInfo& s) const;
+};
+
+// The server this client had joined is gone: its participant left the domain (killed, host down), it took the
+// environments back (a planned shutdown: ServerStatus draining), it no longer knows this worker (restarted), or it
+// did not answer a request in time. Whatever was in flight there is lost; rejoin() finds envs again.
+struct ServerLost : Error {
+  using Error::Error;
 };
 
 // Where the time of the last step() / send_step() / reset() went: seconds of the system clock, which the server's
@@ -50,11 +73,23 @@ class WorkerClient {
   // Waits until a server's readers and writers have matched ours. false on timeout.
   bool wait_for_server(std::chrono::milliseconds timeout);
 
-  // Asks for `count` environments; throws ans::Error with the server's reason (or a timeout) when refused.
+  void set_choice(ServerChoice choice) { choice_ = std::move(choice); }
+  // The servers whose status has arrived and whose participant is still in the domain.
+  std::vector<ServerInfo> servers();
+  // Asks for `count` environments from one server: the joined one when already joined (a second join adds envs),
+  // else the choice's best (most free envs; the next one when refused). Waits up to `timeout` for a server's
+  // status. Throws ans::Error naming each server's reason (or the timeout) when none gives them.
   std::vector<EnvId> join(std::size_t count, std::chrono::milliseconds timeout);
-  // join() with a given request id: a repeat of the same id is answered with the same environments (the server
-  // keeps each worker's last granted join), which is what lets join() send its request again safely.
+  // join() with a given request id, to the joined (or else the chosen) server: a repeat of the same id is answered
+  // with the same environments (the server keeps each worker's last granted join), which is what lets join() send
+  // its request again safely.
   std::vector<EnvId> send_join(std::uint64_t request_id, std::size_t count, std::chrono::milliseconds timeout);
+  // After ServerLost: leaves the old session (a goodbye, in case that server still lives) and joins again for
+  // `count` envs with backoff (0.25 s doubling to 4 s): the same server when it is back (a new participant under
+  // the same name), else the best other one. Logs each try. Throws ans::Error when `stop()` says so.
+  std::vector<EnvId> rejoin(std::size_t count, const std::function<bool()>& stop);
+  // The server joined ("" before the first join).
+  const std::string& server() const { return server_; }
   // Starts an episode on `envs` and waits for their first observations. Returns the rejection, if any.
   std::optional<Rejection> reset(std::span<const EnvId> envs, const std::string& scene, std::uint64_t episode_id,
                                  msg::ObservationBatch& out, std::chrono::milliseconds timeout);
@@ -67,7 +102,8 @@ class WorkerClient {
   // server's validation and for callers that build requests themselves.
   std::optional<Rejection> send_step(const msg::StepRequest& request, msg::ObservationBatch& out,
                                      std::chrono::milliseconds timeout);
-  // The server's latest status (TRANSIENT_LOCAL: a newcomer gets the last one); nullopt when none arrives in time.
+  // The latest status of the joined server (before a join: of the server join() would choose); TRANSIENT_LOCAL, so
+  // a newcomer gets each server's last one. nullopt when none arrives in time.
   std::optional<ServerInfo> status(std::chrono::milliseconds timeout);
   void release(std::span<const EnvId> envs);
   void goodbye();
@@ -81,6 +117,8 @@ class WorkerClient {
   std::uint64_t last_request_id_ = 0;
   std::uint64_t last_seq_ = 0;
   bool joined_ = false;
+  ServerChoice choice_;
+  std::string server_;  // joined, or being joined
 };
 
 }  // namespace ans::service

@@ -1,6 +1,6 @@
-# agent/worker: `ans agent` processes against an `ans server` (domains 151-154, docs/DDS.md).
+# agent/worker: `ans agent` processes against `ans server`s (domains 151-154, 192-193, docs/DDS.md).
 ans_add_test(worker_test
-  SOURCES worker_kill_test.cpp discovery_security_test.cpp slow_worker_test.cpp
+  SOURCES worker_kill_test.cpp discovery_security_test.cpp slow_worker_test.cpp failover_test.cpp
   DEPS ans_worker
   TIMEOUT 60)
 target_compile_definitions(worker_test PRIVATE ANS_BIN="$<TARGET_FILE:ans>" ANS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,10 +1,12 @@
-// DdsEnvs hands the agent stack the wire's RGB and, when asked for, the supervision (domain 166, docs/DDS.md).
+// DdsEnvs hands the agent stack the wire's RGB and, when asked for, the supervision (domain 166), and fails over to
+// another server when its server is lost, the episodes cut off there run again (domain 191; docs/DDS.md).
 #include "agent/worker/dds_envs.h"
 
 #include <gtest/gtest.h>
 
 #include <map>
 
+#include "agent/policies/planner_policy.h"
 #include "idl/step.h"
 #include "server/service/dds_service.h"
 
@@ -97,6 +99,69 @@ TEST(DdsEnvs, PassesRgbAndSupervisionWhenAsked) {
       }
     }
   }
+}
+
+// The server dies mid-episode (its participant deleted): the two episodes in progress end as lost, the client
+// rejoins the other server, and run_episodes runs them again there, so all four episodes have results.
+TEST(DdsEnvs, ALostServersEpisodesAreRunAgainOnAnother) {
+  SupervisingSeam seam1, seam2;
+  service::ServiceConfig c1 = service_config(191), c2 = service_config(191);
+  c1.name = "s1";
+  c2.name = "s2";
+  auto s1 = std::make_unique<service::DdsService>(c1, &seam1);
+  service::DdsService s2(c2, &seam2);
+  s1->start();
+  s2.start();
+  dds::DdsConfig wc;
+  wc.domain_id = 191;
+  wc.participant_name = "test-worker";
+  service::WorkerClient client(wc);
+  ASSERT_TRUE(client.wait_for_server(10s));
+  client.set_choice({"s1", {}});
+  const std::vector<service::EnvId> ids = client.join(2, 5s);
+  ASSERT_EQ(client.server(), "s1");
+  client.set_choice({});
+
+  DdsEnvsConfig c;
+  c.max_steps = 20;
+  c.timeout = 3s;
+  c.failover = true;
+  auto episode = [](std::size_t i) {
+    DdsEpisode e;
+    e.scene = "scene_a";
+    e.episode_id = i;
+    e.start.episode_id = "ep" + std::to_string(i);
+    e.start.scene_id = "scene_a";
+    return e;
+  };
+  DdsEnvs envs(client, ids, episode, 4, c);
+  policies::AgentStackConfig sc;
+  sc.set_camera(128, 128, 90.0, 1.25);
+  sc.mapper.map_size = 240;
+  sc.max_steps = 20;
+  sc.threads = 1;
+  const std::unique_ptr<policies::Policy> policy = policies::make_policy("random", 2);
+  policies::AgentStack stack(sc, *policy);
+  policies::EpisodeHooks hooks;
+  hooks.retry_lost = true;
+  std::vector<std::string> lost;
+  hooks.on_episode_lost = [&](std::size_t, const policies::EpisodeRecord& r) { lost.push_back(r.episode_id); };
+  int rounds = 0;
+  hooks.on_step = [&](std::size_t env) {
+    if (env == 0 && ++rounds == 5) s1.reset();  // mid-episode: the server goes away
+  };
+  const std::vector<policies::EpisodeRecord> records = policies::run_episodes(stack, envs, hooks);
+  EXPECT_EQ(lost, (std::vector<std::string>{"ep0", "ep1"}));
+  EXPECT_EQ(envs.failovers(), 1u);
+  EXPECT_EQ(envs.lost_episodes(), 2u);
+  EXPECT_EQ(client.server(), "s2");
+  ASSERT_EQ(records.size(), 4u);
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(records[i].episode_id, "ep" + std::to_string(i));
+    EXPECT_GT(records[i].steps, 0);
+    EXPECT_EQ(records[i].attempts, i < 2 ? 2 : 1) << records[i].episode_id;
+  }
+  EXPECT_EQ(s2.stats().envs_assigned, 2u);
 }
 
 }  // namespace

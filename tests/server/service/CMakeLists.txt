@@ -1,11 +1,11 @@
-# server/service tests: plain session/pool/validator logic, and the DDS adapter on domain ids 110-113, 174-178.
+# server/service tests: plain session/pool/validator logic, and the DDS adapter on domain ids 110-113, 174-182, 190.
 add_executable(service_worker_peer worker_peer.cpp)
 target_compile_options(service_worker_peer PRIVATE ${ANS_WARNINGS})
 target_link_libraries(service_worker_peer PRIVATE ans_service)
 
 ans_add_test(service_test
   SOURCES env_pool_test.cpp sessions_test.cpp request_validator_test.cpp dds_service_test.cpp worker_kill_test.cpp
-          coalescing_test.cpp
+          coalescing_test.cpp addressed_join_test.cpp
   DEPS ans_service
   TIMEOUT 60)
 target_compile_definitions(service_test PRIVATE ANS_SERVICE_WORKER_PEER="$<TARGET_FILE:service_worker_peer>")

@@ -254,13 +254,15 @@ int observation_pools_mapped() {
   return n;
 }
 
-// The UDP-only server still gives each worker's observation writer a data-sharing pool, unless data-sharing is
-// off in its DDS config (`--no-shm`); the batches arrive intact either way.
+// Asked for (`--data-sharing`), the UDP-only server gives each worker's observation writer a data-sharing pool,
+// unless data-sharing is off in its DDS config (`--no-shm`); by default none; the batches arrive intact either way.
 TEST(DdsService, ObservationWriterSharesDataUnlessTurnedOff) {
-  for (const bool data_sharing : {true, false}) {
+  for (const int mode : {0, 1, 2}) {  // asked for; asked for but off in the DDS config; not asked for
+    const bool data_sharing = mode == 0;
     RecordingSeam seam;
     ServiceConfig config = service_config(179, 4);
-    config.dds.transport.data_sharing = data_sharing;
+    config.observation_data_sharing = mode != 2;
+    config.dds.transport.data_sharing = mode != 1;
     DdsService service(config, &seam);
     service.start();
     WorkerClient worker(worker_config(179));
@@ -273,7 +275,7 @@ TEST(DdsService, ObservationWriterSharesDataUnlessTurnedOff) {
       EXPECT_EQ(batch.envs()[1].rgb()[1], a);
       EXPECT_EQ(batch.envs()[1].depth_mm()[16383], 1234);
     }
-    EXPECT_EQ(observation_pools_mapped(), data_sharing ? 1 : 0) << "data_sharing " << data_sharing;
+    EXPECT_EQ(observation_pools_mapped(), data_sharing ? 1 : 0) << "mode " << mode;
   }
 }
 
