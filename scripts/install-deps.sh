@@ -12,6 +12,8 @@ PKGS=(
   libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev
   zlib1g-dev iproute2
   chromium
+  # tests/dds/cyclone: a client of a second DDS vendor (Eclipse Cyclone DDS, C types from its idlc).
+  cyclonedds-dev cyclonedds-tools
   # scripts/fuzz.sh: clang with libFuzzer and the sanitizer runtimes, llvm-symbolizer for their reports.
   clang libclang-rt-14-dev llvm-14
   libtorch-dev

@@ -84,6 +84,10 @@
         <liveliness><kind>AUTOMATIC</kind></liveliness>
         <data_sharing><kind>AUTOMATIC</kind></data_sharing>
       </qos>
+      <!-- 100 ms, not the default 3 s: a join waits for the worker's reader to acknowledge the writer's priming
+           sample (DdsService, issue 15), and a reader that dropped the first heartbeat learns at the next one.
+           Heartbeats go only while a sample is unacknowledged. -->
+      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
     </data_writer>
     <data_reader profile_name="ans_observation_reader">
       <topic>

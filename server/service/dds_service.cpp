@@ -74,8 +74,11 @@ struct DdsService::Impl {
     std::uint64_t request_id = 0;
     std::uint32_t count = 0;
     Clock::time_point deadline;
+    bool primed = false;  // the observation writer's priming sample is out
+    Clock::time_point primed_at;
   };
   static constexpr std::chrono::milliseconds kJoinMatchWait{2000};
+  static constexpr std::chrono::milliseconds kPrimeWait{500};
 
   Impl(ServiceConfig c, SimulatorSeam* s)
       : config(std::move(c)),
@@ -100,7 +103,8 @@ struct DdsService::Impl {
     std::uint64_t seen = wakeup.count();
     Clock::time_point next_status = Clock::now();
     while (!stopping.load()) {
-      seen = wakeup.wait_for(seen, std::chrono::milliseconds(50));
+      // Acknowledgements of a priming sample wake nobody: poll for them while a join waits on one.
+      seen = wakeup.wait_for(seen, std::chrono::milliseconds(pending_joins.empty() ? 50 : 2));
       handle_peer_notes();
       if (drain_requested.load() && !draining) start_draining();
       while (controls.take(control_in, &sender)) handle_control();
@@ -206,18 +210,39 @@ struct DdsService::Impl {
            obs != observations.end() && obs->second->matched_participant(worker);
   }
 
+  // A pending join is answered in two steps once the newcomer's readers are matched: the observation writer's
+  // priming sample (prime()), then, when the worker's reader has acknowledged it (or after kPrimeWait), the ASSIGN.
   void handle_pending_joins() {
     const auto now = Clock::now();
     for (auto it = pending_joins.begin(); it != pending_joins.end();) {
       const bool reachable = answers_reach(it->worker);
-      if (!reachable && now < it->deadline) {
+      if (!it->primed) {
+        if (!reachable && now < it->deadline) {
+          ++it;
+          continue;
+        }
+        if (!reachable) log::warn("service", "worker ", it->worker, " has not matched every answer topic; joining anyway");
+        if (reachable) {
+          prime(it->worker);
+          it->primed = true;
+          it->primed_at = now;
+          ++it;
+          continue;
+        }
+      } else if (!primed_acknowledged(it->worker) && now < it->primed_at + kPrimeWait) {
         ++it;
         continue;
       }
-      if (!reachable) log::warn("service", "worker ", it->worker, " has not matched every answer topic; joining anyway");
       join(*it);
       it = pending_joins.erase(it);
     }
+  }
+
+  bool primed_acknowledged(const std::string& worker) {
+    const auto it = observations.find(worker);
+    return it == observations.end() ||
+           it->second->get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(0, 0)) ==
+               eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
   }
 
   void join(const PendingJoin& j) {
@@ -228,6 +253,25 @@ struct DdsService::Impl {
     }
     joined[j.worker] = {j.request_id, r.assigned};
     send_assignment(j.worker, j.request_id, r.assigned);
+  }
+
+  // A reader of another DDS vendor may not take a new writer's first samples: Cyclone DDS 0.10 starts a VOLATILE
+  // reader at the first heartbeat it gets from a writer it knows, and everything up to that heartbeat's last
+  // sequence number is history it skips. The server's side matches first, so the worker's reader often dropped the
+  // first batch's DATA (writer not known yet) and then took the heartbeat sent with it as that start: the first
+  // reset's answer never arrived (issue 15, 10 of 10 runs). So the writer's first sample is this empty batch
+  // (request_id 0, which answers nothing), and the ASSIGN waits until the worker's reader has acknowledged it:
+  // from then on the reader is in step with the writer and every answer is new to it.
+  void prime(const std::string& worker) {
+    const auto it = observations.find(worker);
+    if (it == observations.end()) return;
+    msg::ObservationBatch& b = *batch;
+    b.worker(worker);
+    b.request_id(0);
+    b.seq(0);
+    b.step_time_us(0);
+    b.envs().clear();
+    if (!it->second->write(b)) log::warn("service", "could not prime the observation writer of ", worker);
   }
 
   void send_assignment(const std::string& worker, std::uint64_t request_id, const std::vector<EnvId>& envs) {
