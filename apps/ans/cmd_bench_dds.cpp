@@ -1,4 +1,4 @@
-// `ans bench dds`: env steps/s end to end through DDS with W worker processes (random actions, so policy time does
+// `ans bench dds`: env steps/s end to end through DDS with W worker processes (on S servers, `--servers`) (random actions, so policy time does
 // not count) against in-process stepping of the same environments in the same run, and the request -> observation
 // round trip (raw, and minus the server's own step time = the DDS part). Prints one JSON object.
 // Workers are forked before this process starts any thread (they only create a WorkerClient), so they are real
@@ -38,10 +38,16 @@ using Clock = std::chrono::steady_clock;
 
 struct BenchDdsArgs {
   int workers = 4, envs_per_worker = 4, steps = 200, threads = 0, coalesce_window_us = 0;
+  int servers = 1;  // worker w joins server w % servers
   std::string scenes = "data/scenes/val";
   DdsOptions dds;
   ServerTransportOption transport;
 };
+
+std::string server_name(const BenchDdsArgs& a, int k) {
+  return a.servers == 1 ? std::string("ans-bench-dds") : "ans-bench-dds-" + std::to_string(k);
+}
+int server_of(const BenchDdsArgs& a, int worker) { return worker % a.servers; }
 
 double now_s() { return std::chrono::duration<double>(Clock::now().time_since_epoch()).count(); }
 
@@ -78,6 +84,7 @@ struct StepSample {
   try {
     service::WorkerClient client(a.dds.config("ans-bench-worker", "worker"));
     require(client.wait_for_server(std::chrono::milliseconds(60000)), "bench worker: no server");
+    client.set_choice({server_name(a, server_of(a, index)), {}});
     const std::vector<service::EnvId> envs =
         client.join(static_cast<std::size_t>(a.envs_per_worker), std::chrono::milliseconds(10000));
     msg::ObservationBatch batch;
@@ -126,6 +133,7 @@ void run_bench_dds(const BenchDdsArgs& a) {
   require(a.workers >= 1 && a.envs_per_worker >= 1 && a.steps >= 1,
           "bench dds: --workers, --envs-per-worker and --steps must be >= 1");
   require(a.envs_per_worker <= static_cast<int>(msg::kMaxEnvsPerBatch), "bench dds: --envs-per-worker is at most 16");
+  require(a.servers >= 1 && a.servers <= a.workers, "bench dds: --servers must be 1..--workers");
   std::fflush(stdout);
   std::vector<pid_t> pids;
   std::vector<int> fds;
@@ -150,29 +158,46 @@ void run_bench_dds(const BenchDdsArgs& a) {
   const motion::MotionModel model = motion::MotionModel::builtin("locobot");
   // In-process, same envs and episodes: the server's pattern (one worker's envs per step, in turn), and all envs in
   // one batched step. Run before and after the DDS phase (the workers wait meanwhile): the machine is shared.
+  // Envs per server: its workers' (worker w on server w % S).
+  std::vector<std::size_t> server_envs(static_cast<std::size_t>(a.servers), 0);
+  for (int w = 0; w < a.workers; ++w) server_envs[server_of(a, w)] += static_cast<std::size_t>(a.envs_per_worker);
+  // In-process, same envs and episodes on S simulators (one per server): the servers' pattern (one worker's envs
+  // per step, in turn), and all envs of each simulator in one batched step. Run before and after the DDS phase (the
+  // workers wait meanwhile): the machine is shared.
   auto in_process = [&](double& subset_rate, double& full_rate, double& subset_cpu_s) {
-    sim::Simulator sim(sim_config, model, total_envs);
+    std::vector<std::unique_ptr<sim::Simulator>> sims;
+    for (std::size_t n : server_envs) sims.push_back(std::make_unique<sim::Simulator>(sim_config, model, n));
     const std::vector<std::string> ids = catalog.scene_ids();
-    for (std::size_t i = 0; i < total_envs; ++i)
-      sim.reset(i, catalog.episode(ids[i % ids.size()], 1000 + i / a.envs_per_worker).spec);
-    Rng rng = make_rng(7, 99);
-    std::vector<motion::Action> all(total_envs), sub(static_cast<std::size_t>(a.envs_per_worker));
+    // Worker w's envs: the next envs_per_worker slots of its server's simulator.
     std::vector<std::vector<std::size_t>> groups(static_cast<std::size_t>(a.workers));
-    for (std::size_t i = 0; i < total_envs; ++i) groups[i / a.envs_per_worker].push_back(i);
+    std::vector<std::size_t> used(server_envs.size(), 0);
+    for (int w = 0; w < a.workers; ++w) {
+      const int k = server_of(a, w);
+      for (int e = 0; e < a.envs_per_worker; ++e) {
+        const std::size_t slot = used[k]++;
+        groups[w].push_back(slot);
+        sims[k]->reset(slot, catalog.episode(ids[slot % ids.size()], 1000 + static_cast<std::uint64_t>(w)).spec);
+      }
+    }
+    Rng rng = make_rng(7, 99);
+    std::vector<motion::Action> sub(static_cast<std::size_t>(a.envs_per_worker));
     auto t0 = Clock::now();
     const double cpu0 = process_cpu_s();
     for (int k = 0; k < a.steps; ++k)
-      for (const auto& g : groups) {
+      for (int w = 0; w < a.workers; ++w) {
         for (auto& x : sub) x = static_cast<motion::Action>(rng() % 3);
-        sim.step(g, sub);
+        sims[server_of(a, w)]->step(groups[w], sub);
       }
     subset_rate = static_cast<double>(a.steps) * total_envs / std::chrono::duration<double>(Clock::now() - t0).count();
     subset_cpu_s += process_cpu_s() - cpu0;
+    std::vector<std::vector<motion::Action>> all;
+    for (std::size_t n : server_envs) all.emplace_back(n);
     t0 = Clock::now();
-    for (int k = 0; k < a.steps; ++k) {
-      for (auto& x : all) x = static_cast<motion::Action>(rng() % 3);
-      sim.step(all);
-    }
+    for (int k = 0; k < a.steps; ++k)
+      for (std::size_t j = 0; j < sims.size(); ++j) {
+        for (auto& x : all[j]) x = static_cast<motion::Action>(rng() % 3);
+        sims[j]->step(all[j]);
+      }
     full_rate = static_cast<double>(a.steps) * total_envs / std::chrono::duration<double>(Clock::now() - t0).count();
   };
   double subset_before = 0, full_before = 0, subset_after = 0, full_after = 0, in_process_cpu_s = 0;
@@ -185,20 +210,29 @@ void run_bench_dds(const BenchDdsArgs& a) {
   long long dds_steps = 0;
   double server_cpu_s = 0.0, workers_cpu_s = 0.0, server_switches = 0.0, workers_switches = 0.0;
   {
-    service::SimHost host(sim_config, model, catalog, total_envs);
-    service::ServiceConfig config;
-    config.name = "ans-bench-dds";
-    config.dds = a.dds.config(config.name, "server");
-    config.pool.num_envs = total_envs;
-    config.pool.scenes = catalog.scene_ids();
-    config.shm_to_workers = a.transport.shm() && !a.dds.no_shm;
-    config.observation_data_sharing = a.transport.observation_sharing();
-    config.coalesce_window = std::chrono::microseconds(a.coalesce_window_us);
-    service::DdsService service(config, &host);
-    service.start();
-    // The server's CPU from its first step to the last worker's end (startup and discovery excluded).
+    std::vector<std::unique_ptr<service::SimHost>> hosts;
+    std::vector<std::unique_ptr<service::DdsService>> services;
+    for (int k = 0; k < a.servers; ++k) {
+      hosts.push_back(std::make_unique<service::SimHost>(sim_config, model, catalog, server_envs[k]));
+      service::ServiceConfig config;
+      config.name = server_name(a, k);
+      config.dds = a.dds.config(config.name, "server");
+      config.pool.num_envs = server_envs[k];
+      config.pool.scenes = catalog.scene_ids();
+      config.shm_to_workers = a.transport.shm() && !a.dds.no_shm;
+      config.observation_data_sharing = a.transport.observation_sharing();
+      config.coalesce_window = std::chrono::microseconds(a.coalesce_window_us);
+      services.push_back(std::make_unique<service::DdsService>(config, hosts.back().get()));
+      services.back()->start();
+    }
+    // The servers' CPU from the first step to the last worker's end (startup and discovery excluded).
     const auto first_step_deadline = Clock::now() + std::chrono::seconds(120);  // a failed worker is reported below
-    while (service.stats().steps == 0 && Clock::now() < first_step_deadline)
+    auto stepped = [&] {
+      for (const auto& sv : services)
+        if (sv->stats().steps > 0) return true;
+      return false;
+    };
+    while (!stepped() && Clock::now() < first_step_deadline)
       std::this_thread::sleep_for(std::chrono::microseconds(200));
     const ProcessUsage server_use0 = process_usage();
     for (std::size_t w = 0; w < pids.size(); ++w) {
@@ -229,9 +263,18 @@ void run_bench_dds(const BenchDdsArgs& a) {
     const ProcessUsage server_use1 = process_usage();
     server_cpu_s = server_use1.cpu_s - server_use0.cpu_s;
     server_switches = server_use1.switches - server_use0.switches;
-    service.stop();
-    server_stats = service.stats();
-    server_stages = server_stats.stages;
+    for (auto& sv : services) {
+      sv->stop();
+      const service::ServiceStats st = sv->stats();
+      server_stats.step_rounds += st.step_rounds;
+      server_stats.coalesced_rounds += st.coalesced_rounds;
+      server_stats.coalesced_requests += st.coalesced_requests;
+      server_stages.requests += st.stages.requests;
+      server_stages.request_transit_us += st.stages.request_transit_us;
+      server_stages.queued_us += st.stages.queued_us;
+      server_stages.step_us += st.stages.step_us;
+      server_stages.publish_us += st.stages.publish_us;
+    }
   }
   const double dds_rate = static_cast<double>(dds_steps) / (t_end - t_begin);
   in_process(subset_after, full_after, in_process_cpu_s);
@@ -243,6 +286,7 @@ void run_bench_dds(const BenchDdsArgs& a) {
   std::ifstream("/proc/loadavg") >> load1;
   const nlohmann::json j = {
       {"bench", "dds"},
+      {"servers", a.servers},
       {"workers", a.workers},
       {"envs_per_worker", a.envs_per_worker},
       {"steps_per_worker", a.steps},
@@ -294,6 +338,10 @@ void add_bench_dds_command(CLI::App& app) {
   auto* cmd = bench_command(app).add_subcommand(
       "dds", "Env steps/s through DDS with W worker processes vs in-process stepping; round trip p50/p99");
   cmd->add_option("--workers", args->workers, "worker processes (W)")->capture_default_str();
+  cmd->add_option("--servers", args->servers,
+                  "DDS services in this process (S, each its own participant and simulator; worker w joins server "
+                  "w % S); the in-process rate is then S simulators")
+      ->capture_default_str();
   cmd->add_option("--envs-per-worker", args->envs_per_worker, "environments per worker (M)")->capture_default_str();
   cmd->add_option("--steps", args->steps, "step requests per worker (N)")->capture_default_str();
   cmd->add_option("--scenes", args->scenes, "split folder with manifest.json")->capture_default_str();

@@ -302,7 +302,8 @@ TEST(DdsService, StageTotalsAndStepTimingAccountForEachStep) {
     ASSERT_EQ(worker.step(envs, std::vector<std::uint8_t>{1, 2}, batch, 5s), std::nullopt);
     const StepTiming& t = worker.last_step_timing();
     EXPECT_LE(t.request_write_s, t.request_sent_s);
-    EXPECT_GE(t.batch_source_s - t.request_sent_s, 0.015) << "the answer was written before the step ended";
+    // From before the write: a worker preempted between write() and its clock read sees the answer sooner.
+    EXPECT_GE(t.batch_source_s - t.request_write_s, 0.015) << "the answer was written before the step ended";
     EXPECT_LE(t.batch_source_s, t.batch_received_s);
     EXPECT_LE(t.batch_received_s, t.batch_taken_s);
     EXPECT_GE(batch.step_time_us(), 15000u);
