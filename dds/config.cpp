@@ -1,7 +1,9 @@
 #include "dds/config.h"
 
 #include <arpa/inet.h>
+#include <ifaddrs.h>
 #include <netdb.h>
+#include <netinet/in.h>
 #include <sys/stat.h>
 
 #include <charconv>
@@ -28,6 +30,40 @@ void TransportConfig::validate() const {
     require(udp_buffer_bytes >= (64u << 10) && udp_buffer_bytes <= (256u << 20),
             "dds transport: udp_buffer_bytes " + std::to_string(udp_buffer_bytes) + " is outside 64 KiB..256 MiB");
   }
+  require(interfaces.empty() || udp, "dds transport: --interface needs the udp transport");
+  (void)resolve_interfaces(interfaces);
+}
+
+std::vector<std::string> resolve_interfaces(const std::vector<std::string>& interfaces) {
+  std::vector<std::string> out;
+  if (interfaces.empty()) return out;
+  // name -> IPv4 of every interface that has one.
+  std::vector<std::pair<std::string, std::string>> known;
+  ifaddrs* list = nullptr;
+  if (::getifaddrs(&list) == 0) {
+    for (ifaddrs* i = list; i != nullptr; i = i->ifa_next) {
+      if (i->ifa_addr == nullptr || i->ifa_addr->sa_family != AF_INET) continue;
+      char ip[INET_ADDRSTRLEN] = {};
+      ::inet_ntop(AF_INET, &reinterpret_cast<const sockaddr_in*>(i->ifa_addr)->sin_addr, ip, sizeof ip);
+      known.emplace_back(i->ifa_name, ip);
+    }
+    ::freeifaddrs(list);
+  }
+  for (const std::string& want : interfaces) {
+    bool found = false;
+    for (const auto& [name, ip] : known) {
+      if (want == name || want == ip) {
+        out.push_back(ip);
+        found = true;
+      }
+    }
+    if (!found) {
+      std::string have;
+      for (const auto& [name, ip] : known) have += (have.empty() ? "" : ", ") + name + " " + ip;
+      throw Error("dds: --interface " + want + " is no IPv4 interface of this host (it has: " + have + ")");
+    }
+  }
+  return out;
 }
 
 void SecurityConfig::validate() const {

@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace ans::dds {
 
@@ -17,8 +18,16 @@ struct TransportConfig {
   // Data-sharing (writer and reader map one pool in /dev/shm) where the QoS profile allows it (AUTOMATIC).
   // false: every endpoint OFF, so samples go through the transports above (hosts that only look alike, tests).
   bool data_sharing = true;
+  // `--interface`: the network interfaces UDP may use (IPv4 address or interface name each; empty = all). Every
+  // locator this participant announces, listens on or sends from is on them (Fast DDS's interface whitelist), for
+  // user traffic and discovery alike. Names are resolved to their IPv4 address when the participant is made.
+  std::vector<std::string> interfaces;
   void validate() const;                       // throws ans::Error
 };
+
+// The IPv4 addresses of `interfaces` (addresses as given; names through getifaddrs). Throws ans::Error naming an
+// interface that does not exist or has no IPv4 address, and listing those that do.
+std::vector<std::string> resolve_interfaces(const std::vector<std::string>& interfaces);
 
 struct SecurityConfig {
   std::string dir;       // empty = security off; else made by scripts/make-certs.sh

@@ -46,6 +46,7 @@ void add_transports(fdds::DomainParticipantQos& qos, const TransportConfig& tran
     auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
     udp->sendBufferSize = transport.udp_buffer_bytes;
     udp->receiveBufferSize = transport.udp_buffer_bytes;
+    for (const std::string& ip : resolve_interfaces(transport.interfaces)) udp->interfaceWhiteList.push_back(ip);
     qos.transport().user_transports.push_back(udp);
     qos.transport().send_socket_buffer_size = transport.udp_buffer_bytes;
     qos.transport().listen_socket_buffer_size = transport.udp_buffer_bytes;
@@ -58,7 +59,19 @@ fdds::DomainParticipantQos participant_qos(const DdsConfig& config) {
   require(factory->get_participant_qos_from_profile(profiles::kParticipant, qos) == ReturnCode_t::RETCODE_OK,
           std::string("dds: QoS profile ") + profiles::kParticipant + " is missing from the profiles file");
   qos.name(config.participant_name);
-  add_transports(qos, config.transport);
+  // A user's own profiles file ($FASTRTPS_DEFAULT_PROFILES_FILE) whose default participant profile declares
+  // transports (<userTransports>) decides the transports; otherwise ours from TransportConfig.
+  const fdds::DomainParticipantQos user = factory->get_default_participant_qos();
+  if (!user.transport().user_transports.empty()) {
+    qos.transport() = user.transport();
+    static std::once_flag said;
+    std::call_once(said, [&] {
+      log::info("dds", "transports from the default participant profile of $FASTRTPS_DEFAULT_PROFILES_FILE (",
+                user.transport().user_transports.size(), " user transports); --interface and --no-shm do not apply");
+    });
+  } else {
+    add_transports(qos, config.transport);
+  }
 
   if (!config.discovery_server.empty()) {
     const HostPort hp = parse_host_port(config.discovery_server);

@@ -3,6 +3,7 @@
 // security. Header-only, included by the cmd_*.cpp that need it.
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -15,6 +16,7 @@ struct DdsOptions {
   std::string discovery_server;  // HOST:PORT
   std::string security_dir;
   bool no_shm = false;
+  std::vector<std::string> interfaces;
 
   void add_to(CLI::App& cmd) {
     cmd.add_option("--domain", domain, "DDS domain id (0-232); every process of one deployment uses the same")
@@ -23,6 +25,9 @@ struct DdsOptions {
                    "HOST:PORT of a discovery server (`ans discovery`), for networks without multicast");
     cmd.add_option("--security", security_dir, "DDS Security folder made by scripts/make-certs.sh");
     cmd.add_flag("--no-shm", no_shm, "UDP only: no shared memory, no data-sharing (containers without shared /dev/shm)");
+    cmd.add_option("--interface", interfaces,
+                   "network interface for DDS over UDP, by IPv4 address or name (repeatable; default: all); give "
+                   "every process of a deployment one on the network they share");
   }
   // identity: the role folder under the security dir (server, worker, eval, trainer).
   dds::DdsConfig config(const std::string& participant_name, const std::string& identity) const {
@@ -32,6 +37,7 @@ struct DdsOptions {
     c.discovery_server = discovery_server;
     c.security.dir = security_dir;
     if (!security_dir.empty()) c.security.identity = identity;
+    c.transport.interfaces = interfaces;
     if (no_shm) {
       c.transport.shm = false;
       c.transport.data_sharing = false;

@@ -75,7 +75,7 @@ struct DdsService::Impl {
     std::uint32_t count = 0;
     Clock::time_point deadline;
     bool primed = false;  // the observation writer's priming sample is out
-    Clock::time_point primed_at;
+    Clock::time_point primed_at{};
   };
   static constexpr std::chrono::milliseconds kJoinMatchWait{2000};
   static constexpr std::chrono::milliseconds kPrimeWait{500};

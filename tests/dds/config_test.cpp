@@ -52,6 +52,25 @@ TEST(DdsConfig, SecurityNamesMissingFile) {
   EXPECT_THROW(c.validate(), Error);
 }
 
+// `--interface` takes an address or a name (loopback exists everywhere); an unknown one is named in the error.
+TEST(DdsConfig, InterfacesResolveByNameOrAddressAndUnknownOnesAreNamed) {
+  EXPECT_EQ(resolve_interfaces({"lo"}), std::vector<std::string>{"127.0.0.1"});
+  EXPECT_EQ(resolve_interfaces({"127.0.0.1"}), std::vector<std::string>{"127.0.0.1"});
+  EXPECT_TRUE(resolve_interfaces({}).empty());
+  DdsConfig c;
+  c.transport.interfaces = {"ans-no-such-if0"};
+  try {
+    c.validate();
+    ADD_FAILURE() << "an unknown interface was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("ans-no-such-if0"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("lo 127.0.0.1"), std::string::npos) << e.what();
+  }
+  c.transport.interfaces = {"lo"};
+  c.transport.udp = false;
+  EXPECT_THROW(c.validate(), Error);  // nothing to pin without UDP
+}
+
 TEST(ParseHostPort, AcceptsAddressAndName) {
   const HostPort a = parse_host_port("10.1.2.3:11811");
   EXPECT_EQ(a.host, "10.1.2.3");

@@ -1,6 +1,6 @@
 // Helper process for the DDS tests and the transport benchmark. Usage:
 //   dds_peer MODE domain=D [discovery=HOST:PORT] [security=DIR identity=NAME] [shm=0] [datasharing=0]
-//          [timeout_ms=T]
+//          [interface=IP|NAME] [timeout_ms=T]
 // MODE: echo       answer each StepRequest with an ObservationBatch of as many envs (until SIGTERM)
 //       idle       create endpoints (observation writer + reader, data-sharing), wait for SIGTERM
 //       publish    write an ObservationBatch every 20 ms (until SIGTERM)
@@ -58,6 +58,7 @@ int run(const std::string& mode, std::map<std::string, std::string>& opt) {
   c.security.identity = opt["identity"];
   if (opt["shm"] == "0") c.transport.shm = false;
   if (opt["datasharing"] == "0") c.transport.data_sharing = false;
+  if (!opt["interface"].empty()) c.transport.interfaces = {opt["interface"]};
   ans::dds::Participant p(c);
   if (opt["verbose"] == "1") std::fprintf(stderr, "dds_peer %s: participant %s\n", mode.c_str(), p.guid_prefix().c_str());
   msg::ObservationBatch batch;
@@ -136,12 +137,12 @@ int run(const std::string& mode, std::map<std::string, std::string>& opt) {
     for (std::uint64_t i = 1; !ans::dds::ShutdownSignal::wait_for(20ms); ++i) {
       req.request_id(i), req.seq(i), reset.request_id(i);
       ans::test::RawSample s = ans::test::serialized<msg::StepRequestPubSubType>(req);
-      ans::test::RawSample c = ans::test::serialized<msg::EpisodeControlPubSubType>(reset);
+      ans::test::RawSample ctl = ans::test::serialized<msg::EpisodeControlPubSubType>(reset);
       switch (i % 4) {
         case 0: s.bytes.back() = 7; steps.write(s); break;
-        case 1: c.bytes[0] = 0x42; controls.write(c); break;
+        case 1: ctl.bytes[0] = 0x42; controls.write(ctl); break;
         case 2: steps.write(s); break;
-        default: controls.write(c); break;
+        default: controls.write(ctl); break;
       }
     }
   } else if (mode == "subscribe") {
