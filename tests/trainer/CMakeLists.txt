@@ -27,10 +27,11 @@ ans_add_test(checkpoint_fault_test
   TIMEOUT 120)
 target_compile_definitions(checkpoint_fault_test PRIVATE ANS_CHECKPOINT_WRITER="$<TARGET_FILE:checkpoint_writer>")
 add_dependencies(checkpoint_fault_test checkpoint_writer)
-# Learning over DDS with the real processes: ans server + ans agent --train + ans trainer (domain 160).
+# Learning over DDS with the real processes: ans server + ans agent --train + ans trainer (domain 160), and a
+# cluster of three servers that loses one (domain 185).
 ans_add_test(trainer_process_test
-  SOURCES trainer_processes_test.cpp
-  DEPS ans_common nlohmann_json::nlohmann_json
-  TIMEOUT 120)
+  SOURCES trainer_processes_test.cpp cluster_test.cpp
+  DEPS ans_common ans_service nlohmann_json::nlohmann_json
+  TIMEOUT 180)
 target_compile_definitions(trainer_process_test PRIVATE ANS_BIN="$<TARGET_FILE:ans>")
 add_dependencies(trainer_process_test ans)
