@@ -1,7 +1,8 @@
-// A cluster on one machine (domain 185, issue 15): three `ans server`s, two workers on each (one learning worker
-// of the tiny arch with its `ans trainer`, one FBE worker), and an `ans eval` client. kill -9 of the server the
-// eval runs on: within 15 s every worker is on the other two servers, none has exited, the trainer keeps
-// receiving samples, and the eval's report is complete.
+// A cluster on one machine (domain 185, issue 15): three `ans server`s of 5 envs, two workers on each (one learning
+// worker of the tiny arch with its `ans trainer`, one FBE worker), and an `ans eval` client of 2 envs. kill -9 of
+// the server the eval runs on: within 15 s every worker is on the other two servers, none has exited, the trainer
+// keeps receiving samples, and the eval's report is complete. 5 envs a server, so that whichever way the two
+// moved workers spread, one server still has the eval's 2 (envs of one client always come from one server).
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -65,7 +66,7 @@ TEST(Cluster, ThreeServersLoseOneAndWorkersTrainerAndEvalCarryOn) {
   std::vector<std::unique_ptr<test::ChildProcess>> servers;
   for (const char* name : {"s1", "s2", "s3"}) {
     servers.push_back(spawn("--log-level warn server --scenes " + split.string() +
-                            " --envs 4 --max-steps 100 --threads 1 --name " + name + domain));
+                            " --envs 5 --max-steps 100 --threads 1 --name " + name + domain));
     ASSERT_NE(test::line_starting(*servers.back(), "server "), "");
   }
   for (int i = 0; i < 200 && observer.servers().size() < 3; ++i) std::this_thread::sleep_for(50ms);
