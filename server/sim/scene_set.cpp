@@ -97,8 +97,17 @@ std::vector<EpisodeSpec> make_episodes(const std::vector<SceneEntry>& scenes, in
       if (it != by_file.end() && k < static_cast<int>(it->second.size())) {
         apply_pointnav_episode(*it->second[static_cast<size_t>(k)], e, goals);
       } else {
-        require(!goals, "episodes: PointGoal needs goals, but " + s.id + " has fewer than " +
-                            std::to_string(per_scene) + " episodes in " + episodes_file.string());
+        if (goals) {
+          const std::string where =
+              episodes_file.empty() ? "there is no episodes file for it (a lone mesh has none)"
+              : !fs::exists(episodes_file)
+                  ? episodes_file.string() + " does not exist"
+                  : episodes_file.string() + " has " +
+                        std::to_string(it == by_file.end() ? 0 : it->second.size()) + " for it";
+          throw Error("episodes: PointGoal needs " + std::to_string(per_scene) + " episodes with goals of scene " +
+                      s.id + ", but " + where +
+                      "; exploration (no --policy pointgoal) starts at random navigable poses instead");
+        }
         e.T_world_start = random_start(*s.model, rng);
       }
       out.push_back(std::move(e));
