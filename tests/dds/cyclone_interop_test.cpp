@@ -33,5 +33,25 @@ TEST(CycloneClient, JoinsResetsAndStepsFourEnvsThroughTheServer) {
   EXPECT_EQ(server.stop(SIGTERM), 0);
 }
 
+// Both ends on loopback only (issue 15: a Cyclone client restricted to `lo` never matched, since the server
+// announced only its other interface): the server with `--interface lo`, the client with Cyclone's own interface
+// setting (domain 196).
+TEST(CycloneClient, OnLoopbackOnlyWithTheServerPinnedThere) {
+  test::TempDir tmp("ans-cyclone-lo");
+  const std::filesystem::path split = test::make_split(ANS_BIN, tmp.path, 1);
+  ASSERT_FALSE(split.empty());
+  test::ChildProcess server({ANS_BIN, "--log-level", "warn", "server", "--scenes", split.string(), "--envs", "4",
+                             "--name", "ans-cyclone-lo", "--domain", "196", "--threads", "1", "--interface", "lo"});
+  ASSERT_NE(test::line_starting(server, "server "), "");
+  test::ChildProcess client({"env",
+                             "CYCLONEDDS_URI=<CycloneDDS><Domain><General><Interfaces><NetworkInterface name=\"lo\" "
+                             "multicast=\"true\"/></Interfaces></General></Domain></CycloneDDS>",
+                             ANS_CYCLONE_CLIENT, "196", "4", "20"});
+  const std::string line = test::line_starting(client, "cyclone client: ");
+  EXPECT_EQ(client.wait(), 0) << line;
+  EXPECT_NE(line.find("20 steps x 4 envs ok"), std::string::npos) << line;
+  EXPECT_EQ(server.stop(SIGTERM), 0);
+}
+
 }  // namespace
 }  // namespace ans
