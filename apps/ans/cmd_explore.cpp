@@ -29,6 +29,7 @@
 #include "common/log.h"
 #include "server/nav/fast_marching.h"
 #include "server/scene/loader.h"
+#include "server/sim/habitat_dataset.h"
 #include "server/sim/scene_set.h"
 
 namespace ans::cli {
@@ -38,6 +39,9 @@ namespace fs = std::filesystem;
 
 struct ExploreArgs {
   std::string scenes, scene, out, policy = "fbe", motion_model = "locobot", up_axis = "y";
+  std::string dataset, scene_dir, scenes_filter;  // habitat layout (server/sim/habitat_dataset.h)
+  bool strict = false;
+  bool episodes_given = false;
   double unit_scale = 1.0;
   int episodes = 1, steps = 1000, threads = 0, envs = 0, map_size = 480;
   uint64_t seed = 1;
@@ -81,7 +85,9 @@ struct Totals {
 };
 
 void run_explore(const ExploreArgs& a) {
-  require(a.scenes.empty() != a.scene.empty(), "explore: give exactly one of --scenes DIR or --scene FILE");
+  require((a.scenes.empty() ? 0 : 1) + (a.scene.empty() ? 0 : 1) + (a.dataset.empty() ? 0 : 1) == 1,
+          "explore: give exactly one of --scenes DIR, --scene FILE or --dataset EPISODES.json.gz (with --scene-dir)");
+  require(a.dataset.empty() == a.scene_dir.empty(), "explore: --dataset and --scene-dir go together");
   require(a.episodes >= 1, "explore: --episodes must be >= 1");
   require(a.steps >= 1, "explore: --steps must be >= 1");
   require(a.threads >= 0 && a.envs >= 0, "explore: --threads and --envs must be >= 0");
@@ -91,13 +97,34 @@ void run_explore(const ExploreArgs& a) {
   sim::SceneModelOptions scene_options;
   scene_options.load.up_axis = scene::parse_up_axis(a.up_axis);  // --scene files; generated folders are y-up
   scene_options.load.unit_scale = a.unit_scale;
-  const std::vector<sim::SceneEntry> scenes =
-      a.scenes.empty() ? sim::load_scene_file(a.scene, scene_options) : sim::load_scene_folder(a.scenes, scene_options);
+  const bool pointgoal = a.policy == "pointgoal" || (a.policy == "ans" && a.learned.global_goals == "point");
+  std::vector<sim::SceneEntry> scenes;
+  std::vector<sim::EpisodeSpec> episodes;
+  std::size_t skipped = 0;
+  if (!a.dataset.empty()) {
+    // habitat's layout: every episode of the split (or --episodes N of them) from its own start.
+    sim::DatasetConfig dc;
+    dc.episodes_file = a.dataset;
+    dc.scene_dir = a.scene_dir;
+    dc.max_episodes = a.episodes_given ? static_cast<std::size_t>(a.episodes) : 0;
+    dc.scenes_filter = a.scenes_filter;
+    dc.goals = pointgoal;
+    dc.strict = a.strict;
+    dc.seed = a.seed;
+    sim::Dataset d = sim::load_habitat_dataset(dc, scene_options);
+    scenes = std::move(d.scenes);
+    episodes = std::move(d.episodes);
+    skipped = d.skipped.size();
+    std::printf("explore: %zu episodes of %s over %zu scenes, %zu skipped\n", episodes.size(), a.dataset.c_str(),
+                scenes.size(), skipped);
+    std::fflush(stdout);
+  } else {
+    scenes = a.scenes.empty() ? sim::load_scene_file(a.scene, scene_options) : sim::load_scene_folder(a.scenes, scene_options);
+    const fs::path episodes_file = a.scenes.empty() ? fs::path() : fs::path(a.scenes) / "episodes.json.gz";
+    episodes = sim::make_episodes(scenes, a.episodes, a.seed, episodes_file, pointgoal);
+  }
   std::map<const sim::SceneModel*, std::string> size_class, scene_id;
   for (const auto& s : scenes) size_class[s.model.get()] = s.size_class, scene_id[s.model.get()] = s.id;
-  const bool pointgoal = a.policy == "pointgoal" || (a.policy == "ans" && a.learned.global_goals == "point");
-  const fs::path episodes_file = a.scenes.empty() ? fs::path() : fs::path(a.scenes) / "episodes.json.gz";
-  const std::vector<sim::EpisodeSpec> episodes = sim::make_episodes(scenes, a.episodes, a.seed, episodes_file, pointgoal);
 
   policies::ExploreConfig config;
   config.sim.max_steps = a.steps;
@@ -215,6 +242,7 @@ void run_explore(const ExploreArgs& a) {
                             {"env_steps_per_s", total_steps / seconds}};
   for (const auto& [cls, t] : per_class) summary["per_size_class"][cls] = t.json();
   summary["run_seconds"] = run_seconds;
+  if (!a.dataset.empty()) summary["dataset"] = {{"file", a.dataset}, {"scene_dir", a.scene_dir}, {"skipped", skipped}};
   summary["env_steps_per_s_running"] = total_steps / run_seconds;
   if (ans.ans != nullptr) {
     // Where the worker's time goes: network math vs the whole run (rendering, mapping, planning, bookkeeping).
@@ -262,7 +290,16 @@ void add_explore_command(CLI::App& app) {
       ->check(CLI::IsMember({"fbe", "random", "pointgoal", "ans"}))
       ->capture_default_str();
   args->learned.add_to(*cmd);
-  cmd->add_option("--episodes", args->episodes, "episodes per scene")->capture_default_str();
+  cmd->add_option("--dataset", args->dataset,
+                  "a PointNav split file in habitat-lab's layout (data/datasets/pointnav/<name>/v1/<split>/"
+                  "<split>.json.gz; MP3D / HM3D: its content/ folder); every episode runs from its start");
+  cmd->add_option("--scene-dir", args->scene_dir,
+                  "--dataset: the folder scene_id is relative to (habitat's data/scene_datasets)");
+  cmd->add_option("--scenes-filter", args->scenes_filter, "--dataset: only scenes whose id matches this glob");
+  cmd->add_flag("--strict", args->strict, "--dataset: a bad episode is an error (default: skipped, one line each)");
+  cmd->add_option("--episodes", args->episodes, "episodes per scene; with --dataset the first N (default all)")
+      ->capture_default_str()
+      ->each([args](const std::string&) { args->episodes_given = true; });
   cmd->add_option("--steps", args->steps, "steps per episode")->capture_default_str();
   cmd->add_option("--out", args->out, "output folder")->required();
   cmd->add_option("--seed", args->seed, "seed of starts and noise")->capture_default_str();
@@ -277,7 +314,10 @@ void add_explore_command(CLI::App& app) {
   cmd->callback([args] {
     // The run's own description, recorded in summary.json (docs quote it).
     ExploreArgs& a = *args;
-    a.command_line = "ans explore " + (a.scenes.empty() ? "--scene " + a.scene : "--scenes " + a.scenes) +
+    a.command_line = "ans explore " +
+                     (!a.dataset.empty() ? "--dataset " + a.dataset + " --scene-dir " + a.scene_dir
+                      : a.scenes.empty() ? "--scene " + a.scene
+                                         : "--scenes " + a.scenes) +
                      " --policy " + a.policy + " --episodes " + std::to_string(a.episodes) + " --steps " +
                      std::to_string(a.steps) + " --out " + a.out + " --seed " + std::to_string(a.seed) +
                      " --noise-multiplier " + std::to_string(a.noise_multiplier) + " --motion-model " +

@@ -1,0 +1,126 @@
+// `ans explore --dataset --scene-dir` on habitat-lab's two layouts (issue 14), built from a generated split: Gibson
+// style (every episode in the split file, scene_id "data/scene_datasets/gibson/<scene>.glb") and MP3D style (an
+// empty split file, content/<scene>.json.gz, scene_id "mp3d/<scene>/<scene>.glb"). Every episode runs from its
+// start; an episode whose scene file is missing and one that starts off the navigable area are named and skipped.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "common/files.h"
+#include "server/scene/episodes.h"
+#include "tests/eval/processes.h"
+
+namespace ans {
+namespace {
+namespace fs = std::filesystem;
+
+struct Layout {
+  fs::path split_file, scene_dir;
+};
+
+// The generated split's episodes, rewritten into habitat's layout under root. Returns the episodes file and the
+// scenes dir; `bad` adds one episode of a missing scene and one that starts in a wall-less void far outside.
+Layout make_layout(const fs::path& split, const fs::path& root, bool mp3d) {
+  scene::EpisodeDataset d = scene::read_episodes(split / "episodes.json.gz");
+  const fs::path scenes = root / "data" / "scene_datasets";
+  std::map<std::string, std::vector<scene::PointNavEpisode>> by_scene;
+  for (scene::PointNavEpisode e : d.episodes) {
+    const std::string name = fs::path(e.scene_id).stem().string();
+    const fs::path rel = mp3d ? fs::path("mp3d") / name / (name + ".glb") : fs::path("gibson") / (name + ".glb");
+    fs::create_directories((scenes / rel).parent_path());
+    if (!fs::exists(scenes / rel)) fs::copy_file(split / e.scene_id, scenes / rel);
+    e.scene_id = mp3d ? rel.string() : "data/scene_datasets/" + rel.string();
+    by_scene[name].push_back(e);
+  }
+  // The bad ones: a scene nobody has, and a start 500 m away.
+  scene::PointNavEpisode missing = d.episodes.front(), off = d.episodes.front();
+  missing.episode_id = "missing";
+  missing.scene_id = mp3d ? "mp3d/Nowhere/Nowhere.glb" : "data/scene_datasets/gibson/Nowhere.glb";
+  off.episode_id = "off";
+  off.start_position = Eigen::Vector3d(500.0, 0.0, 500.0);
+  const std::string first = by_scene.begin()->first;
+  off.scene_id = by_scene.begin()->second.front().scene_id;
+  const fs::path dir = root / "data" / "datasets" / "pointnav" / (mp3d ? "mp3d" : "gibson") / "v1" / "val";
+  fs::create_directories(dir);
+  if (!mp3d) {
+    scene::EpisodeDataset all;
+    for (auto& [name, eps] : by_scene)
+      for (auto& e : eps) all.episodes.push_back(e);
+    all.episodes.push_back(missing);
+    all.episodes.push_back(off);
+    scene::write_episodes(dir / "val.json.gz", all);
+  } else {
+    scene::write_episodes(dir / "val.json.gz", scene::EpisodeDataset{});  // empty: the episodes are in content/
+    fs::create_directories(dir / "content");
+    for (auto& [name, eps] : by_scene) {
+      scene::EpisodeDataset part;
+      part.episodes = eps;
+      if (name == first) part.episodes.push_back(off);
+      scene::write_episodes(dir / "content" / (name + ".json.gz"), part);
+    }
+    scene::EpisodeDataset nowhere;
+    nowhere.episodes.push_back(missing);
+    scene::write_episodes(dir / "content" / "Nowhere.json.gz", nowhere);
+  }
+  return {dir / "val.json.gz", scenes};
+}
+
+TEST(HabitatLayout, ExploreRunsEveryEpisodeOfBothLayoutsFromItsStart) {
+  test::TempDir tmp("ans-habitat-layout");
+  const fs::path split = test::make_split(ANS_BIN, tmp.path, 2);  // 2 scenes x 3 episodes
+  ASSERT_FALSE(split.empty());
+  for (const bool mp3d : {false, true}) {
+    const fs::path root = tmp.path / (mp3d ? "mp3d" : "gibson");
+    const Layout layout = make_layout(split, root, mp3d);
+    const fs::path out = root / "out";
+    const std::string cmd = std::string(ANS_BIN) + " --log-level warn explore --dataset " + layout.split_file.string() +
+                            " --scene-dir " + layout.scene_dir.string() + " --steps 30 --threads 1 --map-size 240 --out " +
+                            out.string() + " > " + (root / "log.txt").string() + " 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << read_text_file(root / "log.txt");
+    const nlohmann::json summary = read_json_file(out / "summary.json");
+    EXPECT_EQ(summary["overall"]["episodes"].get<int>(), 6) << (mp3d ? "mp3d" : "gibson");
+    EXPECT_EQ(summary["dataset"]["skipped"].get<int>(), 2);
+    const std::string log = read_text_file(root / "log.txt");
+    EXPECT_NE(log.find("episode missing of"), std::string::npos) << log;
+    EXPECT_NE(log.find("not found"), std::string::npos) << log;
+    EXPECT_NE(log.find("episode off of"), std::string::npos) << log;
+    EXPECT_NE(log.find("off the navigable area"), std::string::npos) << log;
+    // Each episode started where the dataset says: the same episodes through the generated split folder (its
+    // episodes.json.gz, same order, so the same seeds) cover exactly the same area.
+    ASSERT_EQ(summary["episodes"].size(), 6u);
+    const fs::path ref = root / "ref";
+    const std::string ref_cmd = std::string(ANS_BIN) + " --log-level warn explore --scenes " + split.string() +
+                                " --episodes 3 --steps 30 --threads 1 --map-size 240 --out " + ref.string() +
+                                " > /dev/null 2>&1";
+    ASSERT_EQ(std::system(ref_cmd.c_str()), 0);
+    const nlohmann::json expected = read_json_file(ref / "summary.json");
+    // Ids differ (the split names them <scene>:k, the dataset by its episode_id); the order is the same.
+    ASSERT_EQ(expected["episodes"].size(), 6u);
+    for (std::size_t i = 0; i < 6; ++i) {
+      const auto& got = summary["episodes"][i];
+      const auto& want = expected["episodes"][i];
+      EXPECT_EQ(got["scene_id"], want["scene_id"]) << i;
+      EXPECT_DOUBLE_EQ(got["cov_m2"].get<double>(), want["cov_m2"].get<double>())
+          << got["episode_id"] << " vs " << want["episode_id"];
+    }
+  }
+}
+
+// --scenes-filter and --episodes select; --strict refuses the bad episodes.
+TEST(HabitatLayout, FilterEpisodesAndStrict) {
+  test::TempDir tmp("ans-habitat-filter");
+  const fs::path split = test::make_split(ANS_BIN, tmp.path, 2);
+  ASSERT_FALSE(split.empty());
+  const Layout layout = make_layout(split, tmp.path / "mp3d", true);
+  const std::string base = std::string(ANS_BIN) + " --log-level warn explore --dataset " + layout.split_file.string() +
+                           " --scene-dir " + layout.scene_dir.string() + " --steps 10 --threads 1 --map-size 240 ";
+  const fs::path out = tmp.path / "out";
+  ASSERT_EQ(std::system((base + "--scenes-filter '*0001' --episodes 2 --out " + out.string() + " > /dev/null 2>&1").c_str()), 0);
+  const nlohmann::json summary = read_json_file(out / "summary.json");
+  EXPECT_EQ(summary["overall"]["episodes"].get<int>(), 2);
+  for (const auto& e : summary["episodes"]) EXPECT_NE(e.dump().find("0001"), std::string::npos) << e.dump();
+  EXPECT_NE(std::system((base + "--strict --out " + (tmp.path / "strict").string() + " > /dev/null 2>&1").c_str()), 0);
+}
+
+}  // namespace
+}  // namespace ans
