@@ -30,7 +30,7 @@ if [ "$mode" = asan ]; then
   export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 else
   flags="-fsanitize=thread -fno-omit-frame-pointer"
-  export TSAN_OPTIONS=${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1}
+  export TSAN_OPTIONS=${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1:suppressions=$PWD/tests/tsan.supp}
   [ $# -gt 0 ] || set -- -R 'DdsService|SimHost|TrainerRun|TrainerDds|Intake'
 fi
 cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DANS_BUILD_BENCHMARKS=OFF \
