@@ -9,22 +9,14 @@
 #include "common/files.h"
 #include "server/service/worker_client.h"
 #include "tests/eval/processes.h"
+#include "tests/server/service/server_watch.h"
 
 namespace ans {
 namespace {
 
 using namespace std::chrono_literals;
 
-bool server_reaches(service::WorkerClient& observer, const std::string& name,
-                    const std::function<bool(const service::ServerInfo&)>& ok, std::chrono::seconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    for (const service::ServerInfo& s : observer.servers())
-      if (s.name == name && ok(s)) return true;
-    std::this_thread::sleep_for(20ms);
-  }
-  return false;
-}
+using test::server_reaches;
 
 TEST(EvalFailover, LostEpisodesAreRunAgainOnTheOtherServerAndMarked) {
   test::TempDir tmp("ans-eval-failover");

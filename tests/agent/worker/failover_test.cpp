@@ -10,6 +10,7 @@
 
 #include "server/service/worker_client.h"
 #include "tests/eval/processes.h"
+#include "tests/server/service/server_watch.h"
 
 namespace ans {
 namespace {
@@ -19,17 +20,7 @@ using Clock = std::chrono::steady_clock;
 
 bool running(pid_t pid) { return ::waitpid(pid, nullptr, WNOHANG) == 0; }
 
-// The status `observer` (a client that never joins) has of server `name`; waits up to `timeout` for `ok`.
-template <typename F>
-bool server_reaches(service::WorkerClient& observer, const std::string& name, F&& ok, std::chrono::milliseconds timeout) {
-  const auto deadline = Clock::now() + timeout;
-  while (Clock::now() < deadline) {
-    for (const service::ServerInfo& s : observer.servers())
-      if (s.name == name && ok(s)) return true;
-    std::this_thread::sleep_for(50ms);
-  }
-  return false;
-}
+using test::server_reaches;
 
 std::vector<std::string> server_args(const std::string& split, const std::string& name, int envs,
                                      const std::string& domain) {
