@@ -68,7 +68,7 @@ void DdsEnvs::decode(std::size_t env, const void* p) {
   s.coverage_ratio = o.coverage_ratio();
 }
 
-void DdsEnvs::fail_over(const std::string& why) {
+bool DdsEnvs::fail_over(const std::string& why) {
   std::size_t lost = 0;
   for (Slot& s : slots_) {
     if (s.done) continue;  // finished (a result) or idle: not lost
@@ -78,19 +78,35 @@ void DdsEnvs::fail_over(const std::string& why) {
     ++lost;
   }
   const std::string from = client_.server();
+  lost_episodes_ += lost;
+  if (config_.stop && config_.stop()) {  // shutting down anyway (e.g. SIGINT to all, the server drained first)
+    log::info("worker", client_.id(), ": ", why, "; stopping, not rejoining");
+    return false;
+  }
   log::warn("worker", client_.id(), ": ", why, "; ", lost, " episode", lost == 1 ? "" : "s",
             " in progress lost, rejoining");
-  envs_ = client_.rejoin(envs_.size(), config_.stop);
+  try {
+    envs_ = client_.rejoin(envs_.size(), config_.stop);
+  } catch (const Error& e) {
+    if (!(config_.stop && config_.stop())) throw;
+    log::info("worker", client_.id(), ": stopped while rejoining");
+    return false;
+  }
   require(envs_.size() == slots_.size(), "dds envs: the rejoin gave " + std::to_string(envs_.size()) + " envs for " +
                                              std::to_string(slots_.size()));
   ++failovers_;
-  lost_episodes_ += lost;
   log::info("worker", client_.id(), ": moved from ", from, " to ", client_.server(), " after ", failovers_,
             " failover", failovers_ == 1 ? "" : "s", ", ", lost_episodes_, " episodes lost so far");
+  return true;
 }
 
 policies::EpisodeStart DdsEnvs::start(std::size_t env, std::size_t index) {
   DdsEpisode e = episodes_(index);
+  if (config_.stop && config_.stop()) {  // shutting down: the loop stops after this round; no request for it
+    Slot& s = slots_[env];
+    s.done = s.lost = true;
+    return e.start;
+  }
   for (;;) {
     const service::EnvId id = envs_.at(env);
     try {
@@ -102,7 +118,11 @@ policies::EpisodeStart DdsEnvs::start(std::size_t env, std::size_t index) {
       break;
     } catch (const service::ServerLost& lost) {
       if (!config_.failover) throw;
-      fail_over(lost.what());
+      if (!fail_over(lost.what())) {  // stopping: this episode never starts (the loop checks stop next)
+        Slot& s = slots_[env];
+        s.done = s.lost = true;
+        return e.start;
+      }
     }
   }
   const service::EnvId id = envs_.at(env);
@@ -142,7 +162,8 @@ void DdsEnvs::step(std::span<const std::size_t> envs, std::span<const motion::Ac
     }
   } catch (const service::ServerLost& lost) {
     if (!config_.failover) throw;
-    return fail_over(lost.what());
+    fail_over(lost.what());
+    return;
   }
   last_rtt_us_ = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
   require(batch_->envs().size() == step_ids_.size(),
