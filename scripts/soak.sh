@@ -190,15 +190,19 @@ end_s=$(now)
 trap - EXIT
 stop_all
 
-# Growth from the end of the warm-up to the end, for processes alive all that time.
-growth=$(awk -F, -v warm="$warm_s" -v end="$end_s" '
+# Growth from the end of the warm-up to the end, for processes alive all that time: sampled before the warm-up
+# ended and in the last sampling round. (Not by clock tolerances: a loaded machine samples late, and a check that
+# then lists no process would pass without checking anything; an empty list is a failure below.)
+growth=$(awk -F, -v warm="$warm_s" '
   NR > 1 && $2 != "shm" {
     key = $2 "," $3
-    if ($1 >= warm && !(key in first)) { first[key] = $4; ffd[key] = $5; t1[key] = $1 }
+    if ($1 < warm) early[key] = 1
+    if ($1 >= warm && !(key in first)) { first[key] = $4; ffd[key] = $5 }
     last[key] = $4; lfd[key] = $5; tl[key] = $1
+    if ($1 > tmax) tmax = $1
   }
   END {
-    for (k in first) if (t1[k] <= warm + 10 && tl[k] >= end - 1)
+    for (k in first) if ((k in early) && tl[k] == tmax)
       printf "%s %.1f %d\n", k, 100 * (last[k] - first[k]) / first[k], lfd[k] - ffd[k]
   }' "$OUT/samples.csv" | sort)
 echo "soak: RSS growth (%) and open-file growth after the warm-up, per process alive through the run:"
@@ -209,6 +213,7 @@ while read -r key pct fdg; do
   [ "$fdg" -le 8 ] || failures+=("$key: $fdg more open files at the end than after the warm-up")
 done <<<"$growth"
 [ "$evals" -ge 1 ] || failures+=("no eval ran")
+[ -n "$growth" ] || failures+=("no process was sampled both before the warm-up ended and at the end")
 
 shm_after_exit=$(shm_count)
 command -v fastdds >/dev/null && fastdds shm clean >/dev/null 2>&1 || true
