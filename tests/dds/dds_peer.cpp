@@ -138,8 +138,12 @@ int run(const std::string& mode, std::map<std::string, std::string>& opt) {
       req.request_id(i), req.seq(i), reset.request_id(i);
       ans::test::RawSample s = ans::test::serialized<msg::StepRequestPubSubType>(req);
       ans::test::RawSample ctl = ans::test::serialized<msg::EpisodeControlPubSubType>(reset);
+      msg::StepRequest flipped = req;
+      flipped.want_supervision(!req.want_supervision());
+      const std::size_t bool_at =
+          ans::test::first_difference(s, ans::test::serialized<msg::StepRequestPubSubType>(flipped));
       switch (i % 4) {
-        case 0: s.bytes.back() = 7; steps.write(s); break;
+        case 0: s.bytes[bool_at] = 7; steps.write(s); break;  // want_supervision: a boolean of 7
         case 1: ctl.bytes[0] = 0x42; controls.write(ctl); break;
         case 2: steps.write(s); break;
         default: controls.write(ctl); break;

@@ -48,4 +48,12 @@ RawSample serialized(const Msg& msg) {
   return {{payload.data, payload.data + payload.length}};
 }
 
+// The offset of the first byte where two serialized samples differ (e.g. of a bool set one way and the other, to
+// find that field's byte without hard-coding the layout); SIZE_MAX when none does.
+inline std::size_t first_difference(const RawSample& a, const RawSample& b) {
+  for (std::size_t i = 0; i < a.bytes.size() && i < b.bytes.size(); ++i)
+    if (a.bytes[i] != b.bytes[i]) return i;
+  return static_cast<std::size_t>(-1);
+}
+
 }  // namespace ans::test

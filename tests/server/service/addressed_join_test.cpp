@@ -1,4 +1,5 @@
-// Several servers on one domain (domain 190, docs/DDS.md "Several servers"): a join is addressed to one server and
+// Several servers on one domain (domains 190 and 183, one per test: ctest runs them at once; docs/DDS.md "Several
+// servers"): a join is addressed to one server and
 // only that one assigns; steps go to it alone; the others ignore the traffic (no error replies to another server's
 // worker); a worker that asks for more than any server has free gets a clear error naming each server.
 #include <gtest/gtest.h>
@@ -34,10 +35,10 @@ class StampingSeam : public SimulatorSeam {
   }
 };
 
-ServiceConfig named(const std::string& name, std::size_t envs) {
+ServiceConfig named(const std::string& name, std::size_t envs, int domain = 190) {
   ServiceConfig c;
   c.name = name;
-  c.dds.domain_id = 190;
+  c.dds.domain_id = domain;
   c.dds.participant_name = name;
   c.pool = EnvPoolConfig{envs, {"scene_a"}};
   c.sessions.max_envs_per_worker = 4;
@@ -118,11 +119,11 @@ TEST(AddressedJoin, OnlyTheAddressedServerAssignsAndServes) {
 // A planned shutdown (drain, what SIGTERM does) tells the joined worker at once; it rejoins the other server.
 TEST(AddressedJoin, ADrainingServerHandsItsWorkerOffToAnother) {
   StampingSeam seam_a, seam_b;
-  auto a = std::make_unique<DdsService>(named("srv_a", 2), &seam_a);
-  DdsService b(named("srv_b", 2), &seam_b);
+  auto a = std::make_unique<DdsService>(named("srv_a", 2, 183), &seam_a);
+  DdsService b(named("srv_b", 2, 183), &seam_b);
   a->start();
   b.start();
-  WorkerClient w(fixtures::worker_config(190));
+  WorkerClient w(fixtures::worker_config(183));
   ASSERT_TRUE(w.wait_for_server(10s));
   ASSERT_TRUE(sees_servers(w, 2));
   w.set_choice({"srv_a", {}});

@@ -166,8 +166,12 @@ TEST(DdsService, UndecodableSamplesAreDroppedAndServingContinues) {
   valid.env_ids({0});
   valid.actions({0});
   const test::RawSample ok = test::serialized<msg::StepRequestPubSubType>(valid);
+  msg::StepRequest flipped = valid;
+  flipped.want_supervision(true);
+  const std::size_t bool_at = test::first_difference(ok, test::serialized<msg::StepRequestPubSubType>(flipped));
+  ASSERT_LT(bool_at, ok.bytes.size());
   test::RawSample bad_bool = ok;
-  bad_bool.bytes.back() = 7;  // want_supervision, the last field
+  bad_bool.bytes[bool_at] = 7;  // want_supervision: a boolean of 7
   test::RawSample bad_header = ok;
   bad_header.bytes[0] = 0x42;
   const std::uint64_t rejections = service.stats().rejections;
