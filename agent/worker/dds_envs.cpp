@@ -68,20 +68,24 @@ void DdsEnvs::decode(std::size_t env, const void* p) {
   s.coverage_ratio = o.coverage_ratio();
 }
 
-bool DdsEnvs::fail_over(const std::string& why) {
+void DdsEnvs::mark_lost(Slot& s) {
+  s.done = s.lost = true;
+  s.odometry = s.true_change = Pose2{};
+  s.has_supervision = s.collided = false;
+}
+
+void DdsEnvs::fail_over(const std::string& why) {
   std::size_t lost = 0;
   for (Slot& s : slots_) {
     if (s.done) continue;  // finished (a result) or idle: not lost
-    s.done = s.lost = true;
-    s.odometry = s.true_change = Pose2{};
-    s.has_supervision = s.collided = false;
+    mark_lost(s);
     ++lost;
   }
   const std::string from = client_.server();
   lost_episodes_ += lost;
   if (config_.stop && config_.stop()) {  // shutting down anyway (e.g. SIGINT to all, the server drained first)
     log::info("worker", client_.id(), ": ", why, "; stopping, not rejoining");
-    return false;
+    return;
   }
   log::warn("worker", client_.id(), ": ", why, "; ", lost, " episode", lost == 1 ? "" : "s",
             " in progress lost, rejoining");
@@ -90,24 +94,22 @@ bool DdsEnvs::fail_over(const std::string& why) {
   } catch (const Error& e) {
     if (!(config_.stop && config_.stop())) throw;
     log::info("worker", client_.id(), ": stopped while rejoining");
-    return false;
+    return;
   }
   require(envs_.size() == slots_.size(), "dds envs: the rejoin gave " + std::to_string(envs_.size()) + " envs for " +
                                              std::to_string(slots_.size()));
   ++failovers_;
   log::info("worker", client_.id(), ": moved from ", from, " to ", client_.server(), " after ", failovers_,
             " failover", failovers_ == 1 ? "" : "s", ", ", lost_episodes_, " episodes lost so far");
-  return true;
 }
 
 policies::EpisodeStart DdsEnvs::start(std::size_t env, std::size_t index) {
   DdsEpisode e = episodes_(index);
-  if (config_.stop && config_.stop()) {  // shutting down: the loop stops after this round; no request for it
-    Slot& s = slots_[env];
-    s.done = s.lost = true;
-    return e.start;
-  }
   for (;;) {
+    if (config_.stop && config_.stop()) {  // shutting down (also after a failover that did not rejoin for it):
+      mark_lost(slots_[env]);               // the episode never starts, the loop stops after this round
+      return e.start;
+    }
     const service::EnvId id = envs_.at(env);
     try {
       if (auto rej = client_.reset(std::span<const service::EnvId>(&id, 1), e.scene, e.episode_id, *batch_,
@@ -118,11 +120,7 @@ policies::EpisodeStart DdsEnvs::start(std::size_t env, std::size_t index) {
       break;
     } catch (const service::ServerLost& lost) {
       if (!config_.failover) throw;
-      if (!fail_over(lost.what())) {  // stopping: this episode never starts (the loop checks stop next)
-        Slot& s = slots_[env];
-        s.done = s.lost = true;
-        return e.start;
-      }
+      fail_over(lost.what());
     }
   }
   const service::EnvId id = envs_.at(env);
@@ -162,8 +160,7 @@ void DdsEnvs::step(std::span<const std::size_t> envs, std::span<const motion::Ac
     }
   } catch (const service::ServerLost& lost) {
     if (!config_.failover) throw;
-    fail_over(lost.what());
-    return;
+    return fail_over(lost.what());
   }
   last_rtt_us_ = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
   require(batch_->envs().size() == step_ids_.size(),

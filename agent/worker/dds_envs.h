@@ -78,9 +78,10 @@ class DdsEnvs final : public policies::EnvBackend {
   };
   void decode(std::size_t env, const void* observation);  // msg::EnvObservation
   std::size_t slot_of(service::EnvId id) const;
-  // The server is lost: the episodes in progress end as lost, and the envs are replaced by a rejoin's. false: the
-  // stop predicate said so first (no rejoin; the caller's loop stops).
-  bool fail_over(const std::string& why);
+  // The server is lost: the episodes in progress end as lost, and the envs are replaced by a rejoin's (none when
+  // the stop predicate says so first: the caller's loop stops).
+  void fail_over(const std::string& why);
+  static void mark_lost(Slot& s);  // done, lost, no motion, no supervision
 
   service::WorkerClient& client_;
   std::vector<service::EnvId> envs_;

@@ -215,24 +215,18 @@ struct DdsService::Impl {
   void handle_pending_joins() {
     const auto now = Clock::now();
     for (auto it = pending_joins.begin(); it != pending_joins.end();) {
-      const bool reachable = answers_reach(it->worker);
-      if (!it->primed) {
-        if (!reachable && now < it->deadline) {
-          ++it;
-          continue;
-        }
-        if (!reachable) log::warn("service", "worker ", it->worker, " has not matched every answer topic; joining anyway");
-        if (reachable) {
-          prime(it->worker);
-          it->primed = true;
-          it->primed_at = now;
-          ++it;
-          continue;
-        }
-      } else if (!primed_acknowledged(it->worker) && now < it->primed_at + kPrimeWait) {
+      if (!it->primed && answers_reach(it->worker)) {
+        prime(it->worker);
+        it->primed = true;
+        it->primed_at = now;
+      }
+      const bool waiting = it->primed ? !primed_acknowledged(it->worker) && now < it->primed_at + kPrimeWait
+                                      : now < it->deadline;
+      if (waiting) {
         ++it;
         continue;
       }
+      if (!it->primed) log::warn("service", "worker ", it->worker, " has not matched every answer topic; joining anyway");
       join(*it);
       it = pending_joins.erase(it);
     }
@@ -275,14 +269,21 @@ struct DdsService::Impl {
   }
 
   void send_assignment(const std::string& worker, std::uint64_t request_id, const std::vector<EnvId>& envs) {
+    if (!send_to_worker(worker, request_id, msg::CONTROL_ASSIGN, envs))
+      log::warn("service", "could not send the assignment to ", worker);
+  }
+
+  // An EpisodeControl from this server to one worker on the assignment topic (ASSIGN, or a RELEASE of its envs).
+  bool send_to_worker(const std::string& worker, std::uint64_t request_id, msg::ControlKind kind,
+                      const std::vector<EnvId>& envs) {
     msg::EpisodeControl a;
     a.worker(worker);
     a.request_id(request_id);
-    a.kind(msg::CONTROL_ASSIGN);
+    a.kind(kind);
     a.count(static_cast<std::uint32_t>(envs.size()));
     a.env_ids(std::vector<std::uint32_t>(envs.begin(), envs.end()));
     a.server(config.name.substr(0, 64));
-    if (!assignments.write(a)) log::warn("service", "could not send the assignment to ", worker);
+    return assignments.write(a);
   }
 
   // drain(): every joined worker is told its environments are taken back; pending joins are refused.
@@ -294,15 +295,8 @@ struct DdsService::Impl {
                                            " is shutting down"});
     pending_joins.clear();
     for (const WorkerId& w : sessions.workers()) {
-      const std::vector<EnvId> envs = sessions.leave(w, LeaveReason::kShutdown);
-      msg::EpisodeControl r;
-      r.worker(w);
-      r.request_id(0);
-      r.kind(msg::CONTROL_RELEASE);
-      r.count(static_cast<std::uint32_t>(envs.size()));
-      r.env_ids(std::vector<std::uint32_t>(envs.begin(), envs.end()));
-      r.server(config.name.substr(0, 64));
-      if (!assignments.write(r)) log::warn("service", "could not tell worker ", w, " its environments are taken back");
+      if (!send_to_worker(w, 0, msg::CONTROL_RELEASE, sessions.leave(w, LeaveReason::kShutdown)))
+        log::warn("service", "could not tell worker ", w, " its environments are taken back");
       joined.erase(w);
     }
     log::info("service", config.name, " draining: its workers were told to move");

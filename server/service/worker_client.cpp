@@ -161,9 +161,8 @@ struct WorkerClient::Impl {
         throw NoAnswer("worker " + me + ": no answer from server " + (server.empty() ? "(any)" : server) +
                        " to request " + std::to_string(rid) + " within " + std::to_string(timeout.count()) + " ms");
       }
-      seen = wakeup.wait_for(seen, std::min<std::chrono::microseconds>(
-                                       std::chrono::duration_cast<std::chrono::microseconds>(deadline - now),
-                                       std::chrono::milliseconds(100)));
+      // peer_event() notifies too, so a lost server ends the wait at once.
+      seen = wakeup.wait_for(seen, std::chrono::duration_cast<std::chrono::microseconds>(deadline - now));
     }
   }
 
