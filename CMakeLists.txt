@@ -33,6 +33,7 @@ find_package(CHOLMOD REQUIRED)
 find_package(fastcdr REQUIRED)
 find_package(fastrtps REQUIRED)
 find_package(Threads REQUIRED)
+find_package(muparser REQUIRED)  # user-defined motion effects (server/motion/expression.h)
 
 # LibTorch is optional: without it agent/networks and trainer/ are skipped. Another LibTorch (e.g. a CUDA build,
 # cxx11 ABI) is picked up through CMAKE_PREFIX_PATH.

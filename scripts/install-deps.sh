@@ -10,6 +10,8 @@ PKGS=(
   libsuitesparse-dev
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools libssl-dev
   libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev
+  # calib: user-defined motion effects (expressions over covariates and fitted parameters).
+  libmuparser-dev
   zlib1g-dev iproute2
   chromium
   # tests/dds/cyclone: a client of a second DDS vendor (Eclipse Cyclone DDS, C types from its idlc).
@@ -29,7 +31,7 @@ if [ "${1:-}" = "--runtime" ]; then
     libembree3-3 libtbb12 libassimp5
     libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406 libopencv-videoio406
     libfastrtps2.9 libfastcdr1 fastdds-tools
-    libtorch1.13 libopenblas0-openmp
+    libtorch1.13 libopenblas0-openmp libmuparser2v5
   )
 fi
 

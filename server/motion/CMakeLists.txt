@@ -12,5 +12,6 @@ const char* const kLocobotGmmsJson = R\"ansgmm(@ANS_LOCOBOT_GMMS_JSON@)ansgmm\";
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/data/locobot_noise_gmms.json)
 
 ans_add_library(ans_motion
-  SOURCES action.cpp gmm.cpp effect.cpp model.cpp bound_model.cpp locobot.cpp ${ANS_LOCOBOT_GMMS_CPP}
-  DEPS ans_common nlohmann_json::nlohmann_json)
+  SOURCES action.cpp gmm.cpp effect.cpp expression.cpp model.cpp bound_model.cpp unseen_noise.cpp locobot.cpp ${ANS_LOCOBOT_GMMS_CPP}
+  DEPS ans_common nlohmann_json::nlohmann_json
+  PRIVATE_DEPS muparser::muparser)

@@ -1,12 +1,14 @@
 #pragma once
 // The per-step API used by the simulator and calib: no allocation, no string lookups after bind().
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "common/geometry.h"
 #include "common/rng.h"
+#include "server/motion/expression.h"
 #include "server/motion/model.h"
 
 namespace ans::motion {
@@ -88,9 +90,9 @@ class BoundModel {
   // The step mapped back into the base mixtures' space under all effects but odometry drift (for EM).
   struct Nominal {
     Vec3 actuation{};
-    double actuation_scale = 1.0;
+    Vec3 actuation_scale{1.0, 1.0, 1.0};
     Vec3 odometry{};
-    double odometry_scale = 1.0;
+    Vec3 odometry_scale{1.0, 1.0, 1.0};
   };
   Nominal nominal(const StepContext& ctx, const Pose2& true_increment, const Pose2& odometry_increment) const;
 
@@ -101,15 +103,21 @@ class BoundModel {
     int covariate = -1;                // numeric or categorical column index in the schema
     std::vector<int16_t> code_block;   // categorical code -> block (-1: none)
     std::array<int16_t, 4> prev_block{{-1, -1, -1, -1}};  // previous action index (3 = start) -> block
+    std::array<int16_t, 12> pair_block{};                   // ActionPrevious: action * 4 + previous -> block
     std::vector<Gaussian3> mixture;    // per block, finalized (mixture effects)
+    std::shared_ptr<const Expression> expr;  // Expression dependence
   };
   struct Transforms;
   void transforms(const StepContext& ctx, Transforms& t) const;
   bool locate(size_t i, const StepContext& ctx, int& block, double& x) const;
   void refresh_effect(size_t i);
 
+  StepLogLik likelihood(const StepContext& ctx, const Transforms& t, const Pose2& true_increment,
+                        const Pose2& odometry_increment, EpisodeState& state) const;
+
   MotionModel model_;
   std::vector<BoundEffect> bound_;
+  std::array<Vec3, kNumMoveActions> base_sd_{};  // per action: sd of the actuation (mixture + unseen), for modes
   int drift_effect_ = -1;
   double noise_multiplier_ = 1.0;
 };

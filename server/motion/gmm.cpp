@@ -72,6 +72,18 @@ double Gaussian3::log_pdf(const Vec3& y, double scale) const {
   return log_norm - 3.0 * std::log(scale) - 0.5 * mahalanobis2(y, scale);
 }
 
+double Gaussian3::log_pdf(const Vec3& y, const Vec3& scale) const {
+  const Vec3 d{(y[0] - mean[0]) / scale[0], (y[1] - mean[1]) / scale[1], (y[2] - mean[2]) / scale[2]};
+  const Vec3 z = solve_lower3(chol, d);
+  return log_norm - std::log(scale[0] * scale[1] * scale[2]) - 0.5 * (z[0] * z[0] + z[1] * z[1] + z[2] * z[2]);
+}
+
+Vec3 Gaussian3::transform(const Vec3& z, const Vec3& scale) const {
+  return {mean[0] + scale[0] * chol[0] * z[0],
+          mean[1] + scale[1] * (chol[3] * z[0] + chol[4] * z[1]),
+          mean[2] + scale[2] * (chol[6] * z[0] + chol[7] * z[1] + chol[8] * z[2])};
+}
+
 Vec3 Gaussian3::transform(const Vec3& z, double scale) const {
   return {mean[0] + scale * chol[0] * z[0],
           mean[1] + scale * (chol[3] * z[0] + chol[4] * z[1]),
@@ -93,6 +105,15 @@ void Gmm3::finalize(const std::string& what) {
 }
 
 double Gmm3::log_pdf(const Vec3& y, double scale, const Gaussian3* extra, double extra_w) const {
+  std::array<double, 17> terms;
+  const double keep = extra ? 1.0 - extra_w : 1.0;
+  size_t n = 0;
+  for (const auto& c : components) terms[n++] = std::log(c.weight * keep) + c.log_pdf(y, scale);
+  if (extra && extra_w > 0.0) terms[n++] = std::log(extra_w) + extra->log_pdf(y, scale);
+  return log_sum_exp(terms.data(), n);
+}
+
+double Gmm3::log_pdf(const Vec3& y, const Vec3& scale, const Gaussian3* extra, double extra_w) const {
   std::array<double, 17> terms;
   const double keep = extra ? 1.0 - extra_w : 1.0;
   size_t n = 0;

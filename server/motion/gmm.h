@@ -27,8 +27,11 @@ struct Gaussian3 {
   double mahalanobis2(const Vec3& y, double scale) const;
   // log N(y; mean, scale^2 cov).
   double log_pdf(const Vec3& y, double scale) const;
+  // log N(y; mean, D cov D) with D = diag(scale): a noise scale per component.
+  double log_pdf(const Vec3& y, const Vec3& scale) const;
   // mean + scale * chol * z for standard normal z.
   Vec3 transform(const Vec3& z, double scale) const;
+  Vec3 transform(const Vec3& z, const Vec3& scale) const;
 };
 
 class Gmm3 {
@@ -38,6 +41,7 @@ class Gmm3 {
   void finalize(const std::string& what);  // normalises weights, factors covariances; throws ans::Error
   // log sum_k w_k N(y; mu_k, scale^2 Sigma_k), optionally mixed with one extra component of weight extra_w.
   double log_pdf(const Vec3& y, double scale, const Gaussian3* extra = nullptr, double extra_w = 0.0) const;
+  double log_pdf(const Vec3& y, const Vec3& scale, const Gaussian3* extra = nullptr, double extra_w = 0.0) const;
   // Index of a component drawn by weight (extra component = components.size()).
   size_t draw_component(Rng& rng, double extra_w = 0.0) const;
   Vec3 mean() const;

@@ -84,6 +84,15 @@ MotionModel MotionModel::from_json(const nlohmann::json& j, const std::string& w
     require(ja.contains("actuation") && ja.contains("odometry"), what + ": actions." + an + " needs actuation and odometry");
     am.actuation = Gmm3::from_json(ja["actuation"], what + ": actions." + an + ".actuation");
     am.odometry = Gmm3::from_json(ja["odometry"], what + ": actions." + an + ".odometry");
+    if (ja.contains("unseen_covariance")) {
+      const auto& u = ja["unseen_covariance"];
+      require(u.is_array() && u.size() == 3, what + ": actions." + an + ".unseen_covariance must be 3x3");
+      for (int i = 0; i < 3; ++i) {
+        require(u[i].is_array() && u[i].size() == 3 && u[i][0].is_number() && u[i][1].is_number() && u[i][2].is_number(),
+                what + ": actions." + an + ".unseen_covariance must be 3x3 numbers");
+        for (int k = 0; k < 3; ++k) am.unseen_cov[static_cast<size_t>(i * 3 + k)] = u[i][k].get<double>();
+      }
+    }
   }
   if (j.contains("effects")) {
     require(j["effects"].is_array(), what + ": \"effects\" must be an array");
@@ -111,10 +120,15 @@ nlohmann::json MotionModel::to_json() const {
   nlohmann::json acts;
   for (int a = 0; a < kNumMoveActions; ++a) {
     const auto& am = actions[a];
-    acts[std::string(action_name(static_cast<Action>(a)))] = {
-        {"command", {am.command[0], am.command[1], am.command[2]}},
-        {"actuation", am.actuation.to_json()},
-        {"odometry", am.odometry.to_json()}};
+    auto& ja = acts[std::string(action_name(static_cast<Action>(a)))];
+    ja = {{"command", {am.command[0], am.command[1], am.command[2]}},
+          {"actuation", am.actuation.to_json()},
+          {"odometry", am.odometry.to_json()}};
+    bool any = false;
+    for (double v : am.unseen_cov) any |= v != 0.0;
+    if (any)
+      for (int i = 0; i < 3; ++i)
+        ja["unseen_covariance"].push_back({am.unseen_cov[i * 3], am.unseen_cov[i * 3 + 1], am.unseen_cov[i * 3 + 2]});
   }
   j["actions"] = acts;
   j["effects"] = nlohmann::json::array();
@@ -128,6 +142,16 @@ void MotionModel::validate() const {
     for (double v : actions[a].command) require(std::isfinite(v), "model " + name + ": command is not finite");
     require(!actions[a].actuation.components.empty() && !actions[a].odometry.components.empty(),
             "model " + name + ": action " + std::string(action_name(static_cast<Action>(a))) + " has an empty mixture");
+    const Mat3& u = actions[a].unseen_cov;
+    const std::string what = "model " + name + ": action " + std::string(action_name(static_cast<Action>(a))) + " unseen covariance";
+    for (int i = 0; i < 3; ++i) {
+      require(std::isfinite(u[i * 4]) && u[i * 4] >= 0.0, what + ": diagonal must be finite and >= 0");
+      for (int k = 0; k < 3; ++k) {
+        require(std::isfinite(u[i * 3 + k]) && std::abs(u[i * 3 + k] - u[k * 3 + i]) <= 1e-12 + 1e-9 * std::abs(u[i * 3 + k]),
+                what + ": must be symmetric");
+        require(u[i * 3 + k] * u[i * 3 + k] <= u[i * 4] * u[k * 4] * (1 + 1e-9) + 1e-300, what + ": not positive semi-definite");
+      }
+    }
   }
   std::array<int, 2 * kNumMoveActions> mixtures{};
   for (const auto& e : effects) {

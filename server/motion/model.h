@@ -20,6 +20,10 @@ struct ActionModel {
   Vec3 command{};  // the ideal increment (0.25 m forward, +-10 deg), used when noise is off
   Gmm3 actuation;  // true increment
   Gmm3 odometry;   // odometry increment - true increment (theta wrapped)
+  // The part of the motion noise the encoders do not see (ground scatter): added to the true increment after the
+  // actuation mixture, so it moves the odometry error the opposite way. Zero in the paper's model; `calib fit
+  // --refit-base` estimates it from the actuation / odometry-error covariance. Symmetric positive semi-definite.
+  Mat3 unseen_cov{};
 };
 
 class BoundModel;

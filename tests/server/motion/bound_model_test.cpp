@@ -143,12 +143,25 @@ TEST(BoundModel, LikelihoodPeaksAtTheSamplingParameters) {
       {R"({"effect":"gain","depends_on":"floor","levels":["a","b"]})", {0.02, -0.03}},
       {R"({"effect":"noise_scale","target":"odometry","depends_on":"load","covariate_type":"numeric"})", {0.3}},
       {R"({"effect":"backlash","depends_on":"previous_action"})", {0.0, 0.01, -0.02, 0.03}},
-      {R"({"effect":"odometry_drift"})", {0.001, 0.0005, 0.002}},
+      {R"({"effect":"odometry_drift"})", {0.001, 0.0005, 0.002, 0.002, 0.001, 0.003}},
       {R"({"effect":"slope","depends_on":"heading"})", {0.002, -0.001}},
       {R"({"effect":"collision_slide","depends_on":"collided"})", {-0.5, 0.7}},
       {R"({"effect":"bias","actions":["forward"],"target":"odometry"})", {0.002, -0.001, 0.004}},
       {R"({"effect":"scale","target":"odometry"})", {0.04}},
       {R"({"effect":"mixture","actions":["forward"]})", {0.2, 0.23, 0.0, 0.02, 1e-4, 0, 0, 1e-4, 0, 1e-3}},
+      // Grammar terms: each channel, form and dependence shape.
+      {R"({"effect":"term","channel":"unseen","form":"scale","component":"all","depends_on":"floor","levels":["a","b"]})", {-0.04, 0.02}},
+      {R"({"effect":"term","channel":"seen","form":"offset","component":"x","depends_on":"load","covariate_type":"numeric","center":1})", {-0.004, 0.006}},
+      {R"({"effect":"term","channel":"odometry","form":"offset","component":"theta","depends_on":"load","covariate_type":"numeric","shape":"hinge","knot":1.2})", {0.002, 0.0, 0.01}},
+      {R"({"effect":"term","channel":"unseen","form":"scale","component":"all","depends_on":"load","covariate_type":"numeric","shape":"step","knot":1.5})", {0.0, -0.06}},
+      {R"({"effect":"term","channel":"unseen","form":"offset","component":"theta","depends_on":"action_x_previous","actions":["turn_left","turn_right"]})",
+       {0, 0, 0.01, 0, 0, 0, 0, -0.01}},
+      {R"({"effect":"term","channel":"unseen","form":"offset","component":"y","depends_on":"heading"})", {0.004, -0.003}},
+      {R"({"effect":"term","channel":"unseen","form":"noise","component":"theta","depends_on":"floor","levels":["a","b"]})", {0.02, 0.005}},
+      {R"({"effect":"term","channel":"seen","form":"noise","component":"all","depends_on":"collided"})", {0.8}},
+      {R"({"effect":"term","channel":"odometry","form":"scale","component":"theta","actions":["turn_left","turn_right"]})", {0.05}},
+      {R"({"effect":"term","channel":"unseen","form":"offset","component":"theta","actions":["forward"],"expr":"a * load^2","parameters":["a"]})", {0.004}},
+      {R"({"effect":"term","channel":"unseen","form":"mode","component":"all","depends_on":"floor","levels":["a","b"]})", {0.15, 4.0, 0.0, 0.0}},
   };
   CovariateSchema schema;
   schema.numeric = {"load"};
