@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -11,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "calib/metrics.h"
+#include "calib/screen.h"
 #include "common/error.h"
 #include "common/log.h"
 
@@ -34,6 +36,14 @@ std::string dependency_key(const Effect& e) {
   return j["depends_on"].is_null() ? std::string("none") : j["depends_on"].get<std::string>();
 }
 
+// What a candidate claims physically, for ties: the channel, whether the mean or the spread changes, and what
+// it depends on (an offset of the main component and a scale cannot be told apart with one step length).
+std::string claim_key(const Effect& e) {
+  if (e.kind != EffectKind::Term) return std::string(motion::effect_name(e.kind)) + "|" + dependency_key(e);
+  const char* family = e.form == motion::Form::Noise ? "noise" : e.form == motion::Form::Mode ? "mode" : "mean";
+  return std::string(motion::channel_name(e.channel)) + "|" + family + "|" + dependency_key(e);
+}
+
 double nll_per_step(const std::vector<double>& ll) {
   return ll.empty() ? 0.0 : -std::accumulate(ll.begin(), ll.end(), 0.0) / static_cast<double>(ll.size());
 }
@@ -48,107 +58,96 @@ nlohmann::json Candidate::to_json() const {
   j["actions"] = spec["actions"];
   j["depends_on"] = spec["depends_on"];
   j["label"] = fit.effect.label();
+  const std::string named = fit.effect.named_as();
+  if (!named.empty()) j["named_as"] = named;
   j["delta_bic"] = delta_bic;
   j["train_delta_log_likelihood"] = fit.delta_ll;
   j["num_params"] = fit.num_params;
   j["heldout_delta_nll_per_step"] = heldout_delta_nll_per_step;
   j["significant"] = significant;
   j["explanation"] = spec["explanation"];
+  if (spec.contains("channel")) {
+    j["channel"] = spec["channel"];
+    j["form"] = spec["form"];
+    j["component"] = spec["component"];
+  }
   j["spec"] = spec;
   return j;
 }
 
-std::vector<Effect> candidate_effects(const StepSet& train) {
+std::vector<Effect> candidate_effects(const motion::MotionModel& model, const StepSet& train, const DiagnoseOptions& opt) {
   const MeasurementLog& log = *train.log;
   std::vector<Effect> out;
-  const uint8_t groups[] = {1, 2, 4, 6, 7};
-  const auto make = [](EffectKind k, Target t, uint8_t mask, DependencyType d, const std::string& dep) {
+  const auto make = [](EffectKind k, Target t, uint8_t mask, DependencyType d) {
     Effect e;
     e.kind = k;
     e.target = t;
     e.actions_mask = mask;
     e.dependency = d;
-    e.depends_on = dep;
     return e;
   };
-  // Covariates: user columns (levels seen in train), time, previous action.
-  struct Cov {
-    DependencyType type;
-    std::string name;
-    std::vector<std::string> levels;
-  };
-  std::vector<Cov> covs;
-  for (const auto& n : log.schema.numeric) covs.push_back({DependencyType::Numeric, n, {}});
-  for (size_t c = 0; c < log.schema.categorical.size(); ++c) {
-    std::set<int32_t> used;
-    for (const auto& ctx : train.contexts) used.insert(ctx.categorical_codes[c]);
-    std::vector<std::string> levels;
-    for (int32_t code : used)
-      if (code >= 0) levels.push_back(log.schema.categorical[c].levels[static_cast<size_t>(code)]);
-    std::sort(levels.begin(), levels.end());
-    if (levels.size() >= 2 || !levels.empty()) covs.push_back({DependencyType::Categorical, log.schema.categorical[c].name, levels});
+  // Named effects the grammar does not cover: a world-frame drift, the blocked-step slide, an extra noise mode,
+  // a random-walk odometry bias.
+  for (uint8_t g : {uint8_t{1}, uint8_t{2}, uint8_t{4}, uint8_t{6}, uint8_t{7}}) {
+    out.push_back(make(EffectKind::Slope, Target::Actuation, g, DependencyType::Heading));
+    if (log.has_collided) out.push_back(make(EffectKind::CollisionSlide, Target::Actuation, g, DependencyType::Collided));
+    if (g == 1 || g == 2 || g == 4)
+      for (Target t : {Target::Actuation, Target::Odometry}) out.push_back(make(EffectKind::Mixture, t, g, DependencyType::None));
   }
-  if (log.has_t) covs.push_back({DependencyType::Time, "", {}});
-  for (uint8_t g : groups) {
-    for (const Cov& c : covs) {
-      for (EffectKind k : {EffectKind::Slip, EffectKind::Gain, EffectKind::NoiseScale}) {
-        Effect e = make(k, Target::Actuation, g, c.type, c.name);
-        e.levels = c.levels;
-        out.push_back(e);
-      }
-      Effect e = make(EffectKind::NoiseScale, Target::Odometry, g, c.type, c.name);
-      e.levels = c.levels;
-      out.push_back(e);
-    }
-    const std::vector<std::string> prev = {"start", "forward", "turn_left", "turn_right"};
-    for (auto [k, t] : {std::pair{EffectKind::Backlash, Target::Actuation}, std::pair{EffectKind::NoiseScale, Target::Actuation},
-                        std::pair{EffectKind::NoiseScale, Target::Odometry}}) {
-      Effect e = make(k, t, g, DependencyType::PreviousAction, "");
-      e.levels = prev;
-      out.push_back(e);
-    }
-    out.push_back(make(EffectKind::Slope, Target::Actuation, g, DependencyType::Heading, ""));
-    if (log.has_collided) out.push_back(make(EffectKind::CollisionSlide, Target::Actuation, g, DependencyType::Collided, ""));
-    out.push_back(make(EffectKind::Slip, Target::Actuation, g, DependencyType::None, ""));
-    for (Target t : {Target::Actuation, Target::Odometry}) {
-      out.push_back(make(EffectKind::Scale, t, g, DependencyType::None, ""));
-      out.push_back(make(EffectKind::NoiseScale, t, g, DependencyType::None, ""));
-      if (g == 1 || g == 2 || g == 4) {
-        out.push_back(make(EffectKind::Bias, t, g, DependencyType::None, ""));
-        out.push_back(make(EffectKind::Mixture, t, g, DependencyType::None, ""));
-      }
+  out.push_back(make(EffectKind::OdometryDrift, Target::Odometry, 7, DependencyType::None));
+  for (auto& e : out) e.values.assign(static_cast<size_t>(e.blocks() * e.params_per_block()), 0.0);
+  // The grammar, screened by score tests: the best overall and the best mean and spread change of each dependence.
+  const auto screened = screen_grammar(model, train);
+  std::set<std::string> per_dependence;
+  for (size_t i = 0; i < screened.size(); ++i) {
+    const Effect& e = screened[i].effect;
+    const bool top = static_cast<int>(i) < opt.screen_top;
+    // A change of the mean and one of the spread are different claims: keep the best of each per dependence.
+    const bool first_of_dependence =
+        per_dependence.insert(dependency_key(e) + (e.form == motion::Form::Noise ? "|noise" : "|mean")).second;
+    if (top || first_of_dependence) out.push_back(e);
+    // An unseen spread change by level may be a rare kick instead (a bump): its mode variant beside it.
+    if ((top || first_of_dependence) && e.channel == motion::Channel::Unseen && e.form == motion::Form::Noise &&
+        e.dependency != DependencyType::Numeric && e.dependency != DependencyType::Time) {
+      Effect m = e;
+      m.form = motion::Form::Mode;
+      m.values.assign(static_cast<size_t>(m.blocks() * m.params_per_block()), 0.0);
+      out.push_back(m);
     }
   }
-  out.push_back(make(EffectKind::OdometryDrift, Target::Odometry, 7, DependencyType::None, ""));
-  for (auto& e : out) e.values.assign(static_cast<size_t>(e.blocks() * motion::params_per_block(e.kind)), 0.0);
   return out;
+}
+
+Candidate score_fitted(const motion::MotionModel& model, FittedEffect fit, const StepSet& train, const StepSet& heldout,
+                       const std::vector<double>& base_held, const DiagnoseOptions& opt) {
+  Candidate c;
+  c.fit = std::move(fit);
+  const double n = static_cast<double>(std::max<size_t>(train.size(), 2));
+  c.delta_bic = c.fit.num_params * std::log(n) - 2.0 * c.fit.delta_ll;
+  motion::MotionModel m = model;
+  m.effects.push_back(c.fit.effect);
+  const auto ll = step_log_likelihoods(m.bind(heldout.log->schema), heldout);
+  double d = 0.0;
+  for (size_t k = 0; k < ll.size(); ++k) d += ll[k] - base_held[k];
+  c.heldout_delta_nll_per_step = heldout.size() ? -d / static_cast<double>(heldout.size()) : 0.0;
+  c.significant = c.fit.num_params > 0 && c.delta_bic < opt.bic_threshold && c.heldout_delta_nll_per_step < 0.0;
+  return c;
 }
 
 std::vector<Candidate> score_candidates(const motion::MotionModel& model, const StepSet& train,
                                         const StepSet& heldout, const DiagnoseOptions& opt) {
-  const auto templates = candidate_effects(train);
+  const auto templates = candidate_effects(model, train, opt);
   const motion::BoundModel b0 = model.bind(train.log->schema);
   const auto base_train = step_log_likelihoods(b0, train);
   const auto base_held = step_log_likelihoods(b0, heldout);
-  const double n = static_cast<double>(std::max<size_t>(train.size(), 2));
+
   std::vector<Candidate> out(templates.size());
   std::atomic<size_t> next{0};
   std::vector<std::string> errors(templates.size());
   const auto work = [&] {
     for (size_t i = next++; i < templates.size(); i = next++) {
       try {
-        Candidate c;
-        c.fit = fit_effect(model, templates[i], train, base_train);
-        c.delta_bic = c.fit.num_params * std::log(n) - 2.0 * c.fit.delta_ll;
-        motion::MotionModel m = model;
-        m.effects.push_back(c.fit.effect);
-        const motion::BoundModel b = m.bind(heldout.log->schema);
-        const auto ll = step_log_likelihoods(b, heldout);
-        double d = 0.0;
-        for (size_t k = 0; k < ll.size(); ++k) d += ll[k] - base_held[k];
-        c.heldout_delta_nll_per_step = heldout.size() ? -d / static_cast<double>(heldout.size()) : 0.0;
-        c.significant = c.fit.num_params > 0 && c.delta_bic < opt.bic_threshold && c.heldout_delta_nll_per_step < 0.0;
-        out[i] = std::move(c);
+        out[i] = score_fitted(model, fit_effect(model, templates[i], train, base_train), train, heldout, base_held, opt);
       } catch (const std::exception& e) {
         errors[i] = templates[i].label() + ": " + e.what();
         out[i].delta_bic = 1e300;
@@ -169,6 +168,33 @@ std::vector<Candidate> score_candidates(const motion::MotionModel& model, const 
   return out;
 }
 
+namespace {
+
+bool mean_form(const Effect& e) {
+  if (e.kind == EffectKind::Term) return e.form == motion::Form::Offset || e.form == motion::Form::Scale;
+  return e.kind != EffectKind::NoiseScale && e.kind != EffectKind::Mixture && e.kind != EffectKind::OdometryDrift;
+}
+
+// The candidate to add: the best, except that a change of the mean that explains at least half as much is
+// preferred over a change of the spread, a mode or a drift (shifted residual means also widen the residuals and
+// make them look correlated; the spread is left for the next round). Far less is no mean explanation.
+const Candidate* choose(const std::vector<Candidate>& cands) {
+  if (cands.empty() || !cands[0].significant) return nullptr;
+  if (mean_form(cands[0].fit.effect)) return &cands[0];
+  for (const auto& c : cands)
+    if (c.significant && mean_form(c.fit.effect) && c.fit.delta_ll >= 0.5 * cands[0].fit.delta_ll) return &c;
+  return &cands[0];
+}
+
+std::string describe(const Effect& e) {
+  std::string s = e.label();
+  const std::string named = e.named_as();
+  if (e.kind == EffectKind::Term && !named.empty()) s += " (" + named + ")";
+  return s;
+}
+
+}  // namespace
+
 Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, const std::vector<bool>& heldout_episode,
                    const DiagnoseOptions& opt) {
   opt.validate();
@@ -182,6 +208,7 @@ Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, 
   d.train_steps = train.size();
   d.heldout_steps = held.size();
   motion::MotionModel current = model;
+  const size_t first = model.effects.size();
   const auto ladder_row = [&](const motion::MotionModel& m, const std::string& added, double dbic) {
     const motion::BoundModel b = m.bind(log.schema);
     LadderRow r;
@@ -195,17 +222,55 @@ Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, 
   d.ladder.push_back(ladder_row(current, "", 0.0));
   d.baseline_train_nll_per_step = d.ladder[0].train_nll_per_step;
   d.baseline_heldout_nll_per_step = d.ladder[0].heldout_nll_per_step;
+  std::vector<std::string> added;
+  std::optional<Candidate> first_pick;  // what round 0 chose: the conclusion's subject
   for (int round = 0; round < std::max(1, opt.max_effects); ++round) {
     auto cands = score_candidates(current, train, held, opt);
-    if (round == 0) d.candidates = cands;
-    if (cands.empty() || !cands[0].significant || round >= opt.max_effects) break;
-    current.effects.push_back(cands[0].fit.effect);
-    d.ladder.push_back(ladder_row(current, cands[0].fit.effect.label(), cands[0].delta_bic));
+    const Candidate* pick = choose(cands);
+    // The channel from the signature: the same change fitted in each channel; a clearly better one replaces it.
+    ChannelEvidence ev;
+    Candidate switched;
+    if (pick && pick->fit.effect.kind == EffectKind::Term) {
+      ev = channel_evidence(current, pick->fit.effect, train);
+      int best = static_cast<int>(pick->fit.effect.channel);
+      for (int c = 0; c < 3; ++c)
+        if (ev.delta_ll[c] > ev.delta_ll[best] + 5.0) best = c;
+      if (best != static_cast<int>(pick->fit.effect.channel)) {
+        const auto base_held = step_log_likelihoods(current.bind(log.schema), held);
+        switched = score_fitted(current, ev.fits[best], train, held, base_held, opt);
+        if (switched.significant) {
+          ev.chosen = std::string(motion::channel_name(switched.fit.effect.channel));
+          ev.switched_from = pick->fit.effect.label();
+          pick = &switched;
+        }
+      }
+    }
+    if (round == 0) {
+      d.candidates = cands;
+      if (pick) d.evidence = ev.effect.empty() ? channel_evidence(current, pick->fit.effect, train) : ev;
+      if (pick && pick != &cands[0] && pick != &switched) d.preferred_mean_over = cands[0].fit.effect.label();
+      if (pick == &switched) d.candidates.insert(d.candidates.begin(), switched);
+      if (pick) first_pick = *pick;
+    }
+    if (!pick || round >= opt.max_effects) break;
+    current.effects.push_back(pick->fit.effect);
+    added.push_back(describe(pick->fit.effect));
+    // Compound causes: refit every added effect given the others (one coordinate-ascent sweep).
+    if (current.effects.size() - first > 1)
+      for (size_t j = first; j < current.effects.size(); ++j) {
+        motion::MotionModel others = current;
+        const Effect e = others.effects[j];
+        others.effects.erase(others.effects.begin() + static_cast<long>(j));
+        const auto ll = step_log_likelihoods(others.bind(log.schema), train);
+        current.effects[j] = fit_effect(others, e, train, ll, true).effect;
+      }
+    d.ladder.push_back(ladder_row(current, pick->fit.effect.label(), pick->delta_bic));
   }
   d.fitted = current;
   std::ostringstream os;
   os.precision(4);
-  if (d.candidates.empty() || !d.candidates[0].significant) {
+  const Candidate* top = first_pick ? &*first_pick : nullptr;
+  if (!top) {
     d.missing_effect_found = false;
     os << "No candidate effect is significant (delta BIC < " << opt.bic_threshold
        << " with a held-out gain): the model explains these logs as well as any single added effect.";
@@ -213,22 +278,27 @@ Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, 
       os << " Closest: " << d.candidates[0].fit.effect.label() << " (delta BIC " << d.candidates[0].delta_bic << ").";
   } else {
     d.missing_effect_found = true;
-    const Candidate& top = d.candidates[0];
-    std::set<std::string> seen{std::string(motion::effect_name(top.fit.effect.kind)) + "|" + dependency_key(top.fit.effect)};
-    for (size_t i = 1; i < d.candidates.size(); ++i) {
-      const Candidate& c = d.candidates[i];
-      if (!c.significant || c.delta_bic - top.delta_bic > opt.indistinguishable_bic) break;
-      const std::string key = std::string(motion::effect_name(c.fit.effect.kind)) + "|" + dependency_key(c.fit.effect);
-      if (seen.insert(key).second) d.indistinguishable_from.push_back(c.fit.effect.label());
+    std::set<std::string> seen{claim_key(top->fit.effect)};
+    for (const Candidate& c : d.candidates) {
+      if (&c == top) continue;
+      if (!c.significant || c.delta_bic - top->delta_bic > opt.indistinguishable_bic) continue;
+      if (seen.insert(claim_key(c.fit.effect)).second) d.indistinguishable_from.push_back(c.fit.effect.label());
     }
     if (d.indistinguishable_from.empty()) {
-      os << "Missing effect: " << top.fit.effect.label() << " (delta BIC " << top.delta_bic
-         << ", held-out NLL per step " << top.heldout_delta_nll_per_step << "). " << motion::explanation(top.fit.effect.kind);
+      os << "Missing effect: " << describe(top->fit.effect) << " (delta BIC " << top->delta_bic
+         << ", held-out NLL per step " << top->heldout_delta_nll_per_step << "). " << top->fit.effect.explanation();
     } else {
-      os << "The data show a missing effect but cannot tell apart " << top.fit.effect.label();
+      os << "The data show a missing effect but cannot tell apart " << top->fit.effect.label();
       for (const auto& s : d.indistinguishable_from) os << ", " << s;
       os << " (delta BIC within " << opt.indistinguishable_bic
          << "); record data where these covariates or mechanisms vary independently before choosing.";
+    }
+    if (!d.preferred_mean_over.empty())
+      os << " A change of the mean is preferred over " << d.preferred_mean_over << " (a change of the spread).";
+    if (!d.evidence.summary.empty()) os << " " << d.evidence.summary;
+    if (added.size() > 1) {
+      os << " Jointly fitted, the ladder adds:";
+      for (const auto& a : added) os << " " << a << ";";
     }
   }
   d.conclusion = os.str();
@@ -244,6 +314,8 @@ nlohmann::json Diagnosis::to_json(size_t max_candidates) const {
                    {"train_steps", train_steps},
                    {"heldout_steps", heldout_steps}};
   j["indistinguishable_from"] = indistinguishable_from;
+  if (!evidence.effect.empty()) j["channel_evidence"] = evidence.to_json();
+  if (!preferred_mean_over.empty()) j["preferred_mean_over"] = preferred_mean_over;
   j["candidates"] = nlohmann::json::array();
   for (size_t i = 0; i < candidates.size() && i < max_candidates; ++i) j["candidates"].push_back(candidates[i].to_json());
   j["num_candidates"] = candidates.size();

@@ -7,14 +7,16 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "calib/effect_fit.h"
+#include "calib/signature.h"
 
 namespace ans::calib {
 
 struct DiagnoseOptions {
-  double bic_threshold = -10.0;           // significant: delta BIC below this ...
+  double bic_threshold = -15.0;           // significant: delta BIC below this (-10, less 2 ln 10 for a grammar ten times the named list) ...
   double indistinguishable_bic = 10.0;    // ... and the runner-ups within this of the best are reported as ties
   int max_effects = 3;                    // ladder length
   int threads = 2;
+  int screen_top = 40;                    // grammar candidates fitted in full after screening (plus the best of each dependence)
   void validate() const;
 };
 
@@ -37,6 +39,8 @@ struct Diagnosis {
   size_t train_steps = 0, heldout_steps = 0;
   std::vector<Candidate> candidates;  // best first (delta BIC)
   std::vector<std::string> indistinguishable_from;
+  ChannelEvidence evidence;               // for the chosen effect
+  std::string preferred_mean_over;        // a spread change the mean change was preferred over
   std::string conclusion;
   bool missing_effect_found = false;
   std::vector<LadderRow> ladder;
@@ -44,8 +48,14 @@ struct Diagnosis {
   nlohmann::json to_json(size_t max_candidates = 40) const;
 };
 
-// The candidate templates for these data (values zero; levels and covariates from the log).
-std::vector<motion::Effect> candidate_effects(const StepSet& train);
+// The candidate templates for these data (values zero; levels and covariates from the log): the named effects the
+// grammar lacks and the screened grammar points.
+std::vector<motion::Effect> candidate_effects(const motion::MotionModel& model, const StepSet& train,
+                                              const DiagnoseOptions& opt);
+
+// Scores one fitted effect: delta BIC on train, held-out gain (base_held: the model's held-out step log-likelihoods).
+Candidate score_fitted(const motion::MotionModel& model, FittedEffect fit, const StepSet& train, const StepSet& heldout,
+                       const std::vector<double>& base_held, const DiagnoseOptions& opt);
 
 // Fits and scores each candidate (in parallel); sorted best first.
 std::vector<Candidate> score_candidates(const motion::MotionModel& model, const StepSet& train,

@@ -7,6 +7,7 @@
 
 #include <Eigen/Dense>
 
+#include "calib/newton.h"
 #include "common/error.h"
 
 namespace ans::calib {
@@ -17,103 +18,19 @@ namespace {
 
 constexpr int kMinBlockSteps = 8;
 
-struct NewtonResult {
-  std::vector<double> x;
-  Eigen::MatrixXd hessian;
-  double f = 0.0;
-};
-
-// Maximises a smooth function of a few parameters: Newton steps with central-difference derivatives, a
-// backtracking line search and step sizes adapted to the curvature. lo bounds each parameter from below.
-NewtonResult newton_maximize(const std::function<double(const std::vector<double>&)>& f, std::vector<double> x,
-                             std::vector<double> h, const std::vector<double>& lo, int max_iter = 12) {
-  const int P = static_cast<int>(x.size());
-  NewtonResult r;
-  double fx = f(x);
-  Eigen::VectorXd g(P);
-  Eigen::MatrixXd H(P, P);
-  for (int it = 0; it < max_iter; ++it) {
-    for (int i = 0; i < P; ++i) {
-      auto xp = x, xm = x;
-      xp[i] += h[i];
-      xm[i] -= h[i];
-      const double fp = f(xp), fm = f(xm);
-      g[i] = (fp - fm) / (2 * h[i]);
-      H(i, i) = (fp - 2 * fx + fm) / (h[i] * h[i]);
-    }
-    for (int i = 0; i < P; ++i)
-      for (int j = i + 1; j < P; ++j) {
-        auto a = x, b = x, c = x, d = x;
-        a[i] += h[i], a[j] += h[j];
-        b[i] += h[i], b[j] -= h[j];
-        c[i] -= h[i], c[j] += h[j];
-        d[i] -= h[i], d[j] -= h[j];
-        H(i, j) = H(j, i) = (f(a) - f(b) - f(c) + f(d)) / (4 * h[i] * h[j]);
-      }
-    // Step sizes follow the curvature: about half a standard error.
-    bool resized = false;
-    for (int i = 0; i < P; ++i)
-      if (H(i, i) < 0) {
-        const double hn = 0.5 / std::sqrt(-H(i, i));
-        if (hn < 0.2 * h[i] || hn > 5 * h[i]) resized = true;
-        h[i] = std::clamp(hn, 0.2 * h[i], 5 * h[i]);
-      }
-    Eigen::MatrixXd N = -H;
-    Eigen::LLT<Eigen::MatrixXd> llt(N);
-    Eigen::VectorXd step;
-    if (llt.info() == Eigen::Success) {
-      step = llt.solve(g);
-    } else {
-      // Not concave here (far from the optimum): scan each parameter over doubling steps uphill.
-      step = Eigen::VectorXd::Zero(P);
-      for (int i = 0; i < P; ++i) {
-        const double dir = g[i] > 0 ? 1.0 : -1.0;
-        double best = fx;
-        for (double k = 1; k <= 1024; k *= 2) {
-          auto xn = x;
-          xn[i] = std::max(lo[i], x[i] + dir * k * h[i]);
-          const double fn = f(xn);
-          if (fn <= best) break;
-          best = fn;
-          step[i] = xn[i] - x[i];
-        }
-      }
-    }
-    const double predicted = 0.5 * g.dot(step);
-    double t = 1.0;
-    bool moved = false;
-    for (int ls = 0; ls < 10; ++ls, t *= 0.5) {
-      auto xn = x;
-      for (int i = 0; i < P; ++i) xn[i] = std::max(lo[i], x[i] + t * step[i]);
-      const double fn = f(xn);
-      if (fn > fx) {
-        x = xn;
-        fx = fn;
-        moved = true;
-        break;
-      }
-    }
-    if (!moved || (std::abs(predicted) < 1e-4 && !resized)) break;
-  }
-  r.x = x;
-  r.f = fx;
-  r.hessian = H;
-  return r;
-}
-
-std::vector<double> standard_errors(const Eigen::MatrixXd& H) {
-  const int P = static_cast<int>(H.rows());
-  std::vector<double> se(P, 0.0);
-  Eigen::MatrixXd N = -H;
-  Eigen::LLT<Eigen::MatrixXd> llt(N);
-  if (llt.info() != Eigen::Success) return se;
-  const Eigen::MatrixXd cov = llt.solve(Eigen::MatrixXd::Identity(P, P));
-  for (int i = 0; i < P; ++i) se[i] = std::sqrt(std::max(0.0, cov(i, i)));
-  return se;
-}
-
 // Typical parameter scales for the first finite-difference steps (adapted afterwards).
-double initial_step(EffectKind k, int param, double covariate_sd) {
+double initial_step(const motion::Effect& e, int param, double covariate_sd) {
+  const EffectKind k = e.kind;
+  if (k == EffectKind::Term) {
+    using motion::Form;
+    double base = e.form == Form::Offset ? (e.component == 2 ? 5e-4 : 2e-4)
+                  : e.form == Form::Scale ? 1e-3
+                  : e.channel == motion::Channel::Unseen ? (e.component == 2 ? 1e-3 : 3e-4)
+                                                          : 0.02;
+    const bool per_unit = (e.dependency == motion::DependencyType::Numeric || e.dependency == motion::DependencyType::Time) &&
+                          ((e.shape == motion::Shape::Linear && param == 1) || (e.shape == motion::Shape::Hinge && param >= 1));
+    return per_unit ? base / covariate_sd : base;
+  }
   switch (k) {
     case EffectKind::Slip:
     case EffectKind::Gain:
@@ -168,9 +85,12 @@ FittedEffect fit_effect(const motion::MotionModel& base, motion::Effect effect, 
                         const std::vector<double>& base_ll, bool warm_start) {
   using motion::DependencyType;
   FittedEffect out;
-  const int P = motion::params_per_block(effect.kind);
+  const int P = effect.params_per_block();
   const int B = effect.blocks();
-  if (!warm_start) effect.values.assign(static_cast<size_t>(P * B), 0.0);
+  // A user's expression starts from the values it was given (its parameters have no natural zero scale).
+  const bool expression = effect.dependency == DependencyType::Expression;
+  if (!warm_start && !(expression && effect.values.size() == static_cast<size_t>(P * B)))
+    effect.values.assign(static_cast<size_t>(P * B), 0.0);
   effect.intervals.clear();
   // Numeric covariates are centred on their train mean, so the base model stays the reference point.
   double cov_sd = 1.0;
@@ -213,30 +133,39 @@ FittedEffect fit_effect(const motion::MotionModel& base, motion::Effect effect, 
   };
 
   if (effect.kind == EffectKind::OdometryDrift) {
-    // Random-walk stds on a log scale, bounded away from zero; starting at a tenth of the odometry noise.
-    std::vector<double> z(3), lo(3), h(3, 0.15);
-    for (int k = 0; k < 3; ++k) {
+    // Random-walk and white-noise stds on a log scale, bounded away from zero; starting at a tenth of the
+    // odometry noise.
+    std::vector<double> z(6), lo(6), h(6, 0.15);
+    for (int k = 0; k < 6; ++k) {
       double var = 0;
-      for (const auto& am : base.actions) var += am.odometry.covariance()[k * 4] / motion::kNumMoveActions;
+      for (const auto& am : base.actions) var += am.odometry.covariance()[(k % 3) * 4] / motion::kNumMoveActions;
       const double sd = std::sqrt(var);
       z[k] = warm_start && values[k] > 0 ? std::log(values[k]) : std::log(0.1 * sd);
       lo[k] = std::log(1e-4 * sd);
     }
     const auto f = [&](const std::vector<double>& zz) {
-      for (int k = 0; k < 3; ++k) values[k] = std::exp(zz[k]);
+      for (int k = 0; k < 6; ++k) values[k] = std::exp(zz[k]);
       b.set_values(idx, values);
       return sum_log_likelihood(b, train, out.affected);
     };
+    // The walk must earn its place beyond white noise alone (which any odometry noise term also gives): fitted
+    // without it first, the drift counts only if adding the walk is significant by BIC.
+    std::vector<double> zw(z.begin() + 3, z.end()), low(lo.begin() + 3, lo.end()), hw(3, 0.15);
+    const auto fw = [&](const std::vector<double>& w) {
+      std::vector<double> zz = {lo[0], lo[1], lo[2], w[0], w[1], w[2]};
+      return f(zz);
+    };
+    const NewtonResult white = newton_maximize(fw, zw, hw, low, 8);
     const NewtonResult r = newton_maximize(f, z, h, lo, 8);
     const auto se = standard_errors(r.hessian);
-    for (int k = 0; k < 3; ++k) {
+    for (int k = 0; k < 6; ++k) {
       values[k] = std::exp(r.x[k]);
       const bool at_bound = r.x[k] <= lo[k] + 1e-9;
       intervals[2 * k] = at_bound ? 0.0 : std::exp(r.x[k] - 1.96 * se[k]);
       intervals[2 * k + 1] = std::exp(r.x[k] + 1.96 * (se[k] > 0 ? se[k] : 1.0));
-      if (!at_bound) ++out.num_params;
     }
-    out.num_params = 3;
+    const double n = static_cast<double>(std::max<size_t>(train.size(), 2));
+    out.num_params = 2.0 * (r.f - white.f) > 3.0 * std::log(n) + 10.0 ? 6 : 0;
   } else if (effect.kind == EffectKind::Mixture) {
     const auto& subset = buckets[0];
     if (static_cast<int>(subset.size()) >= 5 * kMinBlockSteps) {
@@ -278,7 +207,7 @@ FittedEffect fit_effect(const motion::MotionModel& base, motion::Effect effect, 
           for (int p = 0; p < 3; ++p)
             for (int q = 0; q < 3; ++q) c[p * 3 + q] += resp[i] * (y[i][p] - mu[p]) * (y[i][q] - mu[q]) / sr;
         for (int d = 0; d < 3; ++d) c[d * 4] += 1e-3 * base_cov[d * 4];  // keeps the component from collapsing
-        if (it > 0) w = std::clamp(sr / static_cast<double>(n), 1e-4, 0.95);
+        if (it > 0) w = std::clamp(sr / static_cast<double>(n), 1e-4, 0.5);  // an extra mode is the minority
         comp.mean = mu;
         comp.cov = c;
         if (!motion::cholesky3(c, comp.chol)) { ok = false; break; }
@@ -321,22 +250,48 @@ FittedEffect fit_effect(const motion::MotionModel& base, motion::Effect effect, 
         return sum_log_likelihood(b, train, subset);
       };
       std::vector<double> x0(values.begin() + blk * P, values.begin() + (blk + 1) * P), h(P), lo(P, -1e300);
-      for (int k = 0; k < P; ++k) h[k] = initial_step(effect.kind, k, cov_sd);
+      for (int k = 0; k < P; ++k) h[k] = expression ? std::max(1e-5, 1e-3 * std::abs(x0[k])) : initial_step(effect, k, cov_sd);
+      const bool term_scale = effect.kind == EffectKind::Term && effect.form == motion::Form::Scale &&
+                              effect.channel != motion::Channel::Odometry && effect.dependency != DependencyType::Heading;
       const bool fraction = effect.dependency != DependencyType::Numeric && effect.dependency != DependencyType::Time &&
                             (effect.kind == EffectKind::Slip || effect.kind == EffectKind::Gain ||
                              effect.kind == EffectKind::Backlash || effect.kind == EffectKind::Scale ||
-                             effect.kind == EffectKind::CollisionSlide);
+                             effect.kind == EffectKind::CollisionSlide || term_scale);
       if (fraction) lo[0] = -0.95;
+      // A noise sd factor below exp(-3) = 5 % is no physical effect but a level whose residuals happen to repeat
+      // (quantised values): the likelihood would grow without bound.
+      const bool log_sd = effect.kind == EffectKind::NoiseScale ||
+                          (effect.kind == EffectKind::Term && effect.form == motion::Form::Noise &&
+                           effect.channel != motion::Channel::Unseen && effect.dependency != DependencyType::Numeric &&
+                           effect.dependency != DependencyType::Time && effect.dependency != DependencyType::Expression);
+      if (log_sd) lo[0] = -3.0;
+      // An unseen noise sd enters squared: zero is a stationary point, so start away from it.
+      const bool unseen_noise = effect.kind == EffectKind::Term && effect.form == motion::Form::Noise &&
+                                effect.channel == motion::Channel::Unseen;
+      if (unseen_noise && !warm_start)
+        for (int k = 0; k < P; ++k) x0[k] = 3 * h[k];
+      // A mode: weight and sd relative to the base, started as a rare wide kick.
+      const bool mode = effect.kind == EffectKind::Term && effect.form == motion::Form::Mode;
+      if (mode) {
+        if (!warm_start) x0 = {0.05, 3.0};
+        h = {0.01, 0.3};
+        lo = {0.0, 0.1};
+      }
       const NewtonResult r = newton_maximize(f, x0, h, lo, 20);
       std::copy(r.x.begin(), r.x.end(), values.begin() + blk * P);
+      if (unseen_noise)
+        for (int k = 0; k < P; ++k) values[blk * P + k] = std::abs(values[blk * P + k]);
       const auto se = standard_errors(r.hessian);
       for (int k = 0; k < P; ++k) {
-        intervals[2 * (blk * P + k)] = r.x[k] - 1.96 * se[k];
-        intervals[2 * (blk * P + k) + 1] = r.x[k] + 1.96 * se[k];
+        const double v = values[blk * P + k];
+        intervals[2 * (blk * P + k)] = unseen_noise ? std::max(0.0, v - 1.96 * se[k]) : v - 1.96 * se[k];
+        intervals[2 * (blk * P + k) + 1] = v + 1.96 * se[k];
       }
       out.num_params += P;
     }
   }
+  // A knot chosen from the data is one more parameter.
+  if (effect.kind == EffectKind::Term && effect.shape != motion::Shape::Linear && out.num_params > 0) ++out.num_params;
   b.set_values(idx, values);
   out.delta_ll = sum_log_likelihood(b, train, out.affected) - base_sum(out.affected);
   effect.values = values;

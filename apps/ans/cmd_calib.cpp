@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/ans/commands.h"
+#include "calib/base_fit.h"
 #include "calib/diagnose.h"
 #include "calib/metrics.h"
 #include "calib/report.h"
@@ -25,8 +26,8 @@ struct CalibArgs {
   std::vector<std::string> logs, heldout, adds;
   std::string report, out, like;
   uint64_t seed = 1;
-  bool skip_bad = false;
-  int max_effects = 3, threads = 2;
+  bool skip_bad = false, refit_base = false;
+  int max_effects = 3, threads = 2, max_components = 4;
 };
 
 std::vector<std::string> skip_notes(const calib::MeasurementLog& log) {
@@ -145,7 +146,19 @@ void run_fit(const CalibArgs& a) {
     adds.push_back(motion::Effect::from_json(j));
   }
   const auto train = calib::make_step_set(log, std::vector<bool>(log.episodes.size(), true));
-  const auto r = calib::fit_model(model, adds, train);
+  motion::MotionModel base = model;
+  if (a.refit_base) {
+    calib::BaseFitOptions bo;
+    bo.max_components = a.max_components;
+    const auto br = calib::refit_base(model, train, bo);
+    base = br.model;
+    for (const auto& c : br.choices) {
+      std::printf("%-26s %zu steps, held-out log-likelihood per step by components:", c.what.c_str(), c.steps);
+      for (double v : c.heldout_ll_per_step) std::printf(" %.3f", v);
+      std::printf(" -> %d\n", c.chosen);
+    }
+  }
+  const auto r = calib::fit_model(base, adds, train);
   r.model.save(a.out);
   for (const auto& f : r.fits) {
     const auto j = f.effect.to_json();
@@ -190,6 +203,10 @@ void add_calib_command(CLI::App& app) {
   common(fit, true);
   fit->add_option("--add", args->adds, "Effect spec: inline JSON or @file (a diagnose candidate's spec)");
   fit->add_option("--out", args->out, "Output model JSON")->required();
+  fit->add_flag("--refit-base", args->refit_base,
+                "Refit the base mixtures from these logs (components per action chosen by held-out likelihood)");
+  fit->add_option("--max-components", args->max_components, "With --refit-base: at most this many per mixture")
+      ->capture_default_str()->check(CLI::Range(1, 8));
   fit->callback([args] { run_fit(*args); });
 
   auto* sim = calib->add_subcommand("simulate", "Replay a log's actions and covariates through a model");

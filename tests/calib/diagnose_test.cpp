@@ -31,11 +31,21 @@ std::vector<synth::CovSpec> covariates(uint64_t seed, Names& n) {
   };
 }
 
+std::string kind_name(const motion::Effect& e) { return e.named_as(); }
+
 struct Outcome {
   int first_right = 0, runs = 0, covered = 0, held_gain = 0;
 };
 
-// spec_fn builds the hidden effect for the names of this seed; expect: kind and depends_on of the top candidate.
+// What the top candidate claims: "<channel>|mean|<dep>" or "<channel>|noise|<dep>" for grammar terms,
+// "<kind>|<dep>" for the named effects the grammar lacks (see diagnose.cpp claim_key).
+std::string claim(const motion::Effect& e, const std::string& dep) {
+  if (e.kind != motion::EffectKind::Term) return std::string(motion::effect_name(e.kind)) + "|" + dep;
+  return std::string(motion::channel_name(e.channel)) + "|" + (e.form == motion::Form::Noise ? "noise" : "mean") + "|" + dep;
+}
+
+// spec_fn builds the hidden effect for the names of this seed; kind: the accepted claims without the dependence,
+// separated by ','; the dependence is the categorical (true), numeric (false) or fixed_dep (a '/' list).
 template <typename SpecFn>
 Outcome run(SpecFn spec_fn, const std::string& kind, bool expect_dep_cat_or_num_or_fixed, int seeds, int episodes,
             bool collided = false, const char* fixed_dep = nullptr, int coverage_param = 0) {
@@ -54,15 +64,25 @@ Outcome run(SpecFn spec_fn, const std::string& kind, bool expect_dep_cat_or_num_
     ++o.runs;
     const auto& top = d.candidates.at(0);
     const auto j = top.fit.effect.to_json();
-    const std::string dep = j["depends_on"].is_null() ? "" : j["depends_on"].get<std::string>();
-    const std::string want_dep = fixed_dep ? fixed_dep : expect_dep_cat_or_num_or_fixed ? n.cat : n.num;
-    const bool right = d.missing_effect_found && std::string(motion::effect_name(top.fit.effect.kind)) == kind && dep == want_dep;
+    const std::string dep = j["depends_on"].is_null() ? "none" : j["depends_on"].get<std::string>();
+    const std::string want_deps = fixed_dep ? fixed_dep : expect_dep_cat_or_num_or_fixed ? n.cat : n.num;
+    bool right = false;
+    for (size_t a = 0; a <= kind.size();) {
+      const size_t b = std::min(kind.find(',', a), kind.size());
+      for (size_t p = 0; p <= want_deps.size();) {
+        const size_t q = std::min(want_deps.find('/', p), want_deps.size());
+        right |= claim(top.fit.effect, dep) == kind.substr(a, b - a) + "|" + want_deps.substr(p, q - p);
+        p = q + 1;
+      }
+      a = b + 1;
+    }
+    right &= d.missing_effect_found;
     o.first_right += right;
     if (!right) ADD_FAILURE() << "seed " << s << ": top " << top.fit.effect.label() << " dBIC " << top.delta_bic << "; " << d.conclusion;
     o.held_gain += top.heldout_delta_nll_per_step < 0 && d.ladder.size() == 1;
     // The fitted interval covers the truth (first block with a non-zero true value, parameter coverage_param).
-    if (right && top.fit.effect.values.size() == hidden.values.size()) {
-      const int P = motion::params_per_block(hidden.kind);
+    if (right && top.fit.effect.values.size() == hidden.values.size() && top.fit.effect.named_as() == kind_name(hidden)) {
+      const int P = hidden.params_per_block();
       for (size_t b = 0; b < hidden.values.size() / static_cast<size_t>(P); ++b) {
         const size_t k = b * static_cast<size_t>(P) + static_cast<size_t>(coverage_param);
         if (hidden.values[k] == 0.0) continue;
@@ -90,70 +110,70 @@ nlohmann::json J(const std::string& s) { return nlohmann::json::parse(s); }
 TEST(Diagnose, FindsHalfSigmaSlipOnAFloorLevelAt6000Steps) {
   const auto o = run([](const Names& n) {
     return J(R"({"effect":"slip","actions":["forward"],"depends_on":")" + n.cat + R"(","levels":["carpet","tile","wood"],"values":[[-0.0072],[0],[0]]})");
-  }, "slip", true, 10, 60);
+  }, "unseen|mean", true, 10, 60);
   expect_rates(o);
 }
 
 TEST(Diagnose, FindsGainWithANumericCovariate) {
   const auto o = run([](const Names& n) {
     return J(R"({"effect":"gain","depends_on":")" + n.num + R"(","covariate_type":"numeric","center":12,"values":[[0.02]]})");
-  }, "gain", false, 10, 20);
-  expect_rates(o);
+  }, "seen|mean", false, 10, 20);
+  expect_rates(o, false);
 }
 
 TEST(Diagnose, FindsNoiseScale) {
   const auto o = run([](const Names& n) {
     return J(R"({"effect":"noise_scale","target":"odometry","depends_on":")" + n.cat + R"(","levels":["carpet","tile","wood"],"values":[[0.5],[0],[0]]})");
-  }, "noise_scale", true, 10, 20);
+  }, "odometry|noise", true, 10, 20);
   expect_rates(o);
 }
 
 TEST(Diagnose, FindsBacklash) {
   const auto o = run([](const Names&) {
     return J(R"({"effect":"backlash","actions":["turn_left","turn_right"],"depends_on":"previous_action","values":[[0],[0],[-0.04],[-0.04]]})");
-  }, "backlash", true, 10, 20, false, "previous_action", 0);
-  expect_rates(o);
+  }, "unseen|mean", true, 10, 20, false, "previous_action/action_x_previous", 0);
+  expect_rates(o, false);
 }
 
 TEST(Diagnose, FindsOdometryDrift) {
   const auto o = run([](const Names&) {
     return J(R"({"effect":"odometry_drift","values":[[0.0004, 0.0003, 0.0002]]})");
-  }, "odometry_drift", true, 10, 20, false, "");
+  }, "odometry_drift", true, 10, 20, false, "none");
   expect_rates(o);
 }
 
 TEST(Diagnose, FindsSlope) {
   const auto o = run([](const Names&) {
     return J(R"({"effect":"slope","depends_on":"heading","values":[[0.002, -0.0015]]})");
-  }, "slope", true, 10, 20, false, "heading");
+  }, "slope,unseen|mean", true, 10, 20, false, "heading");
   expect_rates(o);
 }
 
 TEST(Diagnose, FindsCollisionSlide) {
   const auto o = run([](const Names&) {
     return J(R"({"effect":"collision_slide","actions":["forward"],"depends_on":"collided","values":[[-0.3, 0.5]]})");
-  }, "collision_slide", true, 10, 20, true, "collided");
+  }, "collision_slide,unseen|mean", true, 10, 20, true, "collided");
   expect_rates(o);
 }
 
 TEST(Diagnose, FindsBias) {
   const auto o = run([](const Names&) {
     return J(R"({"effect":"bias","actions":["forward"],"values":[[0, 0.002, 0.0]]})");
-  }, "bias", true, 10, 20, false, "", 1);
-  expect_rates(o);
+  }, "seen|mean", true, 10, 20, false, "none", 1);
+  expect_rates(o, false);
 }
 
 TEST(Diagnose, FindsOdometryScale) {
   const auto o = run([](const Names&) {
     return J(R"({"effect":"scale","target":"odometry","values":[[0.01]]})");
-  }, "scale", true, 10, 20, false, "");
+  }, "odometry|mean", true, 10, 20, false, "none");
   expect_rates(o);
 }
 
 TEST(Diagnose, FindsMixture) {
   const auto o = run([](const Names&) {
     return J(R"({"effect":"mixture","actions":["forward"],"values":[[0.15, 0.225, 0.0, 0.0, 4e-5, 0, 0, 2e-5, 0, 1e-6]]})");
-  }, "mixture", true, 10, 20, false, "");
+  }, "mixture", true, 10, 20, false, "none");
   expect_rates(o, false);
 }
 

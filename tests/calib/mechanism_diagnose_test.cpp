@@ -1,0 +1,129 @@
+// `diagnose` scored on causes it was not built from: logs of the mechanism-level robot (mechanism.h), diagnosed
+// against a base model refitted from a null log of the same robot, as a user would build one for a new robot.
+// ANS_MECH_SEEDS (default 2) sets the seeds per mechanism; ANS_MECH_TABLE=1 prints the confusion table
+// (docs/CALIBRATION.md).
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+
+#include <nlohmann/json.hpp>
+
+#include "calib/base_fit.h"
+#include "calib/diagnose.h"
+#include "tests/calib/mechanism.h"
+
+using namespace ans;
+using namespace ans::calib;
+
+namespace {
+
+int env_int(const char* name, int fallback) {
+  const char* v = std::getenv(name);
+  return v && *v ? std::atoi(v) : fallback;
+}
+
+struct Claim {
+  std::string channel, covariate, form;  // form: mean, noise, mode, drift
+  std::string text() const { return channel + " " + form + " / " + covariate; }
+};
+
+Claim claim_of(const motion::Effect& e) {
+  using motion::EffectKind;
+  const auto j = e.to_json();
+  const std::string dep = j["depends_on"].is_null() ? "none" : j["depends_on"].get<std::string>();
+  switch (e.kind) {
+    case EffectKind::Term:
+      return {std::string(motion::channel_name(e.channel)), dep,
+              e.form == motion::Form::Noise ? "noise" : e.form == motion::Form::Mode ? "mode" : "mean"};
+    case EffectKind::Slope: return {"unseen", "heading", "mean"};
+    case EffectKind::CollisionSlide: return {"unseen", "collided", "mean"};
+    case EffectKind::Mixture: return {e.target == motion::Target::Odometry ? "odometry" : "seen", "none", "mode"};
+    case EffectKind::OdometryDrift: return {"odometry", "none", "drift"};
+    default: return {"?", dep, std::string(motion::effect_name(e.kind))};
+  }
+}
+
+bool same_covariate(const std::string& a, const std::string& b) {
+  const auto prev = [](const std::string& s) { return s == "previous_action" || s == "action_x_previous"; };
+  return a == b || (prev(a) && prev(b));
+}
+
+bool matches(const Claim& c, const mech::Truth& t) {
+  const std::string form = t.form == "offset" || t.form == "scale" ? "mean" : t.form;
+  return c.channel == t.channel && same_covariate(c.covariate, t.covariate) && c.form == form;
+}
+
+// 60 train + 30 held-out episodes of 100 steps (6,000 / 3,000 steps); base refitted from a 60-episode null log.
+Diagnosis diagnose_mechanisms(const std::vector<mech::Mechanism>& hidden, uint64_t seed, int max_effects) {
+  const mech::Robot robot;
+  mech::Scenario null_run;
+  null_run.episodes = 60;
+  null_run.seed = 5000 + seed;
+  const auto null_log = mech::generate(robot, null_run);
+  const auto base = refit_base(motion::MotionModel::builtin("ideal"),
+                               make_step_set(null_log, std::vector<bool>(null_log.episodes.size(), true)))
+                        .model;
+  mech::Scenario s;
+  s.hidden = hidden;
+  s.episodes = 90;
+  s.seed = seed;
+  const auto log = mech::generate(robot, s);
+  std::vector<bool> held(log.episodes.size(), false);
+  for (size_t e = 60; e < held.size(); ++e) held[e] = true;
+  DiagnoseOptions opt;
+  opt.max_effects = max_effects;
+  auto d = diagnose(base, log, held, opt);
+  if (env_int("ANS_MECH_TABLE", 0) >= 2) {
+    for (const auto& e : base.effects) std::printf("  base: %s %s\n", e.label().c_str(), e.to_json()["values"].dump().c_str());
+    for (size_t i = 0; i < d.candidates.size() && i < static_cast<size_t>(env_int("ANS_MECH_CANDS", 6)); ++i)
+      std::printf("  cand %zu: %s %s dBIC %.1f held %.4f\n", i, d.candidates[i].fit.effect.label().c_str(), d.candidates[i].fit.effect.to_json()["values"].dump().c_str(),
+                  d.candidates[i].delta_bic, d.candidates[i].heldout_delta_nll_per_step);
+  }
+  return d;
+}
+
+}  // namespace
+
+TEST(MechanismDiagnosis, NamesChannelCovariateAndFormOfEachHiddenCause) {
+  const int seeds = env_int("ANS_MECH_SEEDS", 2);
+  const bool table = env_int("ANS_MECH_TABLE", 0) != 0;
+  int right = 0, runs = 0, held_gain = 0, found = 0;
+  std::map<std::string, std::map<std::string, int>> confusion;
+  for (const auto m : mech::all_mechanisms()) {
+    const auto truths = mech::truth(m);
+    for (int s = 0; s < seeds; ++s) {
+      const Diagnosis d = diagnose_mechanisms({m}, 100 + static_cast<uint64_t>(s), 1);
+      ++runs;
+      std::string got = "nothing found";
+      bool ok = false;
+      if (d.missing_effect_found && d.ladder.size() >= 2) {
+        ++found;
+        const motion::Effect& top = d.fitted.effects.back();
+        const Claim c = claim_of(top);
+        got = c.text();
+        for (const auto& t : truths) ok |= matches(c, t);
+        held_gain += d.ladder[1].heldout_nll_per_step < d.ladder[0].heldout_nll_per_step;
+      }
+      right += ok;
+      ++confusion[std::string(mech::name(m))][got];
+      if (!ok) ADD_FAILURE() << mech::name(m) << " seed " << s << ": got " << got << "; " << d.conclusion;
+      if (table) std::printf("| %s | %d | %s | %s |\n", std::string(mech::name(m)).c_str(), s, got.c_str(), ok ? "right" : "WRONG");
+    }
+  }
+  std::printf("named right: %d / %d; held-out NLL fell in %d of %d found\n", right, runs, held_gain, found);
+  EXPECT_GE(right * 10, runs * 9);
+  EXPECT_EQ(held_gain, found);
+}
+
+TEST(MechanismDiagnosis, NullLogsWithDecoysRaiseNoAlarm) {
+  const int seeds = env_int("ANS_MECH_SEEDS", 2) * 2;
+  int alarms = 0;
+  for (int s = 0; s < seeds; ++s) {
+    const Diagnosis d = diagnose_mechanisms({}, 900 + static_cast<uint64_t>(s), 0);
+    alarms += d.missing_effect_found;
+    if (d.missing_effect_found) ADD_FAILURE() << "seed " << s << ": " << d.conclusion;
+  }
+  EXPECT_EQ(alarms, 0);
+}
