@@ -227,6 +227,73 @@ Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, 
   for (int round = 0; round < std::max(1, opt.max_effects); ++round) {
     auto cands = score_candidates(current, train, held, opt);
     const Candidate* pick = choose(cands);
+    // Simplest sufficient first: a mean change by level whose levels mostly share one value (two causes, one of them
+    // everywhere) gives way to the same change without the dependence when that explains half its gain.
+    Candidate simpler;
+    if (pick && pick->fit.effect.kind == EffectKind::Term && mean_form(pick->fit.effect) &&
+        (pick->fit.effect.dependency == DependencyType::Categorical ||
+         pick->fit.effect.dependency == DependencyType::PreviousAction ||
+         pick->fit.effect.dependency == DependencyType::ActionPrevious)) {
+      Effect flat = pick->fit.effect;
+      flat.dependency = DependencyType::None;
+      flat.depends_on.clear();
+      flat.levels.clear();
+      flat.values.assign(static_cast<size_t>(flat.params_per_block()), 0.0);
+      const auto base_train = step_log_likelihoods(current.bind(log.schema), train);
+      const auto base_held = step_log_likelihoods(current.bind(log.schema), held);
+      FittedEffect best;
+      best.delta_ll = -1e300;
+      for (motion::Channel ch : {motion::Channel::Seen, motion::Channel::Unseen, motion::Channel::Odometry}) {
+        flat.channel = ch;
+        flat.target = ch == motion::Channel::Odometry ? Target::Odometry : Target::Actuation;
+        FittedEffect f = fit_effect(current, flat, train, base_train);
+        if (f.delta_ll > best.delta_ll) best = std::move(f);
+      }
+      simpler = score_fitted(current, best, train, held, base_held, opt);
+      // Two rungs ahead: the level change then the flat one, against the flat one then the level change.
+      if (simpler.significant && simpler.fit.delta_ll >= 0.25 * pick->fit.delta_ll) {
+        const auto then = [&](const Effect& one, const Effect& two) {
+          motion::MotionModel m = current;
+          m.effects.push_back(one);
+          Effect t = two;
+          std::fill(t.values.begin(), t.values.end(), 0.0);
+          return fit_effect(m, t, train, step_log_likelihoods(m.bind(log.schema), train)).delta_ll;
+        };
+        const double level_first = pick->fit.delta_ll + then(pick->fit.effect, simpler.fit.effect);
+        const double flat_first = simpler.fit.delta_ll + then(simpler.fit.effect, pick->fit.effect);
+        if (flat_first > level_first + 10.0) pick = &simpler;
+      }
+    }
+    // The same change on more actions (a floor slips under turns too): the widest that is better by BIC.
+    Candidate wider;
+    if (pick && pick->fit.effect.kind == EffectKind::Term && pick->fit.effect.actions_mask != 7 &&
+        pick->fit.effect.dependency != DependencyType::ActionPrevious) {
+      const auto base_train = step_log_likelihoods(current.bind(log.schema), train);
+      const auto base_held = step_log_likelihoods(current.bind(log.schema), held);
+      const Candidate* best = pick;
+      // An offset of forward's x is a scale there (one step length); as a scale it can also cover the turns.
+      const Effect& p0 = pick->fit.effect;
+      const bool as_scale = p0.form == motion::Form::Offset && p0.component == 0 && p0.actions_mask == 1;
+      for (uint8_t mask : {uint8_t{6}, uint8_t{7}}) {
+        if ((mask & p0.actions_mask) != p0.actions_mask || mask == p0.actions_mask) continue;
+        for (bool scale : {false, true}) {
+          if (scale && !as_scale) continue;
+          Effect e = p0;
+          e.actions_mask = mask;
+          if (scale) {
+            e.form = motion::Form::Scale;
+            e.component = -1;
+          }
+          e.values.assign(static_cast<size_t>(e.blocks() * e.params_per_block()), 0.0);
+          Candidate c = score_fitted(current, fit_effect(current, e, train, base_train), train, held, base_held, opt);
+          if (c.significant && c.delta_bic < best->delta_bic - 10.0) {
+            wider = std::move(c);
+            best = &wider;
+          }
+        }
+      }
+      pick = best;
+    }
     // The channel from the signature: the same change fitted in each channel; a clearly better one replaces it.
     ChannelEvidence ev;
     Candidate switched;
@@ -248,8 +315,10 @@ Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, 
     if (round == 0) {
       d.candidates = cands;
       if (pick) d.evidence = ev.effect.empty() ? channel_evidence(current, pick->fit.effect, train) : ev;
-      if (pick && pick != &cands[0] && pick != &switched) d.preferred_mean_over = cands[0].fit.effect.label();
-      if (pick == &switched) d.candidates.insert(d.candidates.begin(), switched);
+      if (pick && pick != &cands[0] && pick != &switched && pick != &simpler && pick != &wider &&
+          mean_form(pick->fit.effect) && !mean_form(cands[0].fit.effect))
+        d.preferred_mean_over = cands[0].fit.effect.label();
+      if (pick == &switched || pick == &simpler || pick == &wider) d.candidates.insert(d.candidates.begin(), *pick);
       if (pick) first_pick = *pick;
     }
     if (!pick || round >= opt.max_effects) break;

@@ -281,6 +281,10 @@ FittedEffect fit_effect(const motion::MotionModel& base, motion::Effect effect, 
       std::copy(r.x.begin(), r.x.end(), values.begin() + blk * P);
       if (unseen_noise)
         for (int k = 0; k < P; ++k) values[blk * P + k] = std::abs(values[blk * P + k]);
+      if (mode) {  // the likelihood treats a weight beyond 0.5 as 0.5
+        values[blk * P] = std::clamp(values[blk * P], 0.0, 0.5);
+        values[blk * P + 1] = std::max(values[blk * P + 1], 0.0);
+      }
       const auto se = standard_errors(r.hessian);
       for (int k = 0; k < P; ++k) {
         const double v = values[blk * P + k];

@@ -125,6 +125,39 @@ void residual_plots(std::ostringstream& o, const nlohmann::json& cmp) {
   }
 }
 
+// Why the channel: the same change fitted in each channel, and the residual signature per level (an unseen change
+// moves the actuation and the odometry error with opposite signs, a seen one the actuation only, a sensor one the
+// odometry only).
+void signature_section(std::ostringstream& o, const nlohmann::json& ev) {
+  o << "<h2>Why this channel: " << html_escape(ev["effect"].get<std::string>()) << "</h2><p>"
+    << html_escape(ev["summary"].get<std::string>()) << "</p>";
+  if (ev.contains("switched_from"))
+    o << "<p>The best-scoring candidate was " << html_escape(ev["switched_from"].get<std::string>())
+      << "; the same change explains more in the channel above.</p>";
+  const auto& g = ev["train_delta_log_likelihood"];
+  o << "<table><tr><th>channel</th><th>train log-likelihood gain of the same change</th></tr>";
+  for (const char* ch : {"seen", "unseen", "odometry"})
+    o << "<tr><td>" << ch << "</td><td>" << num(g[ch].get<double>(), 6) << "</td></tr>";
+  o << "</table>";
+  const std::string comp = ev["component"].get<std::string>();
+  const bool angle = comp == "theta";
+  const double unit = angle ? 180.0 / 3.14159265358979323846 : 1000.0;
+  Series act{"actuation residual", {}, {}, false}, odo{"odometry-error residual", {}, {}, true};
+  std::vector<std::string> ticks;
+  int k = 0;
+  for (const auto& l : ev["levels"]) {
+    if (l["steps"].get<int>() == 0) continue;
+    ticks.push_back(l["level"].get<std::string>());
+    act.x.push_back(k), odo.x.push_back(k);
+    act.y.push_back(l["actuation_residual"].get<double>() * unit);
+    odo.y.push_back(l["odometry_residual"].get<double>() * unit);
+    ++k;
+  }
+  if (!ticks.empty())
+    o << plot("residual signature per level (" + comp + ")", "level", std::string("mean residual (") + (angle ? "deg" : "mm") + ")",
+              {act, odo}, false, false, ticks, false, true);
+}
+
 }  // namespace
 
 std::string report_html(const ReportInput& in) {
@@ -155,6 +188,7 @@ std::string report_html(const ReportInput& in) {
         << html_escape(c["explanation"].get<std::string>()) << "</td></tr>";
     }
     o << "</table>";
+    if (d.contains("channel_evidence")) signature_section(o, d["channel_evidence"]);
   }
   if (in.compare) {
     const auto& c = *in.compare;

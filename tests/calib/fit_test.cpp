@@ -3,8 +3,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include "calib/base_fit.h"
 #include "calib/diagnose.h"
 #include "calib/metrics.h"
+#include "common/error.h"
+#include "tests/calib/mechanism.h"
 #include "tests/calib/synthetic.h"
 
 using namespace ans;
@@ -75,4 +78,123 @@ TEST(Fit, RefitsSeveralEffectsTogether) {
   ASSERT_EQ(r.model.effects.size(), 2u);
   EXPECT_NEAR(r.model.effects[0].values[0], -0.03, 0.006);
   EXPECT_NEAR(r.model.effects[1].values[2], 0.003, 0.0005);
+}
+
+namespace {
+
+// A mechanism-level log (tests/calib/mechanism.h) and a base refitted from a null log of the same robot.
+struct MechanismCase {
+  MeasurementLog log;
+  motion::MotionModel base;
+  std::vector<bool> held;
+};
+
+MechanismCase mechanism_case(std::vector<mech::Mechanism> hidden, uint64_t seed) {
+  MechanismCase c;
+  mech::Scenario null_run;
+  null_run.seed = 7000 + seed;
+  const auto null_log = mech::generate(mech::Robot{}, null_run);
+  c.base = refit_base(motion::MotionModel::builtin("ideal"),
+                      make_step_set(null_log, std::vector<bool>(null_log.episodes.size(), true)))
+               .model;
+  mech::Scenario s;
+  s.hidden = std::move(hidden);
+  s.episodes = 90;
+  s.seed = seed;
+  c.log = mech::generate(mech::Robot{}, s);
+  c.held.assign(c.log.episodes.size(), false);
+  for (size_t e = 60; e < c.held.size(); ++e) c.held[e] = true;
+  return c;
+}
+
+double heldout_nll(const motion::MotionModel& m, const MechanismCase& c) {
+  const auto set = make_step_set(c.log, c.held);
+  const auto ll = step_log_likelihoods(m.bind(c.log.schema), set);
+  double s = 0;
+  for (double v : ll) s -= v;
+  return s / static_cast<double>(ll.size());
+}
+
+}  // namespace
+
+TEST(Fit, AUserExpressionEffectLowersHeldOutNllAndRecoversThePhysics) {
+  // An off-centre payload pulls the robot sideways while it drives (mechanism payload_pull: -0.8 deg of yaw per kg
+  // per metre, so -0.2 deg per kg on a 0.25 m step). The user writes that mechanism as an expression by hand.
+  const auto c = mechanism_case({mech::Mechanism::PayloadPull}, 31);
+  const auto spec = nlohmann::json::parse(
+      R"({"effect":"term","channel":"unseen","form":"offset","component":"theta","actions":["forward"],
+          "expr":"pull * payload_kg * 0.25","parameters":["pull"]})");
+  std::vector<bool> train(c.held.size());
+  for (size_t i = 0; i < train.size(); ++i) train[i] = !c.held[i];
+  const auto r = fit_model(c.base, {motion::Effect::from_json(spec)}, make_step_set(c.log, train));
+  EXPECT_LT(heldout_nll(r.model, c), heldout_nll(c.base, c) - 0.05);
+  const auto& e = r.model.effects.back();
+  ASSERT_EQ(e.parameters, std::vector<std::string>{"pull"});
+  EXPECT_NEAR(e.values[0], deg2rad(-0.8), deg2rad(0.08)) << "rad per kg per metre";
+  EXPECT_LE(e.intervals[0], e.values[0]);
+  EXPECT_GE(e.intervals[1], e.values[0]);
+  // The model file keeps the expression and reloads.
+  const auto j = r.model.to_json();
+  const auto back = motion::MotionModel::from_json(j, "round trip");
+  EXPECT_EQ(back.effects.back().expr, "pull * payload_kg * 0.25");
+}
+
+TEST(Fit, ABadExpressionIsOneClearError) {
+  const auto bad = [](const char* expr, const char* params) {
+    try {
+      motion::Effect::from_json(nlohmann::json::parse(std::string(R"({"effect":"term","channel":"seen","form":"offset","component":"x","expr":")") +
+                                                      expr + R"(","parameters":)" + params + "}"));
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(bad("a * (payload_kg", R"(["a"])").find("effect expression 'a * (payload_kg'"), std::string::npos);
+  EXPECT_NE(bad("a * payload_kg", R"(["b"])").find("parameter 'b' does not appear"), std::string::npos);
+  // A name the logs lack is caught when the model meets the logs.
+  motion::MotionModel m = motion::MotionModel::builtin("locobot");
+  m.effects.push_back(motion::Effect::from_json(nlohmann::json::parse(
+      R"({"effect":"term","channel":"seen","form":"offset","component":"x","expr":"a * payload_lb","parameters":["a"]})")));
+  motion::CovariateSchema schema;
+  schema.numeric = {"payload_kg"};
+  try {
+    m.bind(schema);
+    ADD_FAILURE() << "bound an expression over a missing column";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'payload_lb' is not a parameter, a numeric covariate of the logs or a built-in"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(Fit, TheFittedModelReproducesTheMechanismsSignatureInSimulation) {
+  // Close the loop on a cause the tool was not built from: surface slip on carpet. diagnose, fit the chosen effect,
+  // simulate the log's actions with the fitted model, compare conditional means per floor with the measurement.
+  const auto c = mechanism_case({mech::Mechanism::SurfaceSlip}, 32);
+  DiagnoseOptions opt;
+  opt.max_effects = 1;
+  const auto d = diagnose(c.base, c.log, c.held, opt);
+  ASSERT_TRUE(d.missing_effect_found) << d.conclusion;
+  const auto sim = simulate(d.fitted, c.log, 33);
+  const auto mean_forward = [](const MeasurementLog& log, const std::string& floor, bool odometry) {
+    const auto set = make_step_set(log, std::vector<bool>(log.episodes.size(), true));
+    const int fi = log.schema.categorical_index("floor");
+    double s = 0;
+    int n = 0;
+    for (size_t i = 0; i < set.size(); ++i) {
+      if (set.steps[i].action != motion::Action::Forward) continue;
+      const int32_t code = set.contexts[i].categorical_codes[static_cast<size_t>(fi)];
+      if (log.schema.categorical[static_cast<size_t>(fi)].levels[static_cast<size_t>(code)] != floor) continue;
+      s += odometry ? set.steps[i].o.x : set.steps[i].u.x;
+      ++n;
+    }
+    return s / n;
+  };
+  for (const char* floor : {"carpet", "tile", "wood"})
+    for (bool odometry : {false, true})
+      EXPECT_NEAR(mean_forward(sim, floor, odometry), mean_forward(c.log, floor, odometry), 0.003)
+          << floor << (odometry ? " odometry" : " truth");
+  // The slip itself: carpet 3 % short in truth, not in odometry, in the simulation as measured.
+  EXPECT_NEAR(mean_forward(sim, "carpet", false) / mean_forward(sim, "tile", false), 0.97, 0.006);
+  EXPECT_NEAR(mean_forward(sim, "carpet", true) / mean_forward(sim, "tile", true), 1.0, 0.006);
 }

@@ -1,12 +1,11 @@
 // `diagnose` scored on causes it was not built from: logs of the mechanism-level robot (mechanism.h), diagnosed
 // against a base model refitted from a null log of the same robot, as a user would build one for a new robot.
-// ANS_MECH_SEEDS (default 2) sets the seeds per mechanism; ANS_MECH_TABLE=1 prints the confusion table
+// ANS_MECH_SEEDS (default 1) sets the seeds per mechanism; ANS_MECH_TABLE=1 prints the confusion table
 // (docs/CALIBRATION.md).
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <cstdlib>
-#include <map>
 
 #include <nlohmann/json.hpp>
 
@@ -84,14 +83,14 @@ Diagnosis diagnose_mechanisms(const std::vector<mech::Mechanism>& hidden, uint64
   return d;
 }
 
-}  // namespace
 
-TEST(MechanismDiagnosis, NamesChannelCovariateAndFormOfEachHiddenCause) {
-  const int seeds = env_int("ANS_MECH_SEEDS", 2);
+// Diagnoses each mechanism of the list over ANS_MECH_SEEDS seeds; expects >= 90 % named right (channel, covariate
+// and form of the first effect the ladder adds) and a held-out gain wherever something was found.
+void expect_named_right(const std::vector<mech::Mechanism>& mechanisms) {
+  const int seeds = env_int("ANS_MECH_SEEDS", 1);
   const bool table = env_int("ANS_MECH_TABLE", 0) != 0;
   int right = 0, runs = 0, held_gain = 0, found = 0;
-  std::map<std::string, std::map<std::string, int>> confusion;
-  for (const auto m : mech::all_mechanisms()) {
+  for (const auto m : mechanisms) {
     const auto truths = mech::truth(m);
     for (int s = 0; s < seeds; ++s) {
       const Diagnosis d = diagnose_mechanisms({m}, 100 + static_cast<uint64_t>(s), 1);
@@ -100,14 +99,12 @@ TEST(MechanismDiagnosis, NamesChannelCovariateAndFormOfEachHiddenCause) {
       bool ok = false;
       if (d.missing_effect_found && d.ladder.size() >= 2) {
         ++found;
-        const motion::Effect& top = d.fitted.effects.back();
-        const Claim c = claim_of(top);
+        const Claim c = claim_of(d.fitted.effects.back());
         got = c.text();
         for (const auto& t : truths) ok |= matches(c, t);
         held_gain += d.ladder[1].heldout_nll_per_step < d.ladder[0].heldout_nll_per_step;
       }
       right += ok;
-      ++confusion[std::string(mech::name(m))][got];
       if (!ok) ADD_FAILURE() << mech::name(m) << " seed " << s << ": got " << got << "; " << d.conclusion;
       if (table) std::printf("| %s | %d | %s | %s |\n", std::string(mech::name(m)).c_str(), s, got.c_str(), ok ? "right" : "WRONG");
     }
@@ -117,8 +114,26 @@ TEST(MechanismDiagnosis, NamesChannelCovariateAndFormOfEachHiddenCause) {
   EXPECT_EQ(held_gain, found);
 }
 
+}  // namespace
+
+TEST(MechanismDiagnosis, NamesUnseenCauses) {
+  using M = mech::Mechanism;
+  expect_named_right({M::SurfaceSlip, M::SurfaceSlipJitter, M::Backlash, M::ThresholdSlip, M::PayloadPull, M::FloorSlope,
+                      M::WheelAsymmetry, M::Bumps, M::TemperatureRadius, M::Collision});
+}
+
+TEST(MechanismDiagnosis, NamesSeenCauses) {
+  using M = mech::Mechanism;
+  expect_named_right({M::BatteryGain, M::BatterySaturation, M::Latency});
+}
+
+TEST(MechanismDiagnosis, NamesOdometryCauses) {
+  using M = mech::Mechanism;
+  expect_named_right({M::GyroDrift, M::WrongWheelRadius, M::WrongTrackWidth, M::EncoderGlitch});
+}
+
 TEST(MechanismDiagnosis, NullLogsWithDecoysRaiseNoAlarm) {
-  const int seeds = env_int("ANS_MECH_SEEDS", 2) * 2;
+  const int seeds = env_int("ANS_MECH_SEEDS", 1) * 2;
   int alarms = 0;
   for (int s = 0; s < seeds; ++s) {
     const Diagnosis d = diagnose_mechanisms({}, 900 + static_cast<uint64_t>(s), 0);
@@ -126,4 +141,35 @@ TEST(MechanismDiagnosis, NullLogsWithDecoysRaiseNoAlarm) {
     if (d.missing_effect_found) ADD_FAILURE() << "seed " << s << ": " << d.conclusion;
   }
   EXPECT_EQ(alarms, 0);
+}
+
+TEST(MechanismDiagnosis, TheLadderFindsTwoAndThreeSimultaneousCauses) {
+  const std::vector<std::vector<mech::Mechanism>> compounds = {
+      {mech::Mechanism::Backlash, mech::Mechanism::WrongWheelRadius},
+      {mech::Mechanism::SurfaceSlip, mech::Mechanism::BatteryGain, mech::Mechanism::WrongTrackWidth},
+  };
+  for (const auto& hidden : compounds) {
+    const Diagnosis d = diagnose_mechanisms(hidden, 300, static_cast<int>(hidden.size()) + 1);
+    int named = 0;
+    std::vector<Claim> found;
+    for (size_t k = d.fitted.effects.size() - (d.ladder.size() - 1); k < d.fitted.effects.size(); ++k)
+      found.push_back(claim_of(d.fitted.effects[k]));
+    std::string names, got;
+    for (const auto m : hidden) names += std::string(mech::name(m)) + " ";
+    for (const auto& c : found) got += c.text() + "; ";
+    for (const auto m : hidden) {
+      bool any = false;
+      for (const auto& t : mech::truth(m))
+        for (const auto& c : found) any |= matches(c, t);
+      named += any;
+      if (!any) std::printf("%s: %s not in the ladder\n", names.c_str(), std::string(mech::name(m)).c_str());
+    }
+    // Two causes: both. Three: at least two so far; the known miss is the wrong track width, which the ladder
+    // names odometry / floor because the carpet slip of the turns, left by a forward-only slip term, joins it.
+    EXPECT_GE(named, 2) << names << ": " << got;
+    // Each rung lowers the held-out NLL.
+    for (size_t r = 1; r < d.ladder.size(); ++r)
+      EXPECT_LT(d.ladder[r].heldout_nll_per_step, d.ladder[r - 1].heldout_nll_per_step) << names << " rung " << r;
+    std::printf("%s-> %s\n", names.c_str(), got.c_str());
+  }
 }

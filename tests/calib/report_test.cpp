@@ -54,6 +54,10 @@ TEST(Report, IsSelfContainedWithThePlots) {
   EXPECT_NE(html.find("residual vs volts"), std::string::npos);
   EXPECT_NE(html.find("translation error vs segment length"), std::string::npos);
   EXPECT_NE(html.find("trajectory"), std::string::npos);
+  // Why the channel: the three channels' gains and the per-level signature plot.
+  EXPECT_NE(html.find("Why this channel"), std::string::npos);
+  EXPECT_NE(html.find("residual signature per level"), std::string::npos);
+  EXPECT_NE(html.find("<td>unseen</td>"), std::string::npos);
 }
 
 TEST(Report, RendersInHeadlessChromium) {
