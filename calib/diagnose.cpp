@@ -130,7 +130,9 @@ Candidate score_fitted(const motion::MotionModel& model, FittedEffect fit, const
   double d = 0.0;
   for (size_t k = 0; k < ll.size(); ++k) d += ll[k] - base_held[k];
   c.heldout_delta_nll_per_step = heldout.size() ? -d / static_cast<double>(heldout.size()) : 0.0;
-  c.significant = c.fit.num_params > 0 && c.delta_bic < opt.bic_threshold && c.heldout_delta_nll_per_step < 0.0;
+  // On held-out data it must gain at least one nat per fitted parameter (an AIC-like bar): a change that only
+  // fits the train noise gains about nothing there.
+  c.significant = c.fit.num_params > 0 && c.delta_bic < opt.bic_threshold && d > c.fit.num_params;
   return c;
 }
 

@@ -32,8 +32,13 @@ ChannelEvidence channel_evidence(const motion::MotionModel& model, const Effect&
   ChannelEvidence ev;
   ev.effect = effect.label();
   // The component to show: the term's own, else the action's main one.
-  const bool forward_only = effect.actions_mask == 1;
-  ev.component = effect.kind == EffectKind::Term && effect.component >= 0 ? effect.component : forward_only ? 0 : 2;
+  // The component to show: the term's own, else forward's x when forward is among its actions (the largest motion),
+  // else the turns' theta; the residuals are then taken over the actions that component belongs to.
+  const bool has_forward = (effect.actions_mask & 1u) != 0;
+  ev.component = effect.kind == EffectKind::Term && effect.component >= 0 ? effect.component : has_forward ? 0 : 2;
+  const uint8_t shown_actions = effect.component < 0 || effect.kind != EffectKind::Term
+                                    ? static_cast<uint8_t>(has_forward ? 1u : effect.actions_mask)
+                                    : effect.actions_mask;
   const auto base_ll = step_log_likelihoods(model.bind(train.log->schema), train);
   if (effect.kind == EffectKind::Term) {
     for (Channel ch : {Channel::Seen, Channel::Unseen, Channel::Odometry}) {
@@ -73,22 +78,26 @@ ChannelEvidence channel_evidence(const motion::MotionModel& model, const Effect&
     return ni >= 0 ? train.contexts[i].numeric[static_cast<size_t>(ni)] : 0.0;
   };
   const bool binned = effect.dependency == DependencyType::Numeric || effect.dependency == DependencyType::Time;
+  // A step or hinge splits at its knot; otherwise quartiles.
+  const bool at_knot = binned && effect.kind == EffectKind::Term && effect.shape != motion::Shape::Linear;
   std::vector<double> edges;
-  if (binned) {
+  if (at_knot) {
+    edges = {effect.knot};
+  } else if (binned) {
     for (size_t i = 0; i < train.size(); ++i)
       if (bp.effect_block(idx, train.contexts[i]) >= 0 && std::isfinite(covariate(i))) xs.push_back(covariate(i));
     std::sort(xs.begin(), xs.end());
     for (int q = 1; q < 4 && !xs.empty(); ++q) edges.push_back(xs[xs.size() * static_cast<size_t>(q) / 4]);
   }
-  const size_t nlev = binned ? 4 : effect.dependency == DependencyType::Heading ? 4 : static_cast<size_t>(std::max(1, effect.blocks()));
+  const size_t nlev = at_knot ? 2 : binned ? 4 : effect.dependency == DependencyType::Heading ? 4 : static_cast<size_t>(std::max(1, effect.blocks()));
   std::vector<ChannelEvidence::Level> lv(nlev);
   for (size_t l = 0; l < nlev; ++l) {
     if (binned) {
       std::ostringstream os;
       os.precision(4);
       os << (l == 0 ? "below " : "") << (l == 0 ? edges.empty() ? 0.0 : edges[0] : edges[std::min(l - 1, edges.size() - 1)]);
-      if (l > 0 && l < 3) os << " to " << edges[std::min(l, edges.size() - 1)];
-      if (l == 3) os << " and above";
+      if (l > 0 && l + 1 < nlev) os << " to " << edges[std::min(l, edges.size() - 1)];
+      if (l + 1 == nlev && l > 0) os << " and above";
       lv[l].level = (binned && effect.dependency == DependencyType::Time ? "time " : effect.depends_on + " ") + os.str();
     } else if (effect.dependency == DependencyType::Heading) {
       const char* q[] = {"heading east (-45..45 deg)", "heading north", "heading west", "heading south"};
@@ -101,7 +110,7 @@ ChannelEvidence channel_evidence(const motion::MotionModel& model, const Effect&
   const int c = ev.component;
   for (size_t i = 0; i < train.size(); ++i) {
     const int blk = bp.effect_block(idx, train.contexts[i]);
-    if (blk < 0) continue;
+    if (blk < 0 || !((shown_actions >> motion::index_of(train.steps[i].action)) & 1u)) continue;
     size_t l = static_cast<size_t>(blk);
     if (binned) {
       const double x = covariate(i);

@@ -1,6 +1,7 @@
 #include "server/motion/effect.h"
 
 #include <cmath>
+#include <cstdio>
 
 #include <nlohmann/json.hpp>
 
@@ -265,6 +266,9 @@ std::string Effect::label() const {
   if (kind == EffectKind::Term && numeric_like(dependency) && shape != Shape::Linear) {
     s += ':';
     s += shape_name(shape);
+    char k[32];
+    std::snprintf(k, sizeof k, "@%.4g", knot);
+    s += k;
   }
   if (dependency == DependencyType::Expression) {
     s += '(';
