@@ -245,25 +245,34 @@ Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, 
       const auto base_held = step_log_likelihoods(current.bind(log.schema), held);
       FittedEffect best;
       best.delta_ll = -1e300;
-      for (motion::Channel ch : {motion::Channel::Seen, motion::Channel::Unseen, motion::Channel::Odometry}) {
-        flat.channel = ch;
-        flat.target = ch == motion::Channel::Odometry ? Target::Odometry : Target::Actuation;
-        FittedEffect f = fit_effect(current, flat, train, base_train);
-        if (f.delta_ll > best.delta_ll) best = std::move(f);
+      // Flat in any channel; an offset also as a scale (turning left and right, a scale has opposite offsets).
+      for (bool scale : {false, true}) {
+        if (scale && flat.form != motion::Form::Offset) continue;
+        Effect f0 = flat;
+        if (scale) f0.form = motion::Form::Scale;
+        for (motion::Channel ch : {motion::Channel::Seen, motion::Channel::Unseen, motion::Channel::Odometry}) {
+          f0.channel = ch;
+          f0.target = ch == motion::Channel::Odometry ? Target::Odometry : Target::Actuation;
+          FittedEffect f = fit_effect(current, f0, train, base_train);
+          if (f.delta_ll > best.delta_ll) best = std::move(f);
+        }
       }
       simpler = score_fitted(current, best, train, held, base_held, opt);
-      // Two rungs ahead: the level change then the flat one, against the flat one then the level change.
+      // Two rungs ahead: the level change then the flat one, against the flat one then the level change, each
+      // sequence scored by BIC over the rungs that are significant (a second rung that adds nothing costs nothing).
       if (simpler.significant && simpler.fit.delta_ll >= 0.25 * pick->fit.delta_ll) {
-        const auto then = [&](const Effect& one, const Effect& two) {
+        const double ln_n = std::log(static_cast<double>(std::max<size_t>(train.size(), 2)));
+        const auto score = [&](const FittedEffect& one, const Effect& two) {
           motion::MotionModel m = current;
-          m.effects.push_back(one);
+          m.effects.push_back(one.effect);
           Effect t = two;
           std::fill(t.values.begin(), t.values.end(), 0.0);
-          return fit_effect(m, t, train, step_log_likelihoods(m.bind(log.schema), train)).delta_ll;
+          const FittedEffect f = fit_effect(m, t, train, step_log_likelihoods(m.bind(log.schema), train));
+          double gain = one.delta_ll, params = one.num_params;
+          if (f.num_params * ln_n - 2.0 * f.delta_ll < opt.bic_threshold) gain += f.delta_ll, params += f.num_params;
+          return gain - 0.5 * params * ln_n;
         };
-        const double level_first = pick->fit.delta_ll + then(pick->fit.effect, simpler.fit.effect);
-        const double flat_first = simpler.fit.delta_ll + then(simpler.fit.effect, pick->fit.effect);
-        if (flat_first > level_first + 10.0) pick = &simpler;
+        if (score(simpler.fit, pick->fit.effect) > score(pick->fit, simpler.fit.effect)) pick = &simpler;
       }
     }
     // The same change on more actions (a floor slips under turns too): the widest that is better by BIC.

@@ -1,6 +1,7 @@
 // `diagnose` scored on causes it was not built from: logs of the mechanism-level robot (mechanism.h), diagnosed
 // against a base model refitted from a null log of the same robot, as a user would build one for a new robot.
-// ANS_MECH_SEEDS (default 1) sets the seeds per mechanism; ANS_MECH_TABLE=1 prints the confusion table
+// ANS_MECH_SEEDS (default 1) sets the seeds per mechanism (from ANS_MECH_FIRST_SEED, default 0); ANS_MECH_TABLE=1
+// prints the confusion table
 // (docs/CALIBRATION.md).
 #include <gtest/gtest.h>
 
@@ -87,12 +88,12 @@ Diagnosis diagnose_mechanisms(const std::vector<mech::Mechanism>& hidden, uint64
 // Diagnoses each mechanism of the list over ANS_MECH_SEEDS seeds; expects >= 90 % named right (channel, covariate
 // and form of the first effect the ladder adds) and a held-out gain wherever something was found.
 void expect_named_right(const std::vector<mech::Mechanism>& mechanisms) {
-  const int seeds = env_int("ANS_MECH_SEEDS", 1);
+  const int seeds = env_int("ANS_MECH_SEEDS", 1), first_seed = env_int("ANS_MECH_FIRST_SEED", 0);
   const bool table = env_int("ANS_MECH_TABLE", 0) != 0;
   int right = 0, runs = 0, held_gain = 0, found = 0;
   for (const auto m : mechanisms) {
     const auto truths = mech::truth(m);
-    for (int s = 0; s < seeds; ++s) {
+    for (int s = first_seed; s < first_seed + seeds; ++s) {
       const Diagnosis d = diagnose_mechanisms({m}, 100 + static_cast<uint64_t>(s), 1);
       ++runs;
       std::string got = "nothing found";
