@@ -71,25 +71,6 @@ double term_value(const Effect& e, const double* p, double x, const StepContext&
 
 constexpr Vec3 kZero{0.0, 0.0, 0.0};
 
-// Inverse of a symmetric positive definite 3x3 matrix through its Cholesky factor.
-bool inverse_spd3(const Mat3& a, Mat3& inv, double& log_det) {
-  Mat3 l;
-  if (!cholesky3(a, l)) return false;
-  log_det = log_det_from_chol3(l);
-  for (int c = 0; c < 3; ++c) {
-    Vec3 e{0, 0, 0};
-    e[c] = 1.0;
-    const Vec3 y = solve_lower3(l, e);
-    // back-substitute l^T x = y
-    Vec3 x;
-    x[2] = y[2] / l[8];
-    x[1] = (y[1] - l[7] * x[2]) / l[4];
-    x[0] = (y[0] - l[3] * x[1] - l[6] * x[2]) / l[0];
-    for (int r = 0; r < 3; ++r) inv[r * 3 + c] = x[r];
-  }
-  return true;
-}
-
 }  // namespace
 
 int CovariateSchema::numeric_index(std::string_view name) const {

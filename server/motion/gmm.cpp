@@ -40,6 +40,23 @@ Vec3 solve_lower3(const Mat3& l, const Vec3& b) {
   return x;
 }
 
+bool inverse_spd3(const Mat3& a, Mat3& inv, double& log_det) {
+  Mat3 l;
+  if (!cholesky3(a, l)) return false;
+  log_det = log_det_from_chol3(l);
+  for (int c = 0; c < 3; ++c) {
+    Vec3 e{0, 0, 0};
+    e[static_cast<size_t>(c)] = 1.0;
+    const Vec3 z = solve_lower3(l, e);
+    Vec3 v;  // back-substitute l^T v = z
+    v[2] = z[2] / l[8];
+    v[1] = (z[1] - l[7] * v[2]) / l[4];
+    v[0] = (z[0] - l[3] * v[1] - l[6] * v[2]) / l[0];
+    for (int r = 0; r < 3; ++r) inv[static_cast<size_t>(r * 3 + c)] = v[static_cast<size_t>(r)];
+  }
+  return true;
+}
+
 double log_det_from_chol3(const Mat3& l) { return 2.0 * (std::log(l[0]) + std::log(l[4]) + std::log(l[8])); }
 
 double log_sum_exp(const double* v, size_t n) {
@@ -105,12 +122,7 @@ void Gmm3::finalize(const std::string& what) {
 }
 
 double Gmm3::log_pdf(const Vec3& y, double scale, const Gaussian3* extra, double extra_w) const {
-  std::array<double, 17> terms;
-  const double keep = extra ? 1.0 - extra_w : 1.0;
-  size_t n = 0;
-  for (const auto& c : components) terms[n++] = std::log(c.weight * keep) + c.log_pdf(y, scale);
-  if (extra && extra_w > 0.0) terms[n++] = std::log(extra_w) + extra->log_pdf(y, scale);
-  return log_sum_exp(terms.data(), n);
+  return log_pdf(y, Vec3{scale, scale, scale}, extra, extra_w);
 }
 
 double Gmm3::log_pdf(const Vec3& y, const Vec3& scale, const Gaussian3* extra, double extra_w) const {

@@ -55,6 +55,8 @@ class Gmm3 {
 bool cholesky3(const Mat3& a, Mat3& l);                    // lower factor; false when not positive definite
 Vec3 solve_lower3(const Mat3& l, const Vec3& b);           // l x = b
 double log_det_from_chol3(const Mat3& l);
+// Inverse and log determinant of a symmetric positive definite matrix; false when it is not positive definite.
+bool inverse_spd3(const Mat3& a, Mat3& inv, double& log_det);
 double log_sum_exp(const double* v, size_t n);
 
 }  // namespace ans::motion

@@ -8,24 +8,6 @@ namespace {
 
 constexpr double kLog2Pi = 1.8378770664093453;
 
-// Inverse and log determinant of a symmetric positive definite 3x3 matrix; false when not positive definite.
-bool invert_spd(const Mat3& a, Mat3& inv, double& log_det) {
-  Mat3 l;
-  if (!cholesky3(a, l)) return false;
-  log_det = log_det_from_chol3(l);
-  for (int c = 0; c < 3; ++c) {
-    Vec3 e{0, 0, 0};
-    e[static_cast<size_t>(c)] = 1.0;
-    const Vec3 z = solve_lower3(l, e);
-    Vec3 v;
-    v[2] = z[2] / l[8];
-    v[1] = (z[1] - l[7] * v[2]) / l[4];
-    v[0] = (z[0] - l[3] * v[1] - l[6] * v[2]) / l[0];
-    for (int r = 0; r < 3; ++r) inv[static_cast<size_t>(r * 3 + c)] = v[static_cast<size_t>(r)];
-  }
-  return true;
-}
-
 struct Prepared {
   double log_w = 0.0;
   Vec3 mean{};
@@ -44,7 +26,7 @@ int prepare(const MixtureView& m, Prepared* out) {
     p.mean = g.mean;
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) p.cov[static_cast<size_t>(i * 3 + j)] = g.cov[static_cast<size_t>(i * 3 + j)] * m.scale[static_cast<size_t>(i)] * m.scale[static_cast<size_t>(j)];
-    p.ok = invert_spd(p.cov, p.prec, p.log_det);
+    p.ok = inverse_spd3(p.cov, p.prec, p.log_det);
     if (p.ok) ++n;
   };
   for (const auto& g : m.gmm->components) add(g, g.weight * keep);
@@ -105,7 +87,7 @@ JointLogLik unseen_noise_log_likelihood(const MixtureView& act, const MixtureVie
     double ld;
     Vec3 da;
     for (int i = 0; i < 3; ++i) da[static_cast<size_t>(i)] = x[static_cast<size_t>(i)] - pa[a].mean[static_cast<size_t>(i)];
-    if (invert_spd(c, ci, ld)) marg[nm++] = pa[a].log_w - 0.5 * ld - 1.5 * kLog2Pi - 0.5 * quad(ci, da);
+    if (inverse_spd3(c, ci, ld)) marg[nm++] = pa[a].log_w - 0.5 * ld - 1.5 * kLog2Pi - 0.5 * quad(ci, da);
     for (int b = 0; b < nb; ++b) {
       double C[36] = {}, v[6];
       for (int i = 0; i < 3; ++i) {
@@ -145,7 +127,7 @@ int conditional_odometry(const MixtureView& act, const MixtureView& odo, const V
       for (size_t k = 0; k < 3; ++k) c[i * 3 + k] += d1[i] * d1[k] * V[i * 3 + k];
     double ld;
     for (size_t i = 0; i < 3; ++i) da[a][i] = x[i] - pa[a].mean[i];
-    ok[a] = invert_spd(c, mi[a], ld);
+    ok[a] = inverse_spd3(c, mi[a], ld);
     marg[a] = ok[a] ? pa[a].log_w - 0.5 * ld - 1.5 * kLog2Pi - 0.5 * quad(mi[a], da[a]) : -1e300;
     nm += ok[a];
   }
