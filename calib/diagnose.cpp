@@ -229,8 +229,12 @@ Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, 
   for (int round = 0; round < std::max(1, opt.max_effects); ++round) {
     auto cands = score_candidates(current, train, held, opt);
     const Candidate* pick = choose(cands);
+    const motion::BoundModel bound = current.bind(log.schema);
+    const auto base_train = step_log_likelihoods(bound, train);
+    const auto base_held = step_log_likelihoods(bound, held);
     // Simplest sufficient first: a mean change by level whose levels mostly share one value (two causes, one of them
-    // everywhere) gives way to the same change without the dependence when that explains half its gain.
+    // everywhere) gives way to the same change without the dependence when that order scores better by BIC two
+    // rungs ahead.
     Candidate simpler;
     if (pick && pick->fit.effect.kind == EffectKind::Term && mean_form(pick->fit.effect) &&
         (pick->fit.effect.dependency == DependencyType::Categorical ||
@@ -241,8 +245,6 @@ Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, 
       flat.depends_on.clear();
       flat.levels.clear();
       flat.values.assign(static_cast<size_t>(flat.params_per_block()), 0.0);
-      const auto base_train = step_log_likelihoods(current.bind(log.schema), train);
-      const auto base_held = step_log_likelihoods(current.bind(log.schema), held);
       FittedEffect best;
       best.delta_ll = -1e300;
       // Flat in any channel; an offset also as a scale (turning left and right, a scale has opposite offsets).
@@ -279,8 +281,6 @@ Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, 
     Candidate wider;
     if (pick && pick->fit.effect.kind == EffectKind::Term && pick->fit.effect.actions_mask != 7 &&
         pick->fit.effect.dependency != DependencyType::ActionPrevious) {
-      const auto base_train = step_log_likelihoods(current.bind(log.schema), train);
-      const auto base_held = step_log_likelihoods(current.bind(log.schema), held);
       const Candidate* best = pick;
       // An offset of forward's x is a scale there (one step length); as a scale it can also cover the turns.
       const Effect& p0 = pick->fit.effect;
@@ -314,7 +314,6 @@ Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, 
       for (int c = 0; c < 3; ++c)
         if (ev.delta_ll[c] > ev.delta_ll[best] + 5.0) best = c;
       if (best != static_cast<int>(pick->fit.effect.channel)) {
-        const auto base_held = step_log_likelihoods(current.bind(log.schema), held);
         switched = score_fitted(current, ev.fits[best], train, held, base_held, opt);
         if (switched.significant) {
           ev.chosen = std::string(motion::channel_name(switched.fit.effect.channel));

@@ -12,9 +12,6 @@ struct Prepared {
   double log_w = 0.0;
   Vec3 mean{};
   Mat3 cov{};  // scaled
-  Mat3 prec{};
-  double log_det = 0.0;
-  bool ok = false;
 };
 
 int prepare(const MixtureView& m, Prepared* out) {
@@ -26,8 +23,8 @@ int prepare(const MixtureView& m, Prepared* out) {
     p.mean = g.mean;
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) p.cov[static_cast<size_t>(i * 3 + j)] = g.cov[static_cast<size_t>(i * 3 + j)] * m.scale[static_cast<size_t>(i)] * m.scale[static_cast<size_t>(j)];
-    p.ok = inverse_spd3(p.cov, p.prec, p.log_det);
-    if (p.ok) ++n;
+    Mat3 l;
+    if (cholesky3(p.cov, l)) ++n;  // a component that is not positive definite after scaling is left out
   };
   for (const auto& g : m.gmm->components) add(g, g.weight * keep);
   if (m.extra && m.extra_w > 0.0) add(*m.extra, m.extra_w);
