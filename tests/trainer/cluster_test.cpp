@@ -101,6 +101,9 @@ TEST(Cluster, ThreeServersLoseOneAndWorkersTrainerAndEvalCarryOn) {
   const std::string victim = started.substr(at + 4, 2);
   const std::size_t victim_index = static_cast<std::size_t>(victim[1] - '1');
   ASSERT_LT(victim_index, 3u) << started;
+  // Frozen until the kill: its 4 short episodes could otherwise all end before learning is under way, and a kill
+  // after the eval's last step would fail nothing over.
+  ASSERT_EQ(::kill(eval.pid(), SIGSTOP), 0);
 
   // Learning is under way before the kill.
   for (int i = 0; i < 300 && trainer_env_steps(run) < 50; ++i) std::this_thread::sleep_for(100ms);
@@ -108,6 +111,7 @@ TEST(Cluster, ThreeServersLoseOneAndWorkersTrainerAndEvalCarryOn) {
   ASSERT_GE(steps_at_kill, 50) << "the trainer received no samples before the kill";
   const auto t0 = Clock::now();
   EXPECT_EQ(servers[victim_index]->stop(SIGKILL), 128 + SIGKILL);
+  ASSERT_EQ(::kill(eval.pid(), SIGCONT), 0);
 
   // Every env (6 workers x 1 + the eval's 2) on the other two servers within 15 s, nobody exited.
   bool moved = false;
