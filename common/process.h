@@ -12,3 +12,20 @@ namespace ans {
 void reexec_with_passive_omp(char** argv);
 
 }  // namespace ans
+
+#include <functional>
+#include <string>
+
+namespace ans {
+
+// Runs `work` in a forked child process and returns the bytes it returned, so that code which may crash or hang on
+// bad input (a third-party file importer) costs this process one ans::Error instead of its life. The child runs
+// only `work` (the parent's other threads do not exist there: `work` must not wait on locks they may hold, e.g. the
+// logger's) and leaves with _exit. Throws ans::Error:
+//  - `work` threw: its message, as it is;
+//  - the child died of a signal: "<what>: <crash_note> (signal N, NAME)";
+//  - it ran past `timeout_s` (> 0; 0 = no limit): it is killed, "<what>: did not finish in N s".
+std::string run_in_child(const std::function<std::string()>& work, double timeout_s, const std::string& what,
+                         const std::string& crash_note);
+
+}  // namespace ans

@@ -1,6 +1,8 @@
 #include "server/scene/loader.h"
 
 #include <cctype>
+#include <cstring>
+#include <type_traits>
 
 #include <fstream>
 #include <stdexcept>
@@ -23,6 +25,7 @@
 
 #include "common/error.h"
 #include "common/log.h"
+#include "common/process.h"
 
 // assimp 5.2 as Debian builds it aborts the whole process on a failed internal assertion (ai_assert), e.g. in its
 // triangulation of a malformed glTF (found by tests/fuzz/mesh_loader_fuzz). This definition interposes the
@@ -51,6 +54,8 @@ const char* to_string(UpAxis axis) { return axis == UpAxis::Y ? "y" : "z"; }
 void LoadOptions::validate() const {
   require(std::isfinite(unit_scale) && unit_scale > 0.0,
           "LoadOptions: unit_scale must be a positive finite number, got " + std::to_string(unit_scale));
+  require(std::isfinite(import_timeout_s) && import_timeout_s >= 0.0,
+          "LoadOptions: import_timeout_s must be >= 0 (0 = no limit), got " + std::to_string(import_timeout_s));
 }
 
 namespace {
@@ -81,11 +86,29 @@ bool to_texture(const cv::Mat& image, Texture& out) {
   return true;
 }
 
-bool decode_embedded(const aiTexture& tex, Texture& out) {
+// What the import child sends back besides the geometry: each material's texture reference and the embedded
+// images they name (compressed files are decoded by the parent: OpenCV's thread pool does not survive a fork).
+struct EmbeddedImage {
+  std::string ref;         // "*N" or the name assimp gives it
+  std::string compressed;  // the PNG/JPG/... file's bytes; empty when `texels` holds the image
+  Texture texels;          // uncompressed embedded texels, converted to RGB8
+};
+
+struct RawImport {
+  Mesh mesh;                              // geometry and materials (texture -1), not yet cleaned
+  std::vector<std::string> texture_refs;  // per material: its base-colour texture ("" = none)
+  std::vector<EmbeddedImage> embedded;    // the embedded ones of those
+};
+
+EmbeddedImage copy_embedded(const aiTexture& tex, const std::string& ref) {
+  EmbeddedImage e;
+  e.ref = ref;
   if (tex.mHeight == 0) {  // compressed: mWidth bytes of a PNG/JPG/... file
-    const cv::Mat buf(1, static_cast<int>(tex.mWidth), CV_8U, const_cast<aiTexel*>(tex.pcData));
-    return to_texture(cv::imdecode(buf, cv::IMREAD_UNCHANGED), out);
+    e.compressed.assign(reinterpret_cast<const char*>(tex.pcData), tex.mWidth);
+    return e;
   }
+  Texture& out = e.texels;
+  out.name = ref;
   out.width = static_cast<int>(tex.mWidth);
   out.height = static_cast<int>(tex.mHeight);
   const size_t n = static_cast<size_t>(out.width) * out.height;
@@ -95,14 +118,15 @@ bool decode_embedded(const aiTexture& tex, Texture& out) {
     out.rgb[3 * i + 1] = tex.pcData[i].g;
     out.rgb[3 * i + 2] = tex.pcData[i].b;
   }
-  return true;
+  return e;
 }
 
+// Decodes each texture once (embedded, or a file relative to the model) into mesh.textures.
 class TextureCache {
  public:
-  TextureCache(const aiScene& scene, const fs::path& model, Mesh& mesh) : scene_(scene), model_(model), mesh_(mesh) {}
+  TextureCache(const RawImport& raw, const fs::path& model, Mesh& mesh) : raw_(raw), model_(model), mesh_(mesh) {}
 
-  // Index into mesh.textures, or -1 (warned once per path) when the texture cannot be read.
+  // Index into mesh.textures, or -1 (warned once per reference) when the texture cannot be read.
   int get(const std::string& ref) {
     auto it = cache_.find(ref);
     if (it != cache_.end()) return it->second;
@@ -114,9 +138,20 @@ class TextureCache {
  private:
   int load(const std::string& ref) {
     Texture tex;
-    if (const aiTexture* emb = scene_.GetEmbeddedTexture(ref.c_str())) {
-      tex.name = ref;
-      if (!decode_embedded(*emb, tex)) {
+    tex.name = ref;
+    const auto emb = std::find_if(raw_.embedded.begin(), raw_.embedded.end(),
+                                  [&](const EmbeddedImage& e) { return e.ref == ref; });
+    if (emb != raw_.embedded.end()) {
+      bool ok = false;
+      if (emb->compressed.empty()) {
+        tex = emb->texels;
+        ok = tex.width > 0 && tex.height > 0;
+      } else {
+        const cv::Mat buf(1, static_cast<int>(emb->compressed.size()), CV_8U,
+                          const_cast<char*>(emb->compressed.data()));
+        ok = to_texture(cv::imdecode(buf, cv::IMREAD_UNCHANGED), tex);
+      }
+      if (!ok) {
         log::warn("scene", model_.string(), ": cannot decode embedded texture ", ref, "; using the base colour");
         return -1;
       }
@@ -124,7 +159,6 @@ class TextureCache {
       std::string rel = ref;
       std::replace(rel.begin(), rel.end(), '\\', '/');  // Windows-authored .mtl files
       fs::path file = fs::path(rel).is_absolute() ? fs::path(rel) : model_.parent_path() / rel;
-      tex.name = ref;
       std::error_code ec;
       if (!fs::is_regular_file(file, ec)) {
         log::warn("scene", model_.string(), ": texture file ", file.string(), " not found; using the base colour");
@@ -139,13 +173,14 @@ class TextureCache {
     return static_cast<int>(mesh_.textures.size()) - 1;
   }
 
-  const aiScene& scene_;
+  const RawImport& raw_;
   fs::path model_;
   Mesh& mesh_;
   std::unordered_map<std::string, int> cache_;
 };
 
-Material convert_material(const aiMaterial& m, unsigned index, TextureCache* textures) {
+// The material, and its base-colour texture reference (or "").
+Material convert_material(const aiMaterial& m, unsigned index, std::string& texture_ref) {
   Material out;
   aiString name;
   if (m.Get(AI_MATKEY_NAME, name) == AI_SUCCESS && name.length > 0)
@@ -157,13 +192,12 @@ Material convert_material(const aiMaterial& m, unsigned index, TextureCache* tex
     out.base_color = Eigen::Vector3f(c.r, c.g, c.b).cwiseMax(0.0f).cwiseMin(1.0f);
     if (!out.base_color.allFinite()) out.base_color = Material{}.base_color;
   }
-  if (textures) {
-    for (aiTextureType type : {aiTextureType_BASE_COLOR, aiTextureType_DIFFUSE}) {
-      aiString path;
-      if (m.GetTextureCount(type) > 0 && m.GetTexture(type, 0, &path) == AI_SUCCESS && path.length > 0) {
-        out.texture = textures->get(path.C_Str());
-        break;
-      }
+  texture_ref.clear();
+  for (aiTextureType type : {aiTextureType_BASE_COLOR, aiTextureType_DIFFUSE}) {
+    aiString path;
+    if (m.GetTextureCount(type) > 0 && m.GetTexture(type, 0, &path) == AI_SUCCESS && path.length > 0) {
+      texture_ref = path.C_Str();
+      break;
     }
   }
   return out;
@@ -259,6 +293,23 @@ void check_ply_header(const fs::path& path) {
   require(false, what + "its PLY header has no end_header");
 }
 
+// assimp 5.2 reads IFC2X3 only: an IFC4 file fails on its first entity whose fields changed (a message about
+// "argument 9 to IfcSpace") or worse, so the schema is named instead. The header is in the first few KiB.
+void check_ifc_schema(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string head(16 * 1024, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  std::transform(head.begin(), head.end(), head.begin(), [](unsigned char c) { return std::toupper(c); });
+  const auto at = head.find("FILE_SCHEMA");
+  if (at == std::string::npos) return;  // assimp will say what is wrong
+  const auto open = head.find('\'', at), close = open == std::string::npos ? open : head.find('\'', open + 1);
+  if (close == std::string::npos) return;
+  const std::string schema = head.substr(open + 1, close - open - 1);
+  require(schema.rfind("IFC2X3", 0) == 0, "cannot load mesh " + path.string() + ": it is " + schema +
+                                               " and assimp reads IFC2X3 only; export it as IFC2X3, glTF or OBJ");
+}
+
 // assimp picks its PLY reader by the extension, or, when the extension's importer declines the file (a .glb
 // without the glTF magic), by content with "ply" near the start, case-insensitively. So: a .glb must be binary
 // glTF, and a .ply, or a file that starts like one, must have a well-formed PLY header.
@@ -275,15 +326,15 @@ void check_known_assimp_hangs(const fs::path& path) {
   if (ext == ".glb")
     require(head == "glTF", "cannot load mesh " + path.string() + ": not a binary glTF file (no 'glTF' magic)");
   if (ext == ".ply" || lower(head.substr(0, 3)) == "ply") check_ply_header(path);
+  if (ext == ".ifc") check_ifc_schema(path);
 }
 }  // namespace
 
-Mesh load_mesh(const fs::path& path, const LoadOptions& options) {
-  options.validate();
-  std::error_code ec;
-  require(fs::is_regular_file(path, ec), "cannot read mesh file " + path.string() + ": no such file");
-  check_known_assimp_hangs(path);
+namespace {
 
+// The assimp part of the import: what may crash or hang on a malformed file, so it runs in a child process
+// (LoadOptions::isolate). No logging here (the child has no logger thread's locks); warnings come from finish().
+RawImport import_with_assimp(const fs::path& path, const LoadOptions& options) {
   Assimp::Importer importer;
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   // Everything we do not use is removed before post-processing, which makes large scans faster to import.
@@ -303,13 +354,26 @@ Mesh load_mesh(const fs::path& path, const LoadOptions& options) {
   if (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE)
     throw Error("cannot load mesh " + path.string() + ": assimp marked the scene incomplete");
 
-  Mesh mesh;
+  RawImport raw;
+  Mesh& mesh = raw.mesh;
   mesh.source = path.string();
-  TextureCache textures(*scene, path, mesh);
   mesh.materials.reserve(scene->mNumMaterials);
-  for (unsigned i = 0; i < scene->mNumMaterials; ++i)
-    mesh.materials.push_back(convert_material(*scene->mMaterials[i], i, options.load_textures ? &textures : nullptr));
-  if (mesh.materials.empty()) mesh.materials.push_back(Material{"default", {0.8f, 0.8f, 0.8f}, -1});
+  for (unsigned i = 0; i < scene->mNumMaterials; ++i) {
+    std::string ref;
+    mesh.materials.push_back(convert_material(*scene->mMaterials[i], i, ref));
+    if (!options.load_textures) ref.clear();
+    if (!ref.empty()) {
+      const bool seen = std::any_of(raw.embedded.begin(), raw.embedded.end(),
+                                    [&](const EmbeddedImage& e) { return e.ref == ref; });
+      if (const aiTexture* emb = scene->GetEmbeddedTexture(ref.c_str()); emb != nullptr && !seen)
+        raw.embedded.push_back(copy_embedded(*emb, ref));
+    }
+    raw.texture_refs.push_back(std::move(ref));
+  }
+  if (mesh.materials.empty()) {
+    mesh.materials.push_back(Material{"default", {0.8f, 0.8f, 0.8f}, -1});
+    raw.texture_refs.emplace_back();
+  }
 
   bool any_colors = false, any_uvs = false;
   size_t nv = 0, nt = 0;
@@ -361,14 +425,163 @@ Mesh load_mesh(const fs::path& path, const LoadOptions& options) {
       mesh.triangle_material.push_back(mat);
     }
   }
+  return raw;
+}
 
+// The child's result on the pipe: sizes, then the plain bytes of each array (same machine, same layout).
+class Bytes {
+ public:
+  template <class T>
+  void put(const std::vector<T>& v) {
+    static_assert(std::is_standard_layout_v<T>);  // plain numbers, or Eigen vectors of them
+    put_size(v.size());
+    out_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+  }
+  void put(const std::string& x) {
+    put_size(x.size());
+    out_ += x;
+  }
+  void put(const Eigen::Vector3f& v) { out_.append(reinterpret_cast<const char*>(v.data()), sizeof(float) * 3); }
+  void put_size(std::uint64_t n) { out_.append(reinterpret_cast<const char*>(&n), sizeof n); }
+  std::string take() { return std::move(out_); }
+
+ private:
+  std::string out_;
+};
+
+class Unbytes {
+ public:
+  Unbytes(const std::string& in, const std::string& what) : in_(in), what_(what) {}
+  template <class T>
+  void get(std::vector<T>& v) {
+    const std::uint64_t n = get_size();
+    need(n, sizeof(T));
+    v.resize(n);
+    std::memcpy(static_cast<void*>(v.data()), in_.data() + at_, n * sizeof(T));
+    at_ += n * sizeof(T);
+  }
+  void get(std::string& x) {
+    const std::uint64_t n = get_size();
+    need(n, 1);
+    x.assign(in_.data() + at_, n);
+    at_ += n;
+  }
+  void get(Eigen::Vector3f& v) {
+    need(3, sizeof(float));
+    std::memcpy(v.data(), in_.data() + at_, sizeof(float) * 3);
+    at_ += sizeof(float) * 3;
+  }
+  std::uint64_t get_size() {
+    need(1, sizeof(std::uint64_t));
+    std::uint64_t n = 0;
+    std::memcpy(&n, in_.data() + at_, sizeof n);
+    at_ += sizeof n;
+    return n;
+  }
+  bool done() const { return at_ == in_.size(); }
+
+ private:
+  void need(std::uint64_t n, std::size_t each) const {
+    if (n > (in_.size() - at_) / each) throw Error(what_ + ": the import child's result is truncated");
+  }
+  const std::string& in_;
+  std::string what_;
+  std::size_t at_ = 0;
+};
+
+std::string to_bytes(const RawImport& r) {
+  Bytes b;
+  const Mesh& m = r.mesh;
+  b.put(m.positions);
+  b.put(m.colors);
+  b.put(m.uvs);
+  b.put(m.indices);
+  b.put(m.triangle_material);
+  b.put_size(m.materials.size());
+  for (std::size_t i = 0; i < m.materials.size(); ++i) {
+    b.put(m.materials[i].name);
+    b.put(m.materials[i].base_color);
+    b.put(r.texture_refs[i]);
+  }
+  b.put_size(r.embedded.size());
+  for (const EmbeddedImage& e : r.embedded) {
+    b.put(e.ref);
+    b.put(e.compressed);
+    b.put_size(static_cast<std::uint64_t>(e.texels.width));
+    b.put_size(static_cast<std::uint64_t>(e.texels.height));
+    b.put(e.texels.rgb);
+  }
+  return b.take();
+}
+
+RawImport from_bytes(const std::string& bytes, const fs::path& path) {
+  Unbytes u(bytes, "cannot load mesh " + path.string());
+  RawImport r;
+  Mesh& m = r.mesh;
+  m.source = path.string();
+  u.get(m.positions);
+  u.get(m.colors);
+  u.get(m.uvs);
+  u.get(m.indices);
+  u.get(m.triangle_material);
+  const std::uint64_t nm = u.get_size();
+  for (std::uint64_t i = 0; i < nm && !u.done(); ++i) {
+    Material mat;
+    u.get(mat.name);
+    u.get(mat.base_color);
+    std::string ref;
+    u.get(ref);
+    m.materials.push_back(std::move(mat));
+    r.texture_refs.push_back(std::move(ref));
+  }
+  const std::uint64_t ne = u.get_size();
+  for (std::uint64_t i = 0; i < ne && !u.done(); ++i) {
+    EmbeddedImage e;
+    u.get(e.ref);
+    u.get(e.compressed);
+    e.texels.name = e.ref;
+    e.texels.width = static_cast<int>(u.get_size());
+    e.texels.height = static_cast<int>(u.get_size());
+    u.get(e.texels.rgb);
+    r.embedded.push_back(std::move(e));
+  }
+  if (m.materials.size() != nm || r.embedded.size() != ne || !u.done())
+    throw Error("cannot load mesh " + path.string() + ": the import child's result is malformed");
+  return r;
+}
+
+// The parent's part: textures, cleaning, warnings.
+Mesh finish(RawImport raw, const fs::path& path) {
+  Mesh& mesh = raw.mesh;
+  TextureCache textures(raw, path, mesh);
+  for (std::size_t i = 0; i < mesh.materials.size(); ++i)
+    if (!raw.texture_refs[i].empty()) mesh.materials[i].texture = textures.get(raw.texture_refs[i]);
   const size_t dropped = clean_geometry(mesh);
   if (dropped > 0) log::warn("scene", path.string(), ": dropped ", dropped, " degenerate or non-finite triangle(s)");
   if (mesh.triangle_count() == 0) throw Error("mesh " + path.string() + " has no (valid) triangles");
   log::debug("scene", path.string(), ": ", mesh.triangle_count(), " triangles, ", mesh.materials.size(), " materials, ",
              mesh.textures.size(), " textures");
-  return mesh;
+  return std::move(raw.mesh);
 }
 
+}  // namespace
+
+namespace detail {
+Mesh import_isolated(const fs::path& path, const LoadOptions& options) {
+  const std::string bytes = run_in_child([&] { return to_bytes(import_with_assimp(path, options)); },
+                                         options.import_timeout_s, "cannot load mesh " + path.string(),
+                                         "assimp crashed reading it: the file is malformed or uses a part of its "
+                                         "format that assimp cannot read");
+  return finish(from_bytes(bytes, path), path);
+}
+}  // namespace detail
+
+Mesh load_mesh(const fs::path& path, const LoadOptions& options) {
+  options.validate();
+  std::error_code ec;
+  require(fs::is_regular_file(path, ec), "cannot read mesh file " + path.string() + ": no such file");
+  check_known_assimp_hangs(path);
+  return options.isolate ? detail::import_isolated(path, options) : finish(import_with_assimp(path, options), path);
+}
 
 }  // namespace ans::scene

@@ -1,6 +1,7 @@
 // The scene loader (server/scene/loader.h) on mutated small meshes: the first byte picks the format (glb, obj,
-// ply), the rest is the file. A crash inside assimp itself would be assimp's (noted in docs/RELIABILITY.md); what
-// ans does with whatever assimp returns must not crash.
+// ply), the rest is the file. In process (LoadOptions::isolate = false), so that libFuzzer sees the coverage and
+// the crashes of assimp and of what ans does with whatever assimp returns; ans itself runs assimp in a child, where
+// a crash of assimp's is one error (docs/RELIABILITY.md).
 #include "server/scene/exporter.h"
 #include "server/scene/loader.h"
 #include "tests/fuzz/fuzz_util.h"
@@ -15,6 +16,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const auto path = ans::fuzz::scratch_file({data + 1, size - 1}, kExtensions[data[0] % 3]);
   ans::fuzz::accept_errors([&] {
     ans::scene::LoadOptions o;
+    o.isolate = false;
     const ans::scene::Mesh m = ans::scene::load_mesh(path, o);
     (void)m;
   });

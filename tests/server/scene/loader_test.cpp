@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <Eigen/Geometry>
+#include <chrono>
 #include <cstring>
 #include <opencv2/imgcodecs.hpp>
 
@@ -210,6 +211,102 @@ TEST(LoadMesh, DropsNonFiniteAndDegenerateTrianglesWithOneWarning) {
   EXPECT_EQ(m.positions.size(), 3u);  // unused and non-finite vertices are gone
   EXPECT_TRUE(m.bounds_max().allFinite());
   EXPECT_NE(err.find("dropped 2"), std::string::npos) << err;
+}
+
+// A 20-line IFC whose two placements name each other: assimp 5.2 follows the cycle until its stack overflows
+// (SIGSEGV; found on a real building model, docs/RELIABILITY.md). The import runs in a child, so this process
+// gets one error naming the file and goes on loading.
+const char* kCyclicIfc =
+    "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION(('ViewDefinition [CoordinationView]'),'2;1');\n"
+    "FILE_NAME('loop.ifc','2026-12-20T00:00:00',(''),(''),'','','');\nFILE_SCHEMA(('IFC2X3'));\nENDSEC;\nDATA;\n"
+    "#1=IFCCARTESIANPOINT((0.,0.,0.));\n#2=IFCDIRECTION((0.,0.,1.));\n#3=IFCDIRECTION((1.,0.,0.));\n"
+    "#4=IFCAXIS2PLACEMENT3D(#1,#2,#3);\n#5=IFCLOCALPLACEMENT(#6,#4);\n#6=IFCLOCALPLACEMENT(#5,#4);\n"
+    "#7=IFCGEOMETRICREPRESENTATIONCONTEXT($,'Model',3,1.E-5,#4,$);\n#8=IFCSIUNIT(*,.LENGTHUNIT.,$,.METRE.);\n"
+    "#9=IFCUNITASSIGNMENT((#8));\n#13=IFCPERSON($,$,$,$,$,$,$,$);\n#14=IFCORGANIZATION($,$,$,$,$);\n"
+    "#15=IFCPERSONANDORGANIZATION(#13,#14,$);\n#16=IFCAPPLICATION(#14,$,$,$);\n"
+    "#17=IFCOWNERHISTORY(#15,#16,$,.ADDED.,$,$,$,0);\n"
+    "#10=IFCPROJECT('0lY6P5Ur90TAQnnnI6wtnb',#17,'P',$,$,$,$,(#7),#9);\n"
+    "#11=IFCSITE('0KMpiAlnb52RgQuM1CwVfd',#17,'S',$,$,#5,$,$,.ELEMENT.,$,$,$,$,$);\n"
+    "#12=IFCRELAGGREGATES('1GO86xgv8B470LzUwG9dnQ',#17,$,$,#10,(#11));\nENDSEC;\nEND-ISO-10303-21;\n";
+
+TEST(LoadMesh, AnImporterCrashIsAnErrorNamingTheFileAndTheProcessGoesOn) {
+  const auto dir = make_temp_dir();
+  write_file(dir / "loop.ifc", kCyclicIfc);
+  try {
+    load_mesh(dir / "loop.ifc");
+    FAIL() << "expected ans::Error";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("loop.ifc"), std::string::npos) << what;
+    // A signal in a plain build; under a sanitizer its report ends the child with an exit status instead.
+    EXPECT_TRUE(what.find("assimp crashed reading it") != std::string::npos ||
+                what.find("without a result") != std::string::npos)
+        << what;
+  }
+  write_file(dir / "quad.obj", kQuadObj);
+  EXPECT_EQ(load_mesh(dir / "quad.obj").triangle_count(), 2u);
+  // The same file as IFC4 (what current BIM tools write, e.g. the KIT FZK-Haus) is named as such.
+  std::string ifc4 = kCyclicIfc;
+  ifc4.replace(ifc4.find("IFC2X3"), 6, "IFC4");
+  write_file(dir / "house.ifc", ifc4);
+  try {
+    load_mesh(dir / "house.ifc");
+    FAIL() << "expected ans::Error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("house.ifc: it is IFC4 and assimp reads IFC2X3 only"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(LoadMesh, AHungImportIsStoppedAtTheTimeout) {
+  // assimp's PLY reader spins forever on a header that never ends (tests/fuzz/corpus); load_mesh refuses such
+  // headers before assimp sees them, the isolated import without that check shows what the timeout does.
+  const auto dir = make_temp_dir();
+  write_file(dir / "spin.ply", "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nprope");
+  EXPECT_THROW(load_mesh(dir / "spin.ply"), Error);
+  LoadOptions o;
+  o.import_timeout_s = 1.0;
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    detail::import_isolated(dir / "spin.ply", o);
+    FAIL() << "expected ans::Error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("spin.ply: did not finish in 1 s"), std::string::npos) << e.what();
+  }
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(30));
+  o.import_timeout_s = -1.0;
+  EXPECT_THROW(load_mesh(dir / "spin.ply", o), Error);
+}
+
+TEST(LoadMesh, TheIsolatedImportGivesWhatTheInProcessOneGives) {
+  const auto dir = make_temp_dir();
+  const std::string png = write_png(dir / "wood.png");
+  write_file(dir / "tri.gltf", make_gltf(png));  // an embedded texture
+  write_file(dir / "quad.obj", kQuadObj);         // a texture file beside it
+  write_file(dir / "quad.mtl", "newmtl floor_wood\nKd 0.5 0.25 0.125\nmap_Kd wood.png\n");
+  for (const char* name : {"tri.gltf", "quad.obj"}) {
+    LoadOptions in_process;
+    in_process.isolate = false;
+    const Mesh a = load_mesh(dir / name, in_process), b = load_mesh(dir / name);
+    ASSERT_EQ(a.positions.size(), b.positions.size()) << name;
+    for (std::size_t i = 0; i < a.positions.size(); ++i) EXPECT_EQ(a.positions[i], b.positions[i]) << name;
+    ASSERT_EQ(a.uvs.size(), b.uvs.size()) << name;
+    for (std::size_t i = 0; i < a.uvs.size(); ++i) EXPECT_EQ(a.uvs[i], b.uvs[i]) << name;
+    EXPECT_EQ(a.colors.size(), b.colors.size()) << name;
+    EXPECT_EQ(a.indices, b.indices) << name;
+    EXPECT_EQ(a.triangle_material, b.triangle_material) << name;
+    ASSERT_EQ(a.materials.size(), b.materials.size()) << name;
+    for (std::size_t i = 0; i < a.materials.size(); ++i) {
+      EXPECT_EQ(a.materials[i].name, b.materials[i].name) << name;
+      EXPECT_EQ(a.materials[i].base_color, b.materials[i].base_color) << name;
+      EXPECT_EQ(a.materials[i].texture, b.materials[i].texture) << name;
+    }
+    ASSERT_EQ(a.textures.size(), 1u) << name;
+    ASSERT_EQ(b.textures.size(), 1u) << name;
+    EXPECT_EQ(a.textures[0].rgb, b.textures[0].rgb) << name;
+    EXPECT_EQ(b.textures[0].width, 4) << name;
+    EXPECT_EQ(b.source, (dir / name).string());
+  }
 }
 
 TEST(LoadOptions, ParseUpAxis) {
