@@ -18,6 +18,7 @@
 #include "agent/worker/dds_envs.h"
 #include "apps/ans/agent_setup.h"
 #include "apps/ans/commands.h"
+#include "apps/ans/dataset_options.h"
 #include "apps/ans/dds_options.h"
 #include "common/error.h"
 #include "common/files.h"
@@ -37,7 +38,63 @@ struct EvalArgs {
   std::uint64_t seed = 1;
   DdsOptions dds;
   LearnedOptions learned;
+  DatasetOptions data;
 };
+
+// What runs: the server's catalog (it loads the same files) and the named episodes, in order.
+struct EvalPlan {
+  service::EpisodeCatalog catalog;
+  std::vector<std::pair<std::string, std::uint64_t>> names;  // (scene, episode index k)
+  std::vector<service::NamedEpisode> named;
+  std::string source;  // the split folder or the dataset file, for messages and the report
+};
+
+// A split folder: the k-th episode of every scene in turn (k = 0, 1, ...), as many as asked.
+EvalPlan plan_split(const fs::path& scenes_dir, const EvalArgs& a, bool pointgoal) {
+  EvalPlan p{service::EpisodeCatalog::load(scenes_dir, a.seed), {}, {}, scenes_dir.string()};
+  const std::size_t wanted = a.episodes > 0 ? static_cast<std::size_t>(a.episodes) : p.catalog.scenes().size();
+  for (std::size_t k = 0; p.named.size() < wanted; ++k) {
+    const std::size_t before = p.named.size();
+    for (const auto& s : p.catalog.scenes()) {
+      if (p.named.size() >= wanted) break;
+      if (pointgoal && k >= p.catalog.num_file_episodes(s.id)) continue;  // PointGoal needs the file's goals
+      p.named.push_back(p.catalog.episode(s.id, k));
+      p.names.emplace_back(s.id, k);
+    }
+    require(p.named.size() > before, "eval: " + scenes_dir.string() + "/episodes.json.gz has only " +
+                                         std::to_string(p.named.size()) + " PointGoal episodes, " +
+                                         std::to_string(wanted) + " asked");
+  }
+  return p;
+}
+
+// A habitat-layout dataset: its episodes in the file's order (--episodes N: the first N), loaded as `ans server
+// --dataset` loads them, so both skip the same bad episodes and agree on each scene's episode index k.
+EvalPlan plan_dataset(const EvalArgs& a, bool pointgoal) {
+  sim::DatasetConfig dc = a.data.config("eval", a.seed);
+  dc.max_episodes = pointgoal || a.episodes <= 0 ? 0 : static_cast<std::size_t>(a.episodes);
+  sim::Dataset d = sim::load_habitat_dataset(dc);
+  std::vector<std::pair<std::string, std::uint64_t>> order;
+  std::map<const sim::SceneModel*, std::uint64_t> count;
+  for (const sim::EpisodeSpec& e : d.episodes) {
+    const auto s = std::find_if(d.scenes.begin(), d.scenes.end(), [&](const auto& x) { return x.model == e.scene; });
+    order.emplace_back(s->id, count[e.scene.get()]++);
+  }
+  const std::size_t skipped = d.skipped.size();
+  EvalPlan p{service::EpisodeCatalog::from_dataset(std::move(d), a.seed), {}, {}, a.data.dataset};
+  const std::size_t wanted = a.episodes > 0 ? static_cast<std::size_t>(a.episodes) : order.size();
+  for (const auto& [scene, k] : order) {
+    if (p.named.size() >= wanted) break;
+    service::NamedEpisode n = p.catalog.episode(scene, k);
+    if (pointgoal && !n.spec.goal) continue;  // load_habitat_dataset named it (no goal) only with goals on
+    p.named.push_back(std::move(n));
+    p.names.emplace_back(scene, k);
+  }
+  require(!p.named.empty(), "eval: no episode of " + a.data.dataset + " can run" +
+                                (pointgoal ? " with PointGoal (none has a goal)" : ""));
+  std::printf("eval: %zu episodes of %s, %zu skipped\n", p.named.size(), a.data.dataset.c_str(), skipped);
+  return p;
+}
 
 std::string file_name(std::string s) {
   for (char& c : s)
@@ -51,25 +108,12 @@ void run_eval(const EvalArgs& a) {
   const fs::path scenes_dir = a.scenes.empty() ? fs::path("data/scenes") / a.split : fs::path(a.scenes);
   dds::ShutdownSignal signals;
   const auto t0 = std::chrono::steady_clock::now();
-  const service::EpisodeCatalog catalog = service::EpisodeCatalog::load(scenes_dir, a.seed);
   const bool pointgoal = a.policy == "pointgoal" || (a.policy == "ans" && a.learned.global_goals == "point");
-
-  // Named episodes: the k-th of every scene in turn (k = 0, 1, ...), as many as asked.
-  std::vector<service::NamedEpisode> named;
-  std::vector<std::pair<std::string, std::uint64_t>> names;
-  const std::size_t wanted = a.episodes > 0 ? static_cast<std::size_t>(a.episodes) : catalog.scenes().size();
-  for (std::size_t k = 0; named.size() < wanted; ++k) {
-    const std::size_t before = named.size();
-    for (const auto& s : catalog.scenes()) {
-      if (named.size() >= wanted) break;
-      if (pointgoal && k >= catalog.num_file_episodes(s.id)) continue;  // PointGoal needs the file's goals
-      named.push_back(catalog.episode(s.id, k));
-      names.emplace_back(s.id, k);
-    }
-    require(named.size() > before, "eval: " + scenes_dir.string() + "/episodes.json.gz has only " +
-                                       std::to_string(named.size()) + " PointGoal episodes, " +
-                                       std::to_string(wanted) + " asked");
-  }
+  require(a.scenes.empty() || !a.data.given(), "eval: give --scenes DIR or --dataset FILE, not both");
+  const EvalPlan plan = a.data.given() ? plan_dataset(a, pointgoal) : plan_split(scenes_dir, a, pointgoal);
+  const service::EpisodeCatalog& catalog = plan.catalog;
+  const std::vector<service::NamedEpisode>& named = plan.named;
+  const std::vector<std::pair<std::string, std::uint64_t>>& names = plan.names;
 
   service::WorkerClient client(a.dds.config("ans-eval", "eval"));
   service::ServerInfo server;
@@ -81,9 +125,9 @@ void run_eval(const EvalArgs& a) {
       join_server(client, a.dds.domain, want_envs, choice, server, std::chrono::seconds(a.wait_s));
   for (const auto& s : catalog.scenes())
     require(std::find(server.scenes.begin(), server.scenes.end(), s.id) != server.scenes.end(),
-            "eval: scene " + s.id + " of " + scenes_dir.string() + " is not served by " + server.name);
+            "eval: scene " + s.id + " of " + plan.source + " is not served by " + server.name);
   std::printf("eval %s on %s: %zu episodes of %s on %zu envs, policy %s\n", client.id().c_str(), server.name.c_str(),
-              named.size(), scenes_dir.c_str(), envs.size(), a.policy.c_str());
+              named.size(), plan.source.c_str(), envs.size(), a.policy.c_str());
   std::fflush(stdout);
 
   const policies::AgentStackConfig stack_config = agent_stack_config(a.map_size, a.steps, a.threads);
@@ -169,7 +213,7 @@ void run_eval(const EvalArgs& a) {
   const std::time_t now = std::time(nullptr);
   std::strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
   nlohmann::json summary = eval::summarize(metrics);
-  nlohmann::json run = {{"server", server.name},       {"policy", a.policy}, {"scenes", scenes_dir.string()},
+  nlohmann::json run = {{"server", server.name},       {"policy", a.policy}, {"scenes", plan.source},
                         {"episodes", metrics.size()},  {"steps", a.steps},   {"envs", envs.size()},
                         {"seed", a.seed},              {"date", date},       {"wall_seconds", seconds},
                         {"env_steps", backend.steps()}, {"servers", servers_used},
@@ -186,7 +230,7 @@ void run_eval(const EvalArgs& a) {
   write_json_file(out / "metrics.json", j, 1);
   write_text_file(out / "episodes.csv", csv);
   eval::ReportInfo info;
-  info.title = "ans eval: " + a.policy + " on " + scenes_dir.string();
+  info.title = "ans eval: " + a.policy + " on " + plan.source;
   info.run = run;
   eval::write_html_report(out, info, summary, metrics);
   const nlohmann::json& o = summary["overall"];
@@ -204,7 +248,9 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--split", args->split, "split name; scenes are data/scenes/<split> unless --scenes")
       ->capture_default_str();
   cmd->add_option("--scenes", args->scenes, "the split folder the server was started with");
-  cmd->add_option("--episodes", args->episodes, "episodes to run (k-th of every scene in turn); 0 = one per scene")
+  cmd->add_option("--episodes", args->episodes,
+                  "episodes to run (k-th of every scene in turn; --dataset: the first N); 0 = one per scene (--dataset: "
+                  "all)")
       ->capture_default_str();
   cmd->add_option("--policy", args->policy, "fbe|random|pointgoal|ans (the learned agent, see --arch)")
       ->check(CLI::IsMember({"fbe", "random", "pointgoal", "ans"}))
@@ -218,6 +264,7 @@ void add_eval_command(CLI::App& app) {
   add_agent_stack_options(*cmd, args->steps, args->map_size, args->threads, args->wait_s);
   add_server_choice_option(*cmd, args->server);
   args->dds.add_to(*cmd);
+  args->data.add_to(*cmd);
   cmd->callback([args] { run_eval(*args); });
 }
 

@@ -29,6 +29,7 @@
 #include "common/log.h"
 #include "server/nav/fast_marching.h"
 #include "server/scene/loader.h"
+#include "apps/ans/dataset_options.h"
 #include "server/sim/habitat_dataset.h"
 #include "server/sim/scene_set.h"
 
@@ -39,7 +40,7 @@ namespace fs = std::filesystem;
 
 struct ExploreArgs {
   std::string scenes, scene, out, policy = "fbe", motion_model = "locobot", up_axis = "y";
-  std::string dataset, scene_dir, scenes_filter;  // habitat layout (server/sim/habitat_dataset.h)
+  DatasetOptions data;  // habitat layout (server/sim/habitat_dataset.h)
   bool strict = false;
   bool episodes_given = false;
   double unit_scale = 1.0;
@@ -85,9 +86,9 @@ struct Totals {
 };
 
 void run_explore(const ExploreArgs& a) {
-  require((a.scenes.empty() ? 0 : 1) + (a.scene.empty() ? 0 : 1) + (a.dataset.empty() ? 0 : 1) == 1,
+  require((a.scenes.empty() ? 0 : 1) + (a.scene.empty() ? 0 : 1) + (a.data.given() ? 1 : 0) == 1,
           "explore: give exactly one of --scenes DIR, --scene FILE or --dataset EPISODES.json.gz (with --scene-dir)");
-  require(a.dataset.empty() == a.scene_dir.empty(), "explore: --dataset and --scene-dir go together");
+  sim::DatasetConfig dc = a.data.config("explore", a.seed);
   require(a.episodes >= 1, "explore: --episodes must be >= 1");
   require(a.steps >= 1, "explore: --steps must be >= 1");
   require(a.threads >= 0 && a.envs >= 0, "explore: --threads and --envs must be >= 0");
@@ -101,21 +102,15 @@ void run_explore(const ExploreArgs& a) {
   std::vector<sim::SceneEntry> scenes;
   std::vector<sim::EpisodeSpec> episodes;
   std::size_t skipped = 0;
-  if (!a.dataset.empty()) {
+  if (a.data.given()) {
     // habitat's layout: every episode of the split (or --episodes N of them) from its own start.
-    sim::DatasetConfig dc;
-    dc.episodes_file = a.dataset;
-    dc.scene_dir = a.scene_dir;
     dc.max_episodes = a.episodes_given ? static_cast<std::size_t>(a.episodes) : 0;
-    dc.scenes_filter = a.scenes_filter;
     dc.goals = pointgoal;
-    dc.strict = a.strict;
-    dc.seed = a.seed;
     sim::Dataset d = sim::load_habitat_dataset(dc, scene_options);
     scenes = std::move(d.scenes);
     episodes = std::move(d.episodes);
     skipped = d.skipped.size();
-    std::printf("explore: %zu episodes of %s over %zu scenes, %zu skipped\n", episodes.size(), a.dataset.c_str(),
+    std::printf("explore: %zu episodes of %s over %zu scenes, %zu skipped\n", episodes.size(), a.data.dataset.c_str(),
                 scenes.size(), skipped);
     std::fflush(stdout);
   } else {
@@ -242,7 +237,8 @@ void run_explore(const ExploreArgs& a) {
                             {"env_steps_per_s", total_steps / seconds}};
   for (const auto& [cls, t] : per_class) summary["per_size_class"][cls] = t.json();
   summary["run_seconds"] = run_seconds;
-  if (!a.dataset.empty()) summary["dataset"] = {{"file", a.dataset}, {"scene_dir", a.scene_dir}, {"skipped", skipped}};
+  if (a.data.given())
+    summary["dataset"] = {{"file", a.data.dataset}, {"scene_dir", a.data.scene_dir}, {"skipped", skipped}};
   summary["env_steps_per_s_running"] = total_steps / run_seconds;
   if (ans.ans != nullptr) {
     // Where the worker's time goes: network math vs the whole run (rendering, mapping, planning, bookkeeping).
@@ -290,13 +286,7 @@ void add_explore_command(CLI::App& app) {
       ->check(CLI::IsMember({"fbe", "random", "pointgoal", "ans"}))
       ->capture_default_str();
   args->learned.add_to(*cmd);
-  cmd->add_option("--dataset", args->dataset,
-                  "a PointNav split file in habitat-lab's layout (data/datasets/pointnav/<name>/v1/<split>/"
-                  "<split>.json.gz; MP3D / HM3D: its content/ folder); every episode runs from its start");
-  cmd->add_option("--scene-dir", args->scene_dir,
-                  "--dataset: the folder scene_id is relative to (habitat's data/scene_datasets)");
-  cmd->add_option("--scenes-filter", args->scenes_filter, "--dataset: only scenes whose id matches this glob");
-  cmd->add_flag("--strict", args->strict, "--dataset: a bad episode is an error (default: skipped, one line each)");
+  args->data.add_to(*cmd);
   cmd->add_option("--episodes", args->episodes, "episodes per scene; with --dataset the first N (default all)")
       ->capture_default_str()
       ->each([args](const std::string&) { args->episodes_given = true; });
@@ -315,7 +305,7 @@ void add_explore_command(CLI::App& app) {
     // The run's own description, recorded in summary.json (docs quote it).
     ExploreArgs& a = *args;
     a.command_line = "ans explore " +
-                     (!a.dataset.empty() ? "--dataset " + a.dataset + " --scene-dir " + a.scene_dir
+                     (a.data.given() ? "--dataset " + a.data.dataset + " --scene-dir " + a.data.scene_dir
                       : a.scenes.empty() ? "--scene " + a.scene
                                          : "--scenes " + a.scenes) +
                      " --policy " + a.policy + " --episodes " + std::to_string(a.episodes) + " --steps " +

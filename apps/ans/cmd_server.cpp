@@ -7,6 +7,7 @@
 #include <string>
 
 #include "apps/ans/commands.h"
+#include "apps/ans/dataset_options.h"
 #include "apps/ans/dds_options.h"
 #include "common/error.h"
 #include "common/log.h"
@@ -24,7 +25,19 @@ struct ServerArgs {
   double noise_multiplier = 1.0;
   DdsOptions dds;
   ServerTransportOption transport;
+  DatasetOptions data;
 };
+
+// The pool: a generated split folder, or the scenes and episodes of a habitat-layout dataset.
+service::EpisodeCatalog load_catalog(const ServerArgs& a) {
+  require(a.scenes.empty() == a.data.given(), "server: give exactly one of --scenes DIR or --dataset FILE (with "
+                                              "--scene-dir)");
+  if (!a.data.given()) return service::EpisodeCatalog::load(a.scenes, a.seed);
+  sim::Dataset d = sim::load_habitat_dataset(a.data.config("server", a.seed));
+  std::printf("server: %zu episodes of %s over %zu scenes, %zu skipped\n", d.episodes.size(), a.data.dataset.c_str(),
+              d.scenes.size(), d.skipped.size());
+  return service::EpisodeCatalog::from_dataset(std::move(d), a.seed);
+}
 
 void run_server(const ServerArgs& a) {
   require(a.envs >= 1, "server: --envs must be >= 1");
@@ -33,7 +46,7 @@ void run_server(const ServerArgs& a) {
   require(a.max_envs_per_round >= 1, "server: --max-envs-per-round must be >= 1");
   dds::ShutdownSignal signals;
   const motion::MotionModel model = motion::MotionModel::resolve(a.motion_model);
-  const service::EpisodeCatalog catalog = service::EpisodeCatalog::load(a.scenes, a.seed);
+  const service::EpisodeCatalog catalog = load_catalog(a);
   sim::SimConfig sim_config;
   sim_config.max_steps = a.max_steps;
   sim_config.noise_multiplier = a.noise_multiplier;
@@ -83,8 +96,8 @@ void run_server(const ServerArgs& a) {
 void add_server_command(CLI::App& app) {
   auto args = std::make_shared<ServerArgs>();
   auto* cmd = app.add_subcommand("server", "Host environments and serve agent workers / eval clients over DDS");
-  cmd->add_option("--scenes", args->scenes, "a generated split folder with manifest.json (e.g. data/scenes/val)")
-      ->required();
+  cmd->add_option("--scenes", args->scenes, "a generated split folder with manifest.json (e.g. data/scenes/val)");
+  args->data.add_to(*cmd);
   cmd->add_option("--envs", args->envs, "environments hosted (K)")->capture_default_str();
   cmd->add_option("--seed", args->seed, "seed of random starts and motion noise")->capture_default_str();
   cmd->add_option("--max-steps", args->max_steps, "steps per episode before done")->capture_default_str();

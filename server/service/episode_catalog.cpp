@@ -1,5 +1,7 @@
 #include "server/service/episode_catalog.h"
 
+#include <algorithm>
+#include <memory>
 #include <utility>
 
 #include "common/error.h"
@@ -31,6 +33,23 @@ EpisodeCatalog::EpisodeCatalog(std::vector<sim::SceneEntry> scenes, const fs::pa
 
 EpisodeCatalog EpisodeCatalog::load(const fs::path& dir, std::uint64_t seed, const sim::SceneModelOptions& options) {
   return EpisodeCatalog(sim::load_scene_folder(dir, options), dir / "episodes.json.gz", seed);
+}
+
+EpisodeCatalog EpisodeCatalog::from_dataset(sim::Dataset dataset, std::uint64_t seed) {
+  std::vector<std::shared_ptr<const sim::SceneModel>> models;
+  for (const sim::SceneEntry& s : dataset.scenes) models.push_back(s.model);
+  EpisodeCatalog c(std::move(dataset.scenes), fs::path(), seed);
+  bool unique = true;
+  for (std::size_t i = 0; i < dataset.episodes.size(); ++i) {
+    const auto at = std::find(models.begin(), models.end(), dataset.episodes[i].scene);
+    require(at != models.end(), "episodes: episode " + dataset.episodes[i].id + " names a scene not in the pool");
+    auto& list = c.file_episodes_[static_cast<std::size_t>(at - models.begin())];
+    for (const scene::PointNavEpisode& other : list)
+      unique = unique && other.episode_id != dataset.pointnav[i].episode_id;
+    list.push_back(std::move(dataset.pointnav[i]));
+  }
+  c.ids_from_file_ = unique;
+  return c;
 }
 
 std::vector<std::string> EpisodeCatalog::scene_ids() const {
@@ -66,6 +85,7 @@ NamedEpisode EpisodeCatalog::episode(const std::string& scene_id, std::uint64_t 
   if (k < file_episodes_[si].size()) {
     const scene::PointNavEpisode& p = file_episodes_[si][static_cast<std::size_t>(k)];
     sim::apply_pointnav_episode(p, e, /*with_goal=*/true);
+    if (ids_from_file_) e.id = s.id + ":" + p.episode_id;
     out.geodesic_distance = p.geodesic_distance;
     out.from_file = true;
   } else {

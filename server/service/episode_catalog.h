@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "server/scene/episodes.h"
+#include "server/sim/habitat_dataset.h"
 #include "server/sim/scene_set.h"
 
 namespace ans::service {
@@ -28,6 +29,10 @@ class EpisodeCatalog {
   // A split folder: DIR/manifest.json and, if present, DIR/episodes.json.gz. Throws ans::Error naming the folder.
   static EpisodeCatalog load(const std::filesystem::path& dir, std::uint64_t seed,
                              const sim::SceneModelOptions& options = {});
+  // A dataset in habitat-lab's layout (sim::load_habitat_dataset, which skipped what cannot run): its scenes, and
+  // episode k of a scene is the k-th of its episodes in the dataset's order, named "<scene>:<episode_id>" (or
+  // "<scene>:<k>" when the file repeats an id). Server and eval client load the same files, so they agree on k.
+  static EpisodeCatalog from_dataset(sim::Dataset dataset, std::uint64_t seed);
 
   const std::vector<sim::SceneEntry>& scenes() const { return scenes_; }
   std::vector<std::string> scene_ids() const;
@@ -43,6 +48,7 @@ class EpisodeCatalog {
   std::vector<sim::SceneEntry> scenes_;
   std::vector<std::vector<scene::PointNavEpisode>> file_episodes_;  // per scene, file order
   std::uint64_t seed_;
+  bool ids_from_file_ = false;  // from_dataset: episodes are named by the file's episode_id
 };
 
 }  // namespace ans::service

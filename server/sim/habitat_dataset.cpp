@@ -138,6 +138,7 @@ Dataset load_habitat_dataset(const DatasetConfig& c, const SceneModelOptions& op
       continue;
     }
     out.episodes.push_back(std::move(e));
+    out.pointnav.push_back(p);
     ++index;
   }
   require(!out.episodes.empty(), "dataset: no episode of " + c.episodes_file.string() + " can run (" +

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "server/scene/episodes.h"
 #include "server/sim/scene_set.h"
 
 namespace ans::sim {
@@ -29,6 +30,7 @@ struct DatasetConfig {
 struct Dataset {
   std::vector<SceneEntry> scenes;       // the scenes the episodes use, each loaded once
   std::vector<EpisodeSpec> episodes;    // in the dataset's order; ids "<scene>:<episode_id>"
+  std::vector<scene::PointNavEpisode> pointnav;  // the file's record of each of `episodes`
   std::vector<std::string> skipped;     // one line per episode that cannot run
 };
 

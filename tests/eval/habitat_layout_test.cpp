@@ -2,13 +2,16 @@
 // style (every episode in the split file, scene_id "data/scene_datasets/gibson/<scene>.glb") and MP3D style (an
 // empty split file, content/<scene>.json.gz, scene_id "mp3d/<scene>/<scene>.glb"). Every episode runs from its
 // start; an episode whose scene file is missing and one that starts off the navigable area are named and skipped.
+// `ans server --dataset` + `ans eval --dataset` over DDS: domain 186.
 #include <gtest/gtest.h>
+#include <signal.h>
 
 #include <nlohmann/json.hpp>
 
 #include "common/files.h"
 #include "server/scene/episodes.h"
 #include "tests/eval/processes.h"
+#include "tests/server/service/server_watch.h"
 
 namespace ans {
 namespace {
@@ -120,6 +123,84 @@ TEST(HabitatLayout, FilterEpisodesAndStrict) {
   EXPECT_EQ(summary["overall"]["episodes"].get<int>(), 2);
   for (const auto& e : summary["episodes"]) EXPECT_NE(e.dump().find("0001"), std::string::npos) << e.dump();
   EXPECT_NE(std::system((base + "--strict --out " + (tmp.path / "strict").string() + " > /dev/null 2>&1").c_str()), 0);
+}
+
+// A server started on the dataset and an eval client naming the same dataset: every episode that can run is
+// evaluated from its start, the bad ones are named by both and skipped, and the result is exactly what the same
+// episodes give through the generated split folder (the same scene order and per-scene episode index k, hence the
+// same seeds).
+TEST(HabitatLayout, ServerAndEvalRunTheDatasetLikeTheSplit) {
+  test::TempDir tmp("ans-habitat-dds");
+  const fs::path split = test::make_split(ANS_BIN, tmp.path, 2);  // 2 scenes x 3 episodes
+  ASSERT_FALSE(split.empty());
+  for (const bool mp3d : {false, true}) {
+    const Layout layout = make_layout(split, tmp.path / (mp3d ? "mp3d" : "gibson"), mp3d);
+    const std::vector<std::string> data = {"--dataset", layout.split_file.string(), "--scene-dir",
+                                           layout.scene_dir.string()};
+    dds::DdsConfig c;
+    c.domain_id = 186;
+    service::WorkerClient observer(c);
+    auto run = [&](const std::vector<std::string>& source, const std::string& episodes, const std::string& name,
+                   const fs::path& report,
+                   std::string* eval_log) {
+      std::vector<std::string> server = {ANS_BIN, "--log-level", "warn", "server", "--envs", "2", "--name", name,
+                                         "--domain", "186", "--seed", "3", "--threads", "1"};
+      server.insert(server.end(), source.begin(), source.end());
+      test::ChildProcess s(server);
+      const std::string ready = test::line_starting(s, "server ");
+      ASSERT_NE(ready.find(" ready: 2 envs over 2 scenes"), std::string::npos) << ready;
+      ASSERT_TRUE(test::server_reaches(observer, name, [](const auto&) { return true; }, std::chrono::seconds(10)));
+      std::vector<std::string> eval = {ANS_BIN, "--log-level", "warn", "eval", "--episodes", episodes, "--steps", "30",
+                                       "--envs", "2", "--policy", "fbe", "--map-size", "240", "--seed", "3",
+                                       "--report", report.string(), "--domain", "186", "--threads", "1",
+                                       "--server", name};
+      eval.insert(eval.end(), source.begin(), source.end());
+      const std::string log_file = (report.string() + ".log");
+      std::string cmd;
+      for (const std::string& x : eval) cmd += "'" + x + "' ";
+      ASSERT_EQ(std::system((cmd + "> " + log_file + " 2>&1").c_str()), 0) << read_text_file(log_file);
+      if (eval_log != nullptr) *eval_log = read_text_file(log_file);
+      EXPECT_EQ(s.stop(SIGTERM), 0);
+    };
+    const fs::path got_dir = tmp.path / (mp3d ? "mp3d-eval" : "gibson-eval");
+    const fs::path want_dir = tmp.path / (mp3d ? "mp3d-ref" : "gibson-ref");
+    std::string log;
+    run(data, "0", "hd", got_dir, &log);  // all
+    if (::testing::Test::HasFatalFailure()) return;
+    EXPECT_NE(log.find("episode missing of"), std::string::npos) << log;
+    EXPECT_NE(log.find("off the navigable area"), std::string::npos) << log;
+    EXPECT_NE(log.find("eval: 6 episodes of " + layout.split_file.string() + ", 2 skipped"), std::string::npos)
+        << log;
+    run({"--scenes", split.string()}, "6", "hs", want_dir, nullptr);
+    if (::testing::Test::HasFatalFailure()) return;
+    const nlohmann::json got = read_json_file(got_dir / "metrics.json");
+    const nlohmann::json want = read_json_file(want_dir / "metrics.json");
+    EXPECT_EQ(got["run"]["scenes"], layout.split_file.string());
+    ASSERT_EQ(got["episodes"].size(), 6u);
+    ASSERT_EQ(want["episodes"].size(), 6u);
+    // The split's run takes the k-th episode of every scene in turn, the dataset's run the file's order: match on
+    // the scene and the file's episode, whose id the dataset run reports ("<scene>:<episode_id>").
+    const scene::EpisodeDataset file = scene::read_episodes(split / "episodes.json.gz");
+    for (const auto& g : got["episodes"]) {
+      const std::string id = g["episode_id"];
+      const std::string scene_id = fs::path(g["scene_id"].get<std::string>()).stem().string();  // the file
+      const std::string episode_id = id.substr(id.rfind(':') + 1);
+      int k = -1, seen = 0;
+      for (const scene::PointNavEpisode& e : file.episodes) {
+        if (fs::path(e.scene_id).stem().string() != scene_id) continue;
+        if (e.episode_id == episode_id) k = seen;
+        ++seen;
+      }
+      ASSERT_GE(k, 0) << id << " " << g.dump();
+      const std::string want_id = scene_id + ":" + std::to_string(k);
+      const auto w = std::find_if(want["episodes"].begin(), want["episodes"].end(),
+                                  [&](const nlohmann::json& x) { return x["episode_id"] == want_id; });
+      ASSERT_NE(w, want["episodes"].end()) << want_id;
+      EXPECT_DOUBLE_EQ(g["cov_m2"].get<double>(), (*w)["cov_m2"].get<double>()) << id << " vs " << want_id;
+      EXPECT_EQ(g["steps"], (*w)["steps"]) << id;
+    }
+    EXPECT_TRUE(fs::exists(got_dir / "index.html"));
+  }
 }
 
 }  // namespace
