@@ -33,6 +33,7 @@ EpisodeMetrics episode_metrics(const policies::EpisodeRecord& r, const sim::Scen
   m.path_length_m = r.path_length_m;
   m.stopped = r.stopped;
   m.attempts = r.attempts;
+  m.left_map = r.left_map;
   m.pointgoal = pointgoal && r.goal.has_value();
   if (!m.pointgoal || r.true_trajectory.empty()) return m;
   const nav::SceneMaps& maps = scene.maps();
@@ -54,6 +55,7 @@ nlohmann::json to_json(const EpisodeMetrics& m) {
                       {"steps", m.steps},           {"collisions", m.collisions}, {"explorable_m2", m.explorable_m2},
                       {"cov_m2", m.cov_m2},         {"pct_cov", m.pct_cov},       {"path_length_m", m.path_length_m}};
   if (m.attempts > 1) j["attempts"] = m.attempts;  // run again after its server was lost
+  if (m.left_map) j["left_map"] = true;
   if (m.pointgoal) {
     j["stopped"] = m.stopped;
     j["success"] = m.success;
@@ -127,6 +129,7 @@ void write_html_report(const fs::path& dir, const ReportInfo& info, const nlohma
   for (const auto& m : episodes) {
     h << "<tr><td class=l>" << html_escape(m.episode_id)
       << (m.attempts > 1 ? " (retried: run " + std::to_string(m.attempts) + ")" : std::string())
+      << (m.left_map ? " (ended at the map's edge)" : "")
       << "</td><td class=l>" << html_escape(m.size_class) << "</td><td>"
       << m.steps << "</td><td>" << m.collisions << "</td><td>" << num(m.explorable_m2, 2) << "</td><td>"
       << num(m.cov_m2, 2) << "</td><td>" << num(m.pct_cov) << "</td><td>" << num(m.path_length_m, 2) << "</td><td>"

@@ -24,6 +24,7 @@ struct EpisodeMetrics {
   double final_geodesic_m = -1.0, start_geodesic_m = -1.0, spl = 0.0;
   std::string picture;                      // file name under maps/, "" when none
   int attempts = 1;                         // > 1: earlier runs were lost with their server and it was run again
+  bool left_map = false;                    // ended early at the edge of the agent's map (a larger --map-size)
 };
 
 struct MetricsOptions {

@@ -8,6 +8,7 @@
 #include <tbb/task_arena.h>
 
 #include "common/error.h"
+#include "common/log.h"
 
 namespace ans::policies {
 
@@ -110,6 +111,16 @@ void AgentStack::observe_all(std::span<const std::size_t> envs,
   observe_round(envs, round_obs_);
 }
 
+bool AgentStack::at_map_edge(const Pose2& T_map_agent) const {
+  // Within a step and a robot radius of the border: the next step could leave the map, whose cells the planner
+  // and the mapper index.
+  constexpr double kMarginM = 0.5;
+  const nav::GridSpec g = mapper_.map_spec();
+  const Eigen::Vector2d lo = g.origin.array() + kMarginM;
+  const Eigen::Vector2d hi = g.origin + Eigen::Vector2d(g.width, g.height) * g.cell_m - Eigen::Vector2d::Constant(kMarginM);
+  return !(T_map_agent.x > lo.x() && T_map_agent.y > lo.y() && T_map_agent.x < hi.x() && T_map_agent.y < hi.y());
+}
+
 void AgentStack::observe_round(std::span<const std::size_t> envs, std::span<const AgentObservation> obs) {
   for (std::size_t env : envs)
     if (env >= size()) throw Error("agent stack: env " + std::to_string(env) + " out of range");
@@ -136,7 +147,7 @@ void AgentStack::observe_round(std::span<const std::size_t> envs, std::span<cons
       }
     }
     if (o.done) {
-      r.stopped = o.step > 0 && actions_[env] == motion::Action::Stop;
+      r.stopped = o.step > 0 && actions_[env] == motion::Action::Stop && !r.left_map;
       if (r.goal) r.goal_distance_m = (Eigen::Vector2d(o.T_world_agent.x, o.T_world_agent.y) - *r.goal).norm();
     }
   });
@@ -145,6 +156,20 @@ void AgentStack::observe_round(std::span<const std::size_t> envs, std::span<cons
   for (std::size_t k = 0; k < envs.size(); ++k) {
     if (obs[k].done) continue;
     const std::size_t env = envs[k];
+    if (at_map_edge(T_map_agent_[env])) {
+      // A scene larger than the map around the start (a real building, an MP3D house): the episode ends here
+      // instead of the planner failing the whole run; one line says which episode and what map would fit.
+      actions_[env] = motion::Action::Stop;
+      EpisodeRecord& r = records_[env];
+      if (!r.left_map) {
+        r.left_map = true;
+        const nav::GridSpec g = mapper_.map_spec();
+        log::warn("agent", "episode ", r.episode_id, ": the agent reached the edge of its map (", g.width, " cells = ",
+                  g.width * g.cell_m, " m across, centred on the start) at step ", obs[k].step,
+                  "; the episode ends there. A larger --map-size fits this scene");
+      }
+      continue;
+    }
     PolicyInput in;
     in.map = &maps_[env];
     in.T_map_agent = T_map_agent_[env];

@@ -89,6 +89,7 @@ struct EpisodeRecord {
   double goal_distance_m = -1.0;
   double path_length_m = 0.0;                // along the true trajectory
   int attempts = 1;                          // runs of this episode: > 1 when earlier runs were lost (retry_lost)
+  bool left_map = false;                     // ended early: the agent reached the edge of its map
   double covered_m2() const { return curve_m2.empty() ? 0.0 : curve_m2.back(); }
   double coverage_ratio() const { return curve_ratio.empty() ? 0.0 : curve_ratio.back(); }
 };
@@ -135,6 +136,7 @@ class AgentStack {
   // One round over envs: observation(env) for each, then perception, records and act_batch, each batched.
   void observe_all(std::span<const std::size_t> envs, const std::function<AgentObservation(std::size_t)>& observation);
   void observe_round(std::span<const std::size_t> envs, std::span<const AgentObservation> obs);
+  bool at_map_edge(const Pose2& T_map_agent) const;  // the next step could leave the map
 
   motion::Action action(std::size_t env) const { return actions_[env]; }
   const EpisodeRecord& record(std::size_t env) const { return records_[env]; }

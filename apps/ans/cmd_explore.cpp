@@ -190,6 +190,7 @@ void run_explore(const ExploreArgs& a) {
                           {"explorable_m2", r.explorable_m2}, {"cov_m2", r.covered_m2()},
                           {"pct_cov", r.coverage_ratio()}, {"steps", r.steps}, {"collisions", r.collisions},
                           {"goals", r.goals.size()}};
+    if (r.left_map) row["left_map"] = true;  // ended at the edge of its map (agent/policies/agent_stack.h)
     if (pointgoal && episodes[k].goal) {
       // Success: stopped within 0.2 m of the goal. SPL = success x geodesic / max(geodesic, path length).
       const nav::SceneMaps& maps = episodes[k].scene->maps();

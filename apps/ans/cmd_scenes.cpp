@@ -1,4 +1,5 @@
-// `ans scenes generate` (procedural datasets per split) and `ans scenes info` (inspect any mesh file).
+// `ans scenes generate` (procedural datasets per split) and `ans scenes info` (inspect any mesh file); `ans scenes
+// episodes` is in cmd_scenes_episodes.cpp.
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -165,6 +166,7 @@ void add_scenes_command(CLI::App& app) {
   info->add_option("--up", *up, "the file's up axis: y (glTF, habitat) or z")->capture_default_str();
   info->add_option("--scale", *scale, "file units to metres")->capture_default_str();
   info->callback([file, up, scale] { run_info(*file, *up, *scale); });
+  add_scenes_episodes_command(*scenes);
 }
 
 }  // namespace ans::cli

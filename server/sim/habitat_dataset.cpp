@@ -18,8 +18,9 @@ namespace {
 
 constexpr const char* kHabitatScenesPrefix = "data/scene_datasets/";
 
-// "gibson/Allensville.glb" -> "Allensville"; "hm3d/val/00800-TEEsavR23oF/TEEsavR23oF.basis.glb" -> "TEEsavR23oF".
-std::string scene_name(const std::string& scene_id) {
+}  // namespace
+
+std::string habitat_scene_name(const std::string& scene_id) {
   std::string name = fs::path(scene_id).filename().string();
   for (const char* ext : {".basis.glb", ".glb", ".gltf", ".obj", ".ply", ".fbx", ".ifc"}) {
     const std::string e(ext);
@@ -30,6 +31,8 @@ std::string scene_name(const std::string& scene_id) {
   }
   return name;
 }
+
+namespace {
 
 bool matches(const std::string& glob, const std::string& name) {
   return glob.empty() || ::fnmatch(glob.c_str(), name.c_str(), 0) == 0;
@@ -93,7 +96,7 @@ Dataset load_habitat_dataset(const DatasetConfig& c, const SceneModelOptions& op
   std::size_t index = 0;
   for (const scene::PointNavEpisode& p : split.episodes) {
     if (c.max_episodes > 0 && out.episodes.size() >= c.max_episodes) break;
-    const std::string name = scene_name(p.scene_id);
+    const std::string name = habitat_scene_name(p.scene_id);
     if (!matches(c.scenes_filter, name)) continue;
     const std::string what = "episode " + p.episode_id + " of " + p.scene_id;
     auto it = loaded.find(p.scene_id);

@@ -38,6 +38,10 @@ struct Dataset {
 // bad episode.
 Dataset load_habitat_dataset(const DatasetConfig& config, const SceneModelOptions& options = {});
 
+// The scene's name as ids, filters and content/ files use it: the file name without its mesh extension
+// ("hm3d/val/00800-TEEsavR23oF/TEEsavR23oF.basis.glb" -> "TEEsavR23oF").
+std::string habitat_scene_name(const std::string& scene_id);
+
 // scene_id -> the scene file under scene_dir (absolute ids as given; "data/scene_datasets/" stripped when that is
 // what makes it exist). Returns the first candidate when none exists.
 std::filesystem::path resolve_scene_id(const std::string& scene_id, const std::filesystem::path& scene_dir);

@@ -2,7 +2,7 @@
 // style (every episode in the split file, scene_id "data/scene_datasets/gibson/<scene>.glb") and MP3D style (an
 // empty split file, content/<scene>.json.gz, scene_id "mp3d/<scene>/<scene>.glb"). Every episode runs from its
 // start; an episode whose scene file is missing and one that starts off the navigable area are named and skipped.
-// `ans server --dataset` + `ans eval --dataset` over DDS: domain 186.
+// `ans server --dataset` + `ans eval --dataset` over DDS: domain 186. `ans scenes episodes` writes such datasets.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -201,6 +201,50 @@ TEST(HabitatLayout, ServerAndEvalRunTheDatasetLikeTheSplit) {
     }
     EXPECT_TRUE(fs::exists(got_dir / "index.html"));
   }
+}
+
+// `ans scenes episodes` makes a habitat-layout dataset for any mesh folder (here a generated scene, renamed as a
+// user's own file would be): episodes on navigable starts with their geodesic distances, scene_id relative to the
+// scene dir, in both layouts, and `explore --dataset` runs every one of them from its start.
+TEST(HabitatLayout, ScenesEpisodesMakesADatasetOfAnyMeshFolder) {
+  test::TempDir tmp("ans-habitat-episodes");
+  const fs::path split = test::make_split(ANS_BIN, tmp.path, 1);
+  ASSERT_FALSE(split.empty());
+  const fs::path scenes = tmp.path / "data" / "scene_datasets";
+  fs::create_directories(scenes / "mine" / "flat");
+  fs::copy_file(split / "gen_val_s5_0000.glb", scenes / "mine" / "flat" / "home.glb");
+  for (const bool content : {false, true}) {
+    const fs::path file = tmp.path / "data" / "datasets" / "pointnav" / (content ? "c" : "g") / "v1" / "val" / "val.json.gz";
+    const std::string cmd = std::string(ANS_BIN) + " --log-level warn scenes episodes --scenes " +
+                            (scenes / "mine").string() + " --scene-dir " + scenes.string() + " --count 4 --seed 2 " +
+                            (content ? "--content " : "") + "--out " + file.string() + " > /dev/null";
+    ASSERT_EQ(std::system(cmd.c_str()), 0);
+    const scene::EpisodeDataset top = scene::read_episodes(file);
+    const scene::EpisodeDataset d =
+        content ? scene::read_episodes(file.parent_path() / "content" / "home.json.gz") : top;
+    EXPECT_EQ(top.episodes.empty(), content);
+    ASSERT_EQ(d.episodes.size(), 4u);
+    for (const scene::PointNavEpisode& e : d.episodes) {
+      EXPECT_EQ(e.scene_id, "mine/flat/home.glb");
+      ASSERT_EQ(e.goals.size(), 1u);
+      ASSERT_TRUE(e.geodesic_distance.has_value());
+      EXPECT_GE(*e.geodesic_distance, 1.0);
+      EXPECT_GE(*e.geodesic_distance, (e.goals[0].position - e.start_position).norm() - 1e-6);
+    }
+    const fs::path out = tmp.path / (content ? "c-out" : "g-out");
+    const std::string run = std::string(ANS_BIN) + " --log-level warn explore --dataset " + file.string() +
+                            " --scene-dir " + scenes.string() + " --steps 10 --threads 1 --map-size 240 --out " +
+                            out.string() + " > /dev/null 2>&1";
+    ASSERT_EQ(std::system(run.c_str()), 0);
+    const nlohmann::json summary = read_json_file(out / "summary.json");
+    EXPECT_EQ(summary["overall"]["episodes"].get<int>(), 4);
+    EXPECT_EQ(summary["dataset"]["skipped"].get<int>(), 0);
+  }
+  // A file outside --scene-dir cannot be named relative to it.
+  const std::string outside = std::string(ANS_BIN) + " --log-level warn scenes episodes --scenes " +
+                              (split / "gen_val_s5_0000.glb").string() + " --scene-dir " + scenes.string() +
+                              " --out " + (tmp.path / "x.json.gz").string() + " > /dev/null 2>&1";
+  EXPECT_NE(std::system(outside.c_str()), 0);
 }
 
 }  // namespace

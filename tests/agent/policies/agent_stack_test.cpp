@@ -83,5 +83,45 @@ TEST(AgentStack, OnePerceptionAndOnePolicyCallPerRound) {
   EXPECT_EQ(perception.rgb_ok, 33);
 }
 
+class ForwardPolicy final : public Policy {
+ public:
+  explicit ForwardPolicy(std::size_t n) : Policy(n) {}
+  std::string_view name() const override { return "forward"; }
+  void reset(std::size_t, const nav::GridSpec&, std::uint64_t) override {}
+  motion::Action act(std::size_t, const PolicyInput&) override { return motion::Action::Forward; }
+};
+
+// A scene larger than the map around the start (real buildings, MP3D houses): the agent that drives to the map's
+// edge ends its episode there, marked, instead of the planner throwing and failing the whole run.
+TEST(AgentStack, AnAgentAtTheEdgeOfItsMapEndsItsEpisode) {
+  const auto scene = sim::SceneModel::build(sim::testing::box_room(12.0f, 3.0f));
+  ExploreConfig c;
+  c.sim.max_steps = 40;
+  c.sim.render_threads = 1;
+  c.mapper.map_size = 80;  // 4 m across: the edge is 2 m from the start
+  c.threads = 1;
+  std::vector<sim::EpisodeSpec> eps(1);
+  eps[0].scene = scene;
+  eps[0].T_world_start = {1.0, 1.5, 0.0};  // facing +x, 10 m of free floor ahead
+  eps[0].id = "long";
+  ForwardPolicy policy(1);
+  Explorer ex(c, motion::MotionModel::builtin("ideal"), policy);
+  const auto records = ex.run(eps);
+  ASSERT_EQ(records.size(), 1u);
+  EXPECT_TRUE(records[0].left_map);
+  EXPECT_FALSE(records[0].stopped);  // not a PointGoal stop
+  // ~0.25 m a step: past 1.5 m (the edge less its 0.5 m margin) after 7 steps, the Stop is the 8th; the agent was
+  // never outside its map (2 m from the start).
+  EXPECT_EQ(records[0].steps, 8);
+  for (const Pose2& p : records[0].true_trajectory) EXPECT_LT(p.x - 1.0, 2.0);
+  EXPECT_GT(records[0].true_trajectory.back().x - 1.0, 1.5);
+  // The same room with a map that holds it: no edge, the policy drives until the wall stops it.
+  c.mapper.map_size = 480;
+  Explorer big(c, motion::MotionModel::builtin("ideal"), policy);
+  const auto wide = big.run(eps);
+  EXPECT_FALSE(wide[0].left_map);
+  EXPECT_EQ(wide[0].steps, 40);
+}
+
 }  // namespace
 }  // namespace ans::policies

@@ -1,0 +1,136 @@
+// `ans scenes episodes`: PointNav episodes in habitat-lab's format for any scene files, so that a user's own mesh (a
+// scan, a building model) becomes a dataset that `--dataset` runs: fixed exploration starts and PointGoal goals.
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "apps/ans/commands.h"
+#include "common/error.h"
+#include "common/rng.h"
+#include "server/nav/episode_generation.h"
+#include "server/scene/episodes.h"
+#include "server/sim/habitat_dataset.h"
+#include "server/sim/scene_set.h"
+
+namespace ans::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct EpisodesArgs {
+  std::vector<std::string> scenes;  // files, or folders searched recursively for mesh files
+  std::string scene_dir, out, difficulty = "any";
+  int count = 50;
+  std::uint64_t seed = 1;
+  bool content = false;
+};
+
+bool is_mesh_file(const fs::path& p) {
+  static const char* const kExtensions[] = {".glb", ".gltf", ".obj", ".ply", ".fbx", ".dae", ".ifc", ".stl", ".off"};
+  std::string ext = p.extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  for (const char* e : kExtensions)
+    if (ext == e) return true;
+  return false;
+}
+
+// The named files, and the mesh files under the named folders (sorted, so the ids do not depend on the file system).
+std::vector<fs::path> scene_files(const EpisodesArgs& a) {
+  std::vector<fs::path> out;
+  for (const std::string& s : a.scenes) {
+    if (fs::is_directory(s)) {
+      std::vector<fs::path> found;
+      for (const auto& e : fs::recursive_directory_iterator(s))
+        if (e.is_regular_file() && is_mesh_file(e.path())) found.push_back(e.path());
+      std::sort(found.begin(), found.end());
+      require(!found.empty(), "scenes episodes: " + s + " holds no mesh file");
+      out.insert(out.end(), found.begin(), found.end());
+    } else {
+      require(fs::is_regular_file(s), "scenes episodes: " + s + " is neither a file nor a folder");
+      out.emplace_back(s);
+    }
+  }
+  return out;
+}
+
+void run_episodes(const EpisodesArgs& a) {
+  require(fs::is_directory(a.scene_dir), "scenes episodes: --scene-dir " + a.scene_dir + " is not a folder");
+  nav::EpisodeGenConfig config;
+  config.episodes = a.count;
+  config.difficulty = nav::parse_difficulty(a.difficulty);
+  config.validate();
+  const fs::path root = fs::weakly_canonical(a.scene_dir);
+  scene::EpisodeDataset all;
+  std::map<std::string, scene::EpisodeDataset> per_scene;  // content/<name>.json.gz
+  std::size_t used = 0, failed = 0;
+  const std::vector<fs::path> files = scene_files(a);
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    const fs::path file = fs::weakly_canonical(files[i]);
+    const fs::path rel = file.lexically_relative(root);
+    require(!rel.empty() && *rel.begin() != "..",
+            "scenes episodes: " + files[i].string() + " is not under --scene-dir " + a.scene_dir +
+                " (scene_id is written relative to it, as habitat's SCENES_DIR)");
+    const std::string scene_id = rel.generic_string();
+    std::vector<sim::SceneEntry> entry;
+    try {
+      entry = sim::load_scene_file(file);  // as --dataset loads it: y-up metres (glTF, habitat)
+    } catch (const Error& e) {
+      std::printf("skipped %s: %s\n", scene_id.c_str(), e.what());
+      ++failed;
+      continue;
+    }
+    Rng rng = make_rng(a.seed, i);
+    std::vector<scene::PointNavEpisode> eps =
+        nav::generate_pointnav_episodes(entry.front().model->maps(), scene_id, config, rng);
+    std::printf("%s: %zu episodes, explorable %.1f m2 (%s)\n", scene_id.c_str(), eps.size(),
+                nav::largest_component_area_m2(entry.front().model->maps()), entry.front().size_class.c_str());
+    if (eps.empty()) continue;
+    ++used;
+    for (scene::PointNavEpisode& e : eps) {
+      e.episode_id = std::to_string(all.episodes.size());
+      per_scene[sim::habitat_scene_name(scene_id)].episodes.push_back(e);
+      all.episodes.push_back(std::move(e));
+    }
+  }
+  require(!all.episodes.empty(), "scenes episodes: no episode could be made (" + std::to_string(failed) +
+                                     " of " + std::to_string(files.size()) + " scenes could not be loaded)");
+  const fs::path out(a.out);
+  if (!out.parent_path().empty()) fs::create_directories(out.parent_path());
+  if (!a.content) {
+    scene::write_episodes(out, all);
+  } else {  // the MP3D / HM3D layout: an empty split file, one file per scene in content/ beside it
+    scene::write_episodes(out, scene::EpisodeDataset{});
+    fs::create_directories(out.parent_path() / "content");
+    for (const auto& [name, d] : per_scene) scene::write_episodes(out.parent_path() / "content" / (name + ".json.gz"), d);
+  }
+  std::printf("wrote %zu episodes over %zu scenes to %s%s (%zu skipped)\n", all.episodes.size(), used,
+              out.string().c_str(), a.content ? " and content/" : "", failed);
+}
+
+}  // namespace
+
+void add_scenes_episodes_command(CLI::App& scenes) {
+  auto args = std::make_shared<EpisodesArgs>();
+  auto* cmd = scenes.add_subcommand(
+      "episodes", "Write PointNav episodes in habitat-lab's format for any scene files (a dataset for --dataset)");
+  cmd->add_option("--scenes", args->scenes, "scene files, or folders searched recursively for mesh files")
+      ->required();
+  cmd->add_option("--scene-dir", args->scene_dir,
+                  "the folder scene_id is written relative to (habitat's data/scene_datasets)")
+      ->required();
+  cmd->add_option("--out", args->out, "the split file, e.g. data/datasets/pointnav/mine/v1/val/val.json.gz")
+      ->required();
+  cmd->add_option("--count", args->count, "episodes per scene (fewer where the scene is too small)")
+      ->capture_default_str();
+  cmd->add_option("--difficulty", args->difficulty, "any|easy|medium|hard (geodesic distance ranges, server/nav)")
+      ->capture_default_str();
+  cmd->add_option("--seed", args->seed, "episode seed")->capture_default_str();
+  cmd->add_flag("--content", args->content,
+                "the MP3D / HM3D layout: an empty split file and content/<scene>.json.gz per scene");
+  cmd->callback([args] { run_episodes(*args); });
+}
+
+}  // namespace ans::cli
