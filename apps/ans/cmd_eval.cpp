@@ -75,11 +75,8 @@ EvalPlan plan_dataset(const EvalArgs& a, bool pointgoal) {
   dc.max_episodes = pointgoal || a.episodes <= 0 ? 0 : static_cast<std::size_t>(a.episodes);
   sim::Dataset d = sim::load_habitat_dataset(dc);
   std::vector<std::pair<std::string, std::uint64_t>> order;
-  std::map<const sim::SceneModel*, std::uint64_t> count;
-  for (const sim::EpisodeSpec& e : d.episodes) {
-    const auto s = std::find_if(d.scenes.begin(), d.scenes.end(), [&](const auto& x) { return x.model == e.scene; });
-    order.emplace_back(s->id, count[e.scene.get()]++);
-  }
+  std::vector<std::uint64_t> count(d.scenes.size(), 0);
+  for (std::size_t si : d.scene_of) order.emplace_back(d.scenes[si].id, count[si]++);
   const std::size_t skipped = d.skipped.size();
   EvalPlan p{service::EpisodeCatalog::from_dataset(std::move(d), a.seed), {}, {}, a.data.dataset};
   const std::size_t wanted = a.episodes > 0 ? static_cast<std::size_t>(a.episodes) : order.size();

@@ -102,11 +102,15 @@ void run_explore(const ExploreArgs& a) {
   std::vector<sim::SceneEntry> scenes;
   std::vector<sim::EpisodeSpec> episodes;
   std::size_t skipped = 0;
+  std::map<const sim::SceneModel*, std::size_t> floor_scene;  // --dataset: a floor's model -> its scene
   if (a.data.given()) {
     // habitat's layout: every episode of the split (or --episodes N of them) from its own start.
     dc.max_episodes = a.episodes_given ? static_cast<std::size_t>(a.episodes) : 0;
     dc.goals = pointgoal;
     sim::Dataset d = sim::load_habitat_dataset(dc, scene_options);
+    // Each episode's model (the floor of its start) is named after its scene.
+    for (std::size_t k = 0; k < d.episodes.size(); ++k)
+      floor_scene[d.episodes[k].scene.get()] = d.scene_of[k];
     scenes = std::move(d.scenes);
     episodes = std::move(d.episodes);
     skipped = d.skipped.size();
@@ -120,6 +124,8 @@ void run_explore(const ExploreArgs& a) {
   }
   std::map<const sim::SceneModel*, std::string> size_class, scene_id;
   for (const auto& s : scenes) size_class[s.model.get()] = s.size_class, scene_id[s.model.get()] = s.id;
+  for (const auto& [model, si] : floor_scene)
+    size_class[model] = scenes[si].size_class, scene_id[model] = scenes[si].id;
 
   policies::ExploreConfig config;
   config.sim.max_steps = a.steps;

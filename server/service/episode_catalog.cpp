@@ -36,17 +36,19 @@ EpisodeCatalog EpisodeCatalog::load(const fs::path& dir, std::uint64_t seed, con
 }
 
 EpisodeCatalog EpisodeCatalog::from_dataset(sim::Dataset dataset, std::uint64_t seed) {
-  std::vector<std::shared_ptr<const sim::SceneModel>> models;
-  for (const sim::SceneEntry& s : dataset.scenes) models.push_back(s.model);
+  require(dataset.scene_of.size() == dataset.episodes.size() && dataset.pointnav.size() == dataset.episodes.size(),
+          "episodes: a dataset without its episodes' scenes");
   EpisodeCatalog c(std::move(dataset.scenes), fs::path(), seed);
+  c.file_models_.resize(c.scenes_.size());
   bool unique = true;
   for (std::size_t i = 0; i < dataset.episodes.size(); ++i) {
-    const auto at = std::find(models.begin(), models.end(), dataset.episodes[i].scene);
-    require(at != models.end(), "episodes: episode " + dataset.episodes[i].id + " names a scene not in the pool");
-    auto& list = c.file_episodes_[static_cast<std::size_t>(at - models.begin())];
+    const std::size_t si = dataset.scene_of[i];
+    require(si < c.scenes_.size(), "episodes: episode " + dataset.episodes[i].id + " names a scene not in the pool");
+    auto& list = c.file_episodes_[si];
     for (const scene::PointNavEpisode& other : list)
       unique = unique && other.episode_id != dataset.pointnav[i].episode_id;
     list.push_back(std::move(dataset.pointnav[i]));
+    c.file_models_[si].push_back(dataset.episodes[i].scene);  // the floor of its start
   }
   c.ids_from_file_ = unique;
   return c;
@@ -86,6 +88,7 @@ NamedEpisode EpisodeCatalog::episode(const std::string& scene_id, std::uint64_t 
     const scene::PointNavEpisode& p = file_episodes_[si][static_cast<std::size_t>(k)];
     sim::apply_pointnav_episode(p, e, /*with_goal=*/true);
     if (ids_from_file_) e.id = s.id + ":" + p.episode_id;
+    if (!file_models_.empty()) e.scene = file_models_[si][static_cast<std::size_t>(k)];
     out.geodesic_distance = p.geodesic_distance;
     out.from_file = true;
   } else {

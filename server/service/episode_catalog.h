@@ -6,6 +6,7 @@
 // any environment slot of any server started with the same seed.
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -49,6 +50,8 @@ class EpisodeCatalog {
   std::vector<std::vector<scene::PointNavEpisode>> file_episodes_;  // per scene, file order
   std::uint64_t seed_;
   bool ids_from_file_ = false;  // from_dataset: episodes are named by the file's episode_id
+  // from_dataset: per scene, per file episode, the model of its start's floor (multi-floor scenes)
+  std::vector<std::vector<std::shared_ptr<const sim::SceneModel>>> file_models_;
 };
 
 }  // namespace ans::service

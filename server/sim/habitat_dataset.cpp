@@ -4,10 +4,13 @@
 
 #include <algorithm>
 #include <map>
+#include <cmath>
 #include <memory>
+#include <optional>
 
 #include "common/error.h"
 #include "common/log.h"
+#include "server/nav/floor.h"
 #include "server/scene/episodes.h"
 
 namespace ans::sim {
@@ -33,6 +36,43 @@ std::string habitat_scene_name(const std::string& scene_id) {
 }
 
 namespace {
+
+bool navigable_at(const SceneModel& m, const Eigen::Vector3d& start) {
+  try {
+    (void)m.maps().navigable_cell_near({start.x(), start.y()});
+    return true;
+  } catch (const Error&) {
+    return false;
+  }
+}
+
+// The floor an episode starts on (habitat's starts lie on the floor): a floor already built within 0.5 m below the
+// start where it is navigable, else the floor under the start, built now (multi-floor MP3D / HM3D houses; maps
+// and ground truth are per floor). Null, with `why`, when the start is on no navigable floor.
+std::shared_ptr<const SceneModel> floor_of_start(std::vector<std::shared_ptr<const SceneModel>>& floors,
+                                                 const fs::path& file, const Eigen::Vector3d& start,
+                                                 const SceneModelOptions& options, std::string& why) {
+  for (const auto& m : floors)
+    if (std::abs(start.z() - m->floor_z()) <= 0.5 && navigable_at(*m, start)) return m;
+  const nav::FloorQuery query{Eigen::Vector2d(start.x(), start.y()), start.z()};
+  double z = 0.0;
+  try {
+    z = nav::find_floor_height(floors.front()->mesh(), query, options.nav.floor);
+  } catch (const Error&) {
+    why = "is off the navigable area (there is no floor under it)";
+    return nullptr;
+  }
+  for (const auto& m : floors) {
+    if (std::abs(m->floor_z() - z) > 0.05) continue;
+    why = "is off the navigable area (floor z " + std::to_string(m->floor_z()) + ")";
+    return nullptr;
+  }
+  floors.push_back(SceneModel::other_floor(*floors.front(), file, query));
+  log::info("dataset", file.string(), ": floor z ", floors.back()->floor_z(), " (", floors.size(), " floors so far)");
+  if (navigable_at(*floors.back(), start)) return floors.back();
+  why = "is off the navigable area (floor z " + std::to_string(floors.back()->floor_z()) + ")";
+  return nullptr;
+}
 
 bool matches(const std::string& glob, const std::string& name) {
   return glob.empty() || ::fnmatch(glob.c_str(), name.c_str(), 0) == 0;
@@ -92,7 +132,12 @@ Dataset load_habitat_dataset(const DatasetConfig& c, const SceneModelOptions& op
     log::warn("dataset", "skipped: ", line);
     out.skipped.push_back(line);
   };
-  std::map<std::string, std::shared_ptr<const SceneModel>> loaded;  // scene_id -> model (null: failed)
+  struct Loaded {
+    std::size_t scene = 0;  // index into out.scenes
+    fs::path file;
+    std::vector<std::shared_ptr<const SceneModel>> floors;  // the first as loaded, others as episodes need them
+  };
+  std::map<std::string, std::optional<Loaded>> loaded;  // scene_id -> its floors (nullopt: failed to load)
   std::size_t index = 0;
   for (const scene::PointNavEpisode& p : split.episodes) {
     if (c.max_episodes > 0 && out.episodes.size() >= c.max_episodes) break;
@@ -102,7 +147,7 @@ Dataset load_habitat_dataset(const DatasetConfig& c, const SceneModelOptions& op
     auto it = loaded.find(p.scene_id);
     if (it == loaded.end()) {
       const fs::path file = resolve_scene_id(p.scene_id, c.scene_dir);
-      std::shared_ptr<const SceneModel> model;
+      std::optional<Loaded> l;
       if (!fs::is_regular_file(file)) {
         skip(what + ": scene file " + file.string() + " not found (scene_id resolved against " +
              c.scene_dir.string() + ")");
@@ -110,30 +155,30 @@ Dataset load_habitat_dataset(const DatasetConfig& c, const SceneModelOptions& op
         try {
           std::vector<SceneEntry> e = load_scene_file(file, options);
           e.front().id = name;
-          model = e.front().model;
+          l = Loaded{out.scenes.size(), file, {e.front().model}};
           out.scenes.push_back(std::move(e.front()));
         } catch (const Error& err) {
           skip(what + ": scene " + file.string() + " cannot be loaded: " + err.what());
         }
       }
-      it = loaded.emplace(p.scene_id, model).first;
-      if (!model) continue;
+      it = loaded.emplace(p.scene_id, std::move(l)).first;
+      if (!it->second) continue;
     } else if (!it->second) {
       skip(what + ": its scene could not be loaded (above)");
       continue;
     }
+    Loaded& scene = *it->second;
     EpisodeSpec e;
-    e.scene = it->second;
     e.id = name + ":" + p.episode_id;
     e.seed = c.seed + index;
     e.stream = index;
     apply_pointnav_episode(p, e, c.goals);
-    const nav::SceneMaps& maps = e.scene->maps();
-    try {
-      (void)maps.navigable_cell_near({e.T_world_start.x, e.T_world_start.y});
-    } catch (const Error&) {
-      skip(what + ": its start (" + std::to_string(e.T_world_start.x) + ", " + std::to_string(e.T_world_start.y) +
-           ") is off the navigable area");
+    const Eigen::Vector3d start = scene::habitat_to_world(p.start_position);
+    std::string why;
+    e.scene = floor_of_start(scene.floors, scene.file, start, options, why);
+    if (!e.scene) {
+      skip(what + ": its start (" + std::to_string(start.x()) + ", " + std::to_string(start.y()) + ", z " +
+           std::to_string(start.z()) + ") " + why);
       continue;
     }
     if (c.goals && !e.goal) {
@@ -142,6 +187,7 @@ Dataset load_habitat_dataset(const DatasetConfig& c, const SceneModelOptions& op
     }
     out.episodes.push_back(std::move(e));
     out.pointnav.push_back(p);
+    out.scene_of.push_back(scene.scene);
     ++index;
   }
   require(!out.episodes.empty(), "dataset: no episode of " + c.episodes_file.string() + " can run (" +

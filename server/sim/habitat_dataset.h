@@ -5,7 +5,8 @@
 // `scene_id` is resolved against the scene dir, also when written with the "data/scene_datasets/" prefix (as habitat
 // writes it). Exploration episodes start where the dataset's start; PointGoal takes their goals. Episodes that
 // cannot run (scene file missing or unreadable, start off the navigable area, no goal for PointGoal) are skipped
-// with one line each, or refused with `strict`.
+// with one line each, or refused with `strict`. Multi-floor scenes: each episode runs on the floor of its start
+// (maps and ground truth of that floor; the mesh is loaded once).
 #include <cstddef>
 #include <filesystem>
 #include <string>
@@ -28,9 +29,11 @@ struct DatasetConfig {
 };
 
 struct Dataset {
-  std::vector<SceneEntry> scenes;       // the scenes the episodes use, each loaded once
+  std::vector<SceneEntry> scenes;       // the scenes the episodes use, each loaded once (its first floor's model)
   std::vector<EpisodeSpec> episodes;    // in the dataset's order; ids "<scene>:<episode_id>"
   std::vector<scene::PointNavEpisode> pointnav;  // the file's record of each of `episodes`
+  std::vector<std::size_t> scene_of;    // per episode: its scene in `scenes` (its spec.scene may be another floor's
+                                        // model of that scene: a start on an upper floor)
   std::vector<std::string> skipped;     // one line per episode that cannot run
 };
 

@@ -64,7 +64,7 @@ nav::Grid<int16_t> rasterise_floor_materials(const scene::Mesh& mesh, const nav:
 void SceneModel::finish() {
   collision_ = CollisionMap(maps_.navigable);
   floor_material_ = rasterise_floor_materials(mesh_, maps_);
-  render_ = render::RenderScene::build(mesh_, options_.render);
+  if (!render_) render_ = render::RenderScene::build(mesh_, options_.render);
 }
 
 std::shared_ptr<const SceneModel> SceneModel::build(scene::Mesh mesh, const SceneModelOptions& options,
@@ -78,23 +78,38 @@ std::shared_ptr<const SceneModel> SceneModel::build(scene::Mesh mesh, const Scen
   return m;
 }
 
+void SceneModel::make_maps(const std::filesystem::path& file, const nav::FloorQuery& floor) {
+  if (options_.use_map_cache) {
+    // One cache file per floor: the key covers the geometry, the options and the floor height (cheap to find).
+    const double floor_z = nav::find_floor_height(mesh_, floor, options_.nav.floor);
+    const uint64_t key = nav::scene_maps_key(nav::mesh_hash(mesh_), options_.nav, floor_z);
+    maps_ = nav::load_or_build_scene_maps(mesh_, options_.nav, floor, nav::scene_maps_cache_path(file, key));
+  } else {
+    maps_ = nav::build_scene_maps(mesh_, options_.nav, floor);
+  }
+  log::debug("sim", "scene ", file.string(), ": floor z ", maps_.floor_z, ", navigable ", maps_.navigable_area_m2(),
+             " m2");
+}
+
 std::shared_ptr<const SceneModel> SceneModel::load(const std::filesystem::path& file, const SceneModelOptions& options,
                                                    const nav::FloorQuery& floor) {
   options.validate();
   std::shared_ptr<SceneModel> m(new SceneModel());
   m->options_ = options;
   m->mesh_ = scene::load_mesh(file, options.load);
-  if (options.use_map_cache) {
-    // One cache file per floor: the key covers the geometry, the options and the floor height (cheap to find).
-    const double floor_z = nav::find_floor_height(m->mesh_, floor, options.nav.floor);
-    const uint64_t key = nav::scene_maps_key(nav::mesh_hash(m->mesh_), options.nav, floor_z);
-    m->maps_ = nav::load_or_build_scene_maps(m->mesh_, options.nav, floor, nav::scene_maps_cache_path(file, key));
-  } else {
-    m->maps_ = nav::build_scene_maps(m->mesh_, options.nav, floor);
-  }
+  m->make_maps(file, floor);
   m->finish();
-  log::debug("sim", "scene ", file.string(), ": floor z ", m->floor_z(), ", navigable ",
-             m->maps_.navigable_area_m2(), " m2");
+  return m;
+}
+
+std::shared_ptr<const SceneModel> SceneModel::other_floor(const SceneModel& base, const std::filesystem::path& file,
+                                                          const nav::FloorQuery& floor) {
+  std::shared_ptr<SceneModel> m(new SceneModel());
+  m->options_ = base.options_;
+  m->mesh_ = base.mesh_;
+  m->render_ = base.render_;
+  m->make_maps(file, floor);
+  m->finish();
   return m;
 }
 

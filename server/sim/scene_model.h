@@ -37,6 +37,11 @@ class SceneModel {
                                                 const SceneModelOptions& options = {},
                                                 const nav::FloorQuery& floor = {});
 
+  // Another floor of a loaded multi-floor scene (file: where its maps are cached): the maps, ground truth and
+  // collision of the floor under `floor`; the mesh is copied, the renderer's scene shared.
+  static std::shared_ptr<const SceneModel> other_floor(const SceneModel& base, const std::filesystem::path& file,
+                                                       const nav::FloorQuery& floor);
+
   const std::string& id() const { return maps_.scene; }
   const scene::Mesh& mesh() const { return mesh_; }
   const render::RenderScene& render_scene() const { return *render_; }
@@ -56,7 +61,8 @@ class SceneModel {
 
  private:
   SceneModel() = default;
-  void finish();  // floor materials + collision map, after mesh_/maps_ are set
+  void finish();  // floor materials + collision map (+ the renderer's scene unless set), after mesh_/maps_ are set
+  void make_maps(const std::filesystem::path& file, const nav::FloorQuery& floor);  // cached next to `file`
 
   SceneModelOptions options_;
   scene::Mesh mesh_;
