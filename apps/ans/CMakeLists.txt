@@ -2,7 +2,7 @@
 add_executable(ans
   main.cpp
   cmd_scenes.cpp
-  cmd_scenes_episodes.cpp
+  cmd_scenes_dataset.cpp
   cmd_bench.cpp
   cmd_bench_render.cpp
   cmd_discovery.cpp

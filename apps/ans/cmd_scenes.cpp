@@ -1,5 +1,5 @@
 // `ans scenes generate` (procedural datasets per split) and `ans scenes info` (inspect any mesh file); `ans scenes
-// episodes` is in cmd_scenes_episodes.cpp.
+// episodes|check` are in cmd_scenes_dataset.cpp.
 #include <cstdio>
 #include <filesystem>
 #include <map>

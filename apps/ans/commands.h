@@ -9,7 +9,7 @@ CLI::App& bench_command(CLI::App& app);  // the `bench` group (cmd_bench.cpp); c
 void add_bench_render_command(CLI::App& app);
 
 void add_scenes_command(CLI::App& app);  // cmd_scenes.cpp: scenes generate|info
-void add_scenes_episodes_command(CLI::App& scenes);  // cmd_scenes_episodes.cpp: scenes episodes
+void add_scenes_episodes_command(CLI::App& scenes);  // cmd_scenes_dataset.cpp: scenes episodes|check
 void add_discovery_command(CLI::App& app);  // cmd_discovery.cpp: DDS discovery server
 void add_calib_command(CLI::App& app);  // cmd_calib.cpp: calib compare|diagnose|fit|simulate
 

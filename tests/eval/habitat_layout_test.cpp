@@ -247,5 +247,38 @@ TEST(HabitatLayout, ScenesEpisodesMakesADatasetOfAnyMeshFolder) {
   EXPECT_NE(std::system(outside.c_str()), 0);
 }
 
+// `ans scenes check` names each episode that cannot run as its file says: the layout's missing scene and off-area
+// start, a goal moved out of every region, and a geodesic distance the file gets wrong by half; the rest pass.
+TEST(HabitatLayout, ScenesCheckNamesWhatCannotRun) {
+  test::TempDir tmp("ans-habitat-check");
+  const fs::path split = test::make_split(ANS_BIN, tmp.path, 2);
+  ASSERT_FALSE(split.empty());
+  const Layout layout = make_layout(split, tmp.path / "gibson", false);
+  scene::EpisodeDataset d = scene::read_episodes(layout.split_file);
+  d.episodes[1].goals[0].position = Eigen::Vector3d(500.0, d.episodes[1].goals[0].position.y(), 500.0);
+  d.episodes[2].geodesic_distance = *d.episodes[2].geodesic_distance * 1.5;
+  d.episodes[2].info["geodesic_distance"] = *d.episodes[2].geodesic_distance;
+  scene::write_episodes(layout.split_file, d);
+  const fs::path log = tmp.path / "check.txt";
+  const std::string cmd = std::string(ANS_BIN) + " --log-level error scenes check --dataset " +
+                          layout.split_file.string() + " --scene-dir " + layout.scene_dir.string() + " > " +
+                          log.string() + " 2>&1";
+  EXPECT_NE(std::system(cmd.c_str()), 0);  // problems: exit status 1
+  const std::string out = read_text_file(log);
+  auto problem = [&](const std::string& episode, const std::string& what) {
+    for (std::size_t at = out.find("problem: episode " + episode + " of "); at != std::string::npos;
+         at = out.find("problem: episode " + episode + " of ", at + 1)) {
+      if (out.substr(at, out.find('\n', at) - at).find(what) != std::string::npos) return true;
+    }
+    return false;
+  };
+  EXPECT_TRUE(problem("missing", "not found")) << out;
+  EXPECT_TRUE(problem("off", "off the navigable area")) << out;
+  EXPECT_TRUE(problem(d.episodes[1].episode_id, "cannot be reached")) << out;
+  EXPECT_TRUE(problem(d.episodes[2].episode_id, "in the file")) << out;
+  EXPECT_NE(out.find("checked 8 episodes"), std::string::npos) << out;
+  EXPECT_NE(out.find("6 can start, 4 problems"), std::string::npos) << out;
+}
+
 }  // namespace
 }  // namespace ans

@@ -1,5 +1,6 @@
-// `ans scenes episodes`: PointNav episodes in habitat-lab's format for any scene files, so that a user's own mesh (a
-// scan, a building model) becomes a dataset that `--dataset` runs: fixed exploration starts and PointGoal goals.
+// Datasets in habitat-lab's layout: `ans scenes episodes` writes PointNav episodes for any scene files, so that a
+// user's own mesh (a scan, a building model) becomes a dataset that `--dataset` runs (fixed exploration starts and
+// PointGoal goals); `ans scenes check` lists what of a dataset cannot run here as its file says.
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -12,6 +13,8 @@
 #include "common/rng.h"
 #include "server/nav/episode_generation.h"
 #include "server/scene/episodes.h"
+#include "apps/ans/dataset_options.h"
+#include "server/sim/dataset_check.h"
 #include "server/sim/habitat_dataset.h"
 #include "server/sim/scene_set.h"
 
@@ -110,6 +113,25 @@ void run_episodes(const EpisodesArgs& a) {
               out.string().c_str(), a.content ? " and content/" : "", failed);
 }
 
+struct CheckArgs {
+  DatasetOptions data;
+  double tolerance = 0.10;
+};
+
+// Exit status 1 when a problem was found (for scripts), after listing them all.
+void run_check(const CheckArgs& a) {
+  require(a.data.given(), "scenes check: --dataset FILE (with --scene-dir) is required");
+  const sim::DatasetCheck c = sim::check_habitat_dataset(a.data.config("scenes check", 1), a.tolerance);
+  for (const std::string& p : c.problems) std::printf("problem: %s\n", p.c_str());
+  std::printf("checked %zu episodes of %s: %zu can start, %zu problems; %zu geodesic distances compared, the "
+              "largest gap %.1f%%\n",
+              c.episodes, a.data.dataset.c_str(), c.runnable, c.problems.size(), c.geodesic_checked,
+              100.0 * c.worst_geodesic_gap);
+  std::fflush(stdout);
+  if (!c.problems.empty()) throw Error("scenes check: " + std::to_string(c.problems.size()) + " problems in " +
+                                       a.data.dataset + " (listed above)");
+}
+
 }  // namespace
 
 void add_scenes_episodes_command(CLI::App& scenes) {
@@ -131,6 +153,15 @@ void add_scenes_episodes_command(CLI::App& scenes) {
   cmd->add_flag("--content", args->content,
                 "the MP3D / HM3D layout: an empty split file and content/<scene>.json.gz per scene");
   cmd->callback([args] { run_episodes(*args); });
+
+  auto check = std::make_shared<CheckArgs>();
+  auto* chk = scenes.add_subcommand("check", "List the episodes of a habitat-layout dataset that cannot run as its "
+                                             "file says (exit status 1 when there are any)");
+  check->data.add_to(*chk);
+  chk->add_option("--tolerance", check->tolerance,
+                  "relative geodesic-distance difference (ours against the file's info) that counts as a problem")
+      ->capture_default_str();
+  chk->callback([check] { run_check(*check); });
 }
 
 }  // namespace ans::cli
