@@ -1,6 +1,7 @@
-// Datasets in habitat-lab's layout: `ans scenes episodes` writes PointNav episodes for any scene files, so that a
-// user's own mesh (a scan, a building model) becomes a dataset that `--dataset` runs (fixed exploration starts and
-// PointGoal goals); `ans scenes check` lists what of a dataset cannot run here as its file says.
+// Your own meshes: `ans scenes index DIR` writes a manifest for any folder of meshes. Datasets in habitat-lab's
+// layout: `ans scenes episodes` writes PointNav episodes for any scene files, so that a user's own mesh (a scan, a
+// building model) becomes a dataset that `--dataset` runs (fixed exploration starts and PointGoal goals);
+// `ans scenes check` lists what of a dataset cannot run here as its file says.
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -9,13 +10,16 @@
 #include <vector>
 
 #include "apps/ans/commands.h"
+#include "apps/ans/dataset_options.h"
 #include "common/error.h"
 #include "common/rng.h"
 #include "server/nav/episode_generation.h"
 #include "server/scene/episodes.h"
-#include "apps/ans/dataset_options.h"
+#include "server/scene/loader.h"
+#include "server/scene/manifest.h"
 #include "server/sim/dataset_check.h"
 #include "server/sim/habitat_dataset.h"
+#include "server/sim/mesh_folder.h"
 #include "server/sim/scene_set.h"
 
 namespace ans::cli {
@@ -31,24 +35,12 @@ struct EpisodesArgs {
   bool content = false;
 };
 
-bool is_mesh_file(const fs::path& p) {
-  static const char* const kExtensions[] = {".glb", ".gltf", ".obj", ".ply", ".fbx", ".dae", ".ifc", ".stl", ".off"};
-  std::string ext = p.extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  for (const char* e : kExtensions)
-    if (ext == e) return true;
-  return false;
-}
-
 // The named files, and the mesh files under the named folders (sorted, so the ids do not depend on the file system).
 std::vector<fs::path> scene_files(const EpisodesArgs& a) {
   std::vector<fs::path> out;
   for (const std::string& s : a.scenes) {
     if (fs::is_directory(s)) {
-      std::vector<fs::path> found;
-      for (const auto& e : fs::recursive_directory_iterator(s))
-        if (e.is_regular_file() && is_mesh_file(e.path())) found.push_back(e.path());
-      std::sort(found.begin(), found.end());
+      const std::vector<fs::path> found = sim::find_mesh_files(s);
       require(!found.empty(), "scenes episodes: " + s + " holds no mesh file");
       out.insert(out.end(), found.begin(), found.end());
     } else {
@@ -113,6 +105,29 @@ void run_episodes(const EpisodesArgs& a) {
               out.string().c_str(), a.content ? " and content/" : "", failed);
 }
 
+struct IndexArgs {
+  std::string dir, up_axis = "y";
+  double unit_scale = 1.0;
+};
+
+void run_index(const IndexArgs& a) {
+  const fs::path manifest = fs::path(a.dir) / "manifest.json";
+  require(!fs::exists(manifest), "scenes index: " + manifest.string() + " exists already (a generated split or an "
+                                 "earlier index); remove it to index the folder anew");
+  sim::SceneModelOptions o;
+  o.load.up_axis = scene::parse_up_axis(a.up_axis);
+  o.load.unit_scale = a.unit_scale;
+  const sim::FolderIndex index = sim::index_mesh_folder(a.dir, o);
+  for (const std::string& line : index.skipped) std::printf("%s\n", line.c_str());
+  for (const nlohmann::json& e : index.manifest.scenes)
+    std::printf("%s: %s, %zu triangles, explorable %.1f m2, %zu floors\n", e["scene_id"].get<std::string>().c_str(),
+                e["size_class"].get<std::string>().c_str(), e["triangles"].get<std::size_t>(),
+                e["explorable_m2"].get<double>(), e["floors"].size());
+  scene::write_manifest(manifest, index.manifest);
+  std::printf("wrote %s: %zu scenes, %zu skipped\n", manifest.string().c_str(), index.manifest.scenes.size(),
+              index.skipped.size());
+}
+
 struct CheckArgs {
   DatasetOptions data;
   double tolerance = 0.10;
@@ -153,6 +168,14 @@ void add_scenes_episodes_command(CLI::App& scenes) {
   cmd->add_flag("--content", args->content,
                 "the MP3D / HM3D layout: an empty split file and content/<scene>.json.gz per scene");
   cmd->callback([args] { run_episodes(*args); });
+
+  auto index = std::make_shared<IndexArgs>();
+  auto* idx = scenes.add_subcommand("index", "Write DIR/manifest.json for any folder of mesh files (searched "
+                                             "recursively): ids, size classes, areas, floors; --scenes DIR then uses it");
+  idx->add_option("dir", index->dir, "the folder")->required();
+  idx->add_option("--up", index->up_axis, "the files' up axis: y (glTF, habitat) or z")->capture_default_str();
+  idx->add_option("--scale", index->unit_scale, "the files' units in metres")->capture_default_str();
+  idx->callback([index] { run_index(*index); });
 
   auto check = std::make_shared<CheckArgs>();
   auto* chk = scenes.add_subcommand("check", "List the episodes of a habitat-layout dataset that cannot run as its "

@@ -6,7 +6,9 @@
 #include "common/error.h"
 #include "common/log.h"
 #include "server/scene/episodes.h"
+#include "server/scene/loader.h"
 #include "server/scene/manifest.h"
+#include "server/sim/mesh_folder.h"
 
 namespace ans::sim {
 
@@ -14,17 +16,28 @@ namespace fs = std::filesystem;
 
 std::vector<SceneEntry> load_scene_folder(const fs::path& dir, const SceneModelOptions& options) {
   const fs::path manifest_path = dir / "manifest.json";
-  require(fs::exists(manifest_path), "scenes: " + dir.string() + " has no manifest.json (run `ans scenes generate`)");
+  if (!fs::exists(manifest_path)) {  // any folder of meshes (mesh_folder.h); `ans scenes index` writes a manifest
+    log::info("scenes", dir.string(), " has no manifest.json: loading every mesh file under it");
+    return index_mesh_folder(dir, options).scenes;
+  }
   const scene::Manifest manifest = scene::read_manifest(manifest_path);
   require(!manifest.scenes.empty(), "scenes: " + manifest_path.string() + " lists no scenes");
-  SceneModelOptions o = options;
-  o.load.up_axis = scene::UpAxis::Y;  // generated scenes are glb (glTF is y-up)
   std::vector<SceneEntry> out;
   for (const auto& entry : manifest.scenes) {
     SceneEntry s;
     s.id = entry.at("scene_id").get<std::string>();
     s.file = dir / entry.at("file").get<std::string>();
     s.size_class = entry.value("size_class", std::string("unknown"));
+    SceneModelOptions o = options;
+    // Generated scenes are glb (glTF is y-up); an indexed folder says how each file was read.
+    o.load.up_axis = scene::UpAxis::Y;
+    try {
+      if (entry.contains("up_axis")) o.load.up_axis = scene::parse_up_axis(entry.at("up_axis").get<std::string>());
+      if (entry.contains("unit_scale")) o.load.unit_scale = entry.at("unit_scale").get<double>();
+    } catch (const nlohmann::json::exception&) {
+      throw Error("manifest " + manifest_path.string() + ": scene " + s.id + ": up_axis must be \"y\" or \"z\" and "
+                  "unit_scale a number");
+    }
     s.model = SceneModel::load(s.file, o);
     log::info("sim", "scene ", s.id, " (", s.size_class, "): navigable ", s.model->maps().navigable_area_m2(), " m2");
     out.push_back(std::move(s));

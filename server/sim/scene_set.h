@@ -22,7 +22,9 @@ struct SceneEntry {
   std::shared_ptr<const SceneModel> model;
 };
 
-// dir: a folder with manifest.json (e.g. data/scenes/val). Throws ans::Error naming the folder or file.
+// dir: a folder with manifest.json (e.g. data/scenes/val; `ans scenes generate` or `ans scenes index`), or any folder
+// of mesh files without one (mesh_folder.h: every file loaded, those that fail skipped with one line). Throws
+// ans::Error naming the folder or file.
 std::vector<SceneEntry> load_scene_folder(const std::filesystem::path& dir, const SceneModelOptions& options = {});
 std::vector<SceneEntry> load_scene_file(const std::filesystem::path& file, const SceneModelOptions& options = {});
 
