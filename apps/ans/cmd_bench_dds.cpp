@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/ans/commands.h"
+#include "apps/ans/dataset_options.h"
 #include "apps/ans/dds_options.h"
 #include "common/error.h"
 #include "common/rng.h"
@@ -42,6 +43,7 @@ struct BenchDdsArgs {
   std::string scenes = "data/scenes/val";
   DdsOptions dds;
   ServerTransportOption transport;
+  DatasetOptions data;
 };
 
 std::string server_name(const BenchDdsArgs& a, int k) {
@@ -152,7 +154,9 @@ void run_bench_dds(const BenchDdsArgs& a) {
   }
 
   const std::size_t total_envs = static_cast<std::size_t>(a.workers * a.envs_per_worker);
-  const service::EpisodeCatalog catalog = service::EpisodeCatalog::load(a.scenes, 1);
+  const service::EpisodeCatalog catalog =
+      a.data.given() ? service::EpisodeCatalog::from_dataset(sim::load_habitat_dataset(a.data.config("bench dds", 1)), 1)
+                     : service::EpisodeCatalog::load(a.scenes, 1);
   sim::SimConfig sim_config;
   sim_config.render_threads = a.threads;
   const motion::MotionModel model = motion::MotionModel::builtin("locobot");
@@ -344,7 +348,9 @@ void add_bench_dds_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--envs-per-worker", args->envs_per_worker, "environments per worker (M)")->capture_default_str();
   cmd->add_option("--steps", args->steps, "step requests per worker (N)")->capture_default_str();
-  cmd->add_option("--scenes", args->scenes, "split folder with manifest.json")->capture_default_str();
+  cmd->add_option("--scenes", args->scenes, "split folder with manifest.json, or any folder of meshes")
+      ->capture_default_str();
+  args->data.add_to(*cmd);
   cmd->add_option("--threads", args->threads, "server render threads, 0 = all cores")->capture_default_str();
   cmd->add_option("--coalesce-window-us", args->coalesce_window_us,
                   "server waits up to this long for the other workers' requests before stepping (0 = never)")

@@ -17,6 +17,8 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/ans/commands.h"
+#include "apps/ans/dataset_options.h"
+#include "server/sim/mesh_folder.h"
 #include "common/error.h"
 #include "common/log.h"
 #include "common/rng.h"
@@ -43,6 +45,7 @@ struct BenchRenderOptions {
   std::string poses = "navigable";
   std::vector<std::string> drop_materials;
   uint64_t seed = 1;
+  DatasetOptions data;
 };
 
 // Where the agents of one scene may stand: navigable cell centres (the poses a user's episodes have) or, with
@@ -129,6 +132,7 @@ LoadedScene prepare(const std::string& name, scene::Mesh mesh, const BenchRender
 }
 
 std::vector<LoadedScene> load_scenes(const BenchRenderOptions& o) {
+  require(o.scenes.empty() == o.data.given(), "bench render: give one of --scenes and --dataset");
   std::vector<LoadedScene> out;
   const std::string synthetic = "synthetic:";
   if (o.scenes.rfind(synthetic, 0) == 0) {  // synthetic:50000,500000
@@ -150,11 +154,12 @@ std::vector<LoadedScene> load_scenes(const BenchRenderOptions& o) {
   }
   std::vector<fs::path> files;
   const fs::path root(o.scenes);
-  if (fs::is_directory(root)) {
-    for (const auto& e : fs::directory_iterator(root))
-      if (e.is_regular_file() && e.path().extension() == ".glb") files.push_back(e.path());
-    std::sort(files.begin(), files.end());
-    require(!files.empty(), "--scenes " + o.scenes + ": no .glb files in the folder");
+  if (o.data.given()) {
+    files = sim::habitat_scene_files(o.data.config("bench render", o.seed));
+    require(!files.empty(), "bench render: no scene file of " + o.data.dataset + " exists under " + o.data.scene_dir);
+  } else if (fs::is_directory(root)) {
+    files = sim::find_mesh_files(root);  // recursive, any mesh format
+    require(!files.empty(), "--scenes " + o.scenes + ": no mesh files in the folder");
   } else {
     require(fs::exists(root), "--scenes " + o.scenes + ": no such file or folder");
     files.push_back(root);
@@ -323,8 +328,9 @@ void add_bench_render_command(CLI::App& app) {
   CLI::App* cmd = bench_command(app).add_subcommand(
       "render", "Batched RGB-D renderer throughput vs a raw Embree depth-only baseline; prints JSON");
   cmd->add_option("--scenes", opts->scenes,
-                  "Folder of .glb scenes, one scene file (any format assimp reads), or synthetic:TRIS[,TRIS...]")
-      ->required();
+                  "Folder of scenes (searched recursively), one scene file (any format assimp reads), or "
+                  "synthetic:TRIS[,TRIS...]");
+  opts->data.add_to(*cmd);
   cmd->add_option("--agents", opts->agents, "Agents per batch; a comma list sweeps (e.g. 1,8,32)")
       ->delimiter(',')
       ->capture_default_str();

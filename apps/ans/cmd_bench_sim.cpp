@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/ans/commands.h"
+#include "apps/ans/dataset_options.h"
 #include "common/error.h"
 #include "common/log.h"
 #include "common/rng.h"
@@ -31,14 +32,18 @@ struct BenchSimArgs {
   int envs = 8, steps = 400, rounds = 4, threads = 2, width = 128, height = 128, resets = 100;
   uint64_t seed = 1;
   bool no_ground_truth = false;
+  DatasetOptions data;
 };
 
 void run_bench_sim(const BenchSimArgs& a) {
   require(a.envs >= 1 && a.steps >= 1 && a.rounds >= 1 && a.resets >= 1, "bench sim: counts must be >= 1");
-  require(a.scenes.empty() || a.scene.empty(), "bench sim: give at most one of --scenes and --scene");
+  require((a.scenes.empty() ? 0 : 1) + (a.scene.empty() ? 0 : 1) + (a.data.given() ? 1 : 0) <= 1,
+          "bench sim: give at most one of --scenes, --scene and --dataset");
   const auto t_load = Clock::now();
   std::vector<sim::SceneEntry> scenes;
-  if (!a.scenes.empty()) {
+  if (a.data.given()) {
+    scenes = sim::load_habitat_dataset(a.data.config("bench sim", a.seed)).scenes;
+  } else if (!a.scenes.empty()) {
     scenes = sim::load_scene_folder(a.scenes);
   } else if (!a.scene.empty()) {
     scenes = sim::load_scene_file(a.scene);
@@ -161,7 +166,9 @@ void add_bench_sim_command(CLI::App& app) {
   auto args = std::make_shared<BenchSimArgs>();
   auto* cmd = bench_command(app).add_subcommand(
       "sim", "Environment steps/s (noise, collision, render, GT, coverage) vs render-only; reset time");
-  cmd->add_option("--scenes", args->scenes, "a generated split folder (default: one procedural small home)");
+  cmd->add_option("--scenes", args->scenes,
+                  "a generated split folder or any folder of meshes (default: one procedural small home)");
+  args->data.add_to(*cmd);
   cmd->add_option("--scene", args->scene, "one scene file");
   cmd->add_option("--envs", args->envs, "environments stepped together")->capture_default_str();
   cmd->add_option("--steps", args->steps, "measured steps (split into interleaved rounds)")->capture_default_str();

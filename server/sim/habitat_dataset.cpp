@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <map>
+#include <set>
 #include <cmath>
 #include <memory>
 #include <optional>
@@ -121,6 +122,18 @@ fs::path resolve_scene_id(const std::string& scene_id, const fs::path& scene_dir
   for (const fs::path& p : candidates)
     if (fs::is_regular_file(p)) return p;
   return candidates.back();
+}
+
+std::vector<fs::path> habitat_scene_files(const DatasetConfig& c) {
+  c.validate();
+  std::vector<fs::path> out;
+  std::set<std::string> seen;
+  for (const scene::PointNavEpisode& p : read_split(c).episodes) {
+    if (!matches(c.scenes_filter, habitat_scene_name(p.scene_id)) || !seen.insert(p.scene_id).second) continue;
+    const fs::path file = resolve_scene_id(p.scene_id, c.scene_dir);
+    if (fs::is_regular_file(file)) out.push_back(file);
+  }
+  return out;
 }
 
 Dataset load_habitat_dataset(const DatasetConfig& c, const SceneModelOptions& options) {

@@ -45,6 +45,10 @@ Dataset load_habitat_dataset(const DatasetConfig& config, const SceneModelOption
 // ("hm3d/val/00800-TEEsavR23oF/TEEsavR23oF.basis.glb" -> "TEEsavR23oF").
 std::string habitat_scene_name(const std::string& scene_id);
 
+// The scene files the dataset's episodes name (that pass the filter), in first-use order, each once; files that do
+// not exist are left out. Loads no mesh (for `ans bench render --dataset`).
+std::vector<std::filesystem::path> habitat_scene_files(const DatasetConfig& config);
+
 // scene_id -> the scene file under scene_dir (absolute ids as given; "data/scene_datasets/" stripped when that is
 // what makes it exist). Returns the first candidate when none exists.
 std::filesystem::path resolve_scene_id(const std::string& scene_id, const std::filesystem::path& scene_dir);

@@ -280,5 +280,23 @@ TEST(HabitatLayout, ScenesCheckNamesWhatCannotRun) {
   EXPECT_NE(out.find("6 can start, 4 problems"), std::string::npos) << out;
 }
 
+// `ans bench sim|render --dataset` benchmark the dataset's scenes (each once, the missing one left out).
+TEST(HabitatLayout, BenchTakesTheDataset) {
+  test::TempDir tmp("ans-habitat-bench");
+  const fs::path split = test::make_split(ANS_BIN, tmp.path, 2);
+  ASSERT_FALSE(split.empty());
+  const Layout layout = make_layout(split, tmp.path / "mp3d", true);
+  const std::string data = " --dataset " + layout.split_file.string() + " --scene-dir " + layout.scene_dir.string();
+  for (const std::string bench : {"sim --envs 2 --steps 5 --rounds 1 --resets 2", "render --agents 2 --frames 2"}) {
+    const fs::path out = tmp.path / "bench.json";
+    const std::string cmd = std::string(ANS_BIN) + " --log-level error bench " + bench + " --threads 1" + data + " > " +
+                            out.string();
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << bench;
+    const nlohmann::json j = nlohmann::json::parse(read_text_file(out));
+    const std::size_t scenes = j["scenes"].is_array() ? j["scenes"].size() : j["scenes"].get<std::size_t>();
+    EXPECT_EQ(scenes, 2u) << bench << ": " << j.dump();
+  }
+}
+
 }  // namespace
 }  // namespace ans
