@@ -35,6 +35,15 @@ void ServiceConfig::validate() const {
           "service: max_envs_per_worker " + std::to_string(sessions.max_envs_per_worker) + " exceeds the " +
               std::to_string(msg::kMaxEnvsPerBatch) + " environments one ObservationBatch can carry");
   require(status_period.count() > 0, "service: status period must be positive");
+  // The status lists every scene (a worker picks from them, an eval client checks its split is served): none may
+  // be cut off.
+  require(pool.scenes.size() <= msg::kMaxStatusScenes,
+          "service: " + std::to_string(pool.scenes.size()) + " scenes, a server serves at most " +
+              std::to_string(msg::kMaxStatusScenes) + " (start several servers on parts of the dataset, "
+              "--scenes-filter)");
+  for (const std::string& id : pool.scenes)
+    require(id.size() <= msg::kSceneIdChars, "service: scene id '" + id.substr(0, 40) + "...' is longer than " +
+                                                 std::to_string(msg::kSceneIdChars) + " characters");
   require(coalesce_window.count() >= 0 && coalesce_window <= std::chrono::seconds(1),
           "service: coalesce window " + std::to_string(coalesce_window.count()) + " us is outside 0..1 s");
   require(max_envs_per_round >= sessions.max_envs_per_worker,
@@ -515,7 +524,7 @@ struct DdsService::Impl {
     st.draining(draining);
     st.envs_assigned(static_cast<std::uint32_t>(pool.num_assigned()));
     st.workers(static_cast<std::uint32_t>(sessions.num_workers()));
-    for (std::size_t i = 0; i < pool.scenes().size() && i < 64; ++i) st.scenes().push_back(pool.scenes()[i]);
+    for (const std::string& id : pool.scenes()) st.scenes().push_back(id);  // all: validate() bounds them
     const auto now = Clock::now();
     const double wall_us = std::chrono::duration<double, std::micro>(now - last_status).count();
     st.load(wall_us > 0 ? static_cast<float>(static_cast<double>(busy_us) / wall_us) : 0.0f);
