@@ -3,6 +3,7 @@
 // joining a server, and the learned agent (`--policy ans`: options here, construction in learned_setup.cpp, the
 // only file of the program that needs LibTorch to be present).
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -20,15 +21,33 @@
 namespace ans::cli {
 
 // Servers render with the default camera (128 x 128, 90 deg HFOV, 1.25 m): the frame size the messages carry.
-inline policies::AgentStackConfig agent_stack_config(int map_size, int max_steps, int threads) {
+// camera: the server's (ServerStatus); a server that does not say has the default camera.
+inline policies::AgentStackConfig agent_stack_config(int map_size, int max_steps, int threads,
+                                                     const service::ServerInfo* server = nullptr) {
   policies::AgentStackConfig c;
-  const render::CameraConfig camera;
+  render::CameraConfig camera;
+  if (server != nullptr && server->camera_height_m > 0.0 && server->camera_hfov_deg > 0.0) {
+    camera.height_m = server->camera_height_m;
+    camera.hfov_deg = server->camera_hfov_deg;
+  }
   c.set_camera(camera.width, camera.height, camera.hfov_deg, camera.height_m);
   c.mapper.map_size = map_size;
   c.max_steps = max_steps;
   c.threads = threads;
   c.validate();
   return c;
+}
+
+// Shipped and trained weights saw the default camera (1.25 m, 90 deg): one line when the server's differs.
+inline void warn_if_camera_differs(bool learned, const service::ServerInfo& server) {
+  const render::CameraConfig d;
+  if (!learned || server.camera_height_m <= 0.0) return;
+  if (std::abs(server.camera_height_m - d.height_m) < 1e-3 && std::abs(server.camera_hfov_deg - d.hfov_deg) < 1e-3)
+    return;
+  std::fprintf(stderr,
+               "[ans] warning: server %s's camera is %.2f m high with a %.0f deg field of view; the learned weights "
+               "were trained with %.2f m and %.0f deg (depth is projected with the server's)\n",
+               server.name.c_str(), server.camera_height_m, server.camera_hfov_deg, d.height_m, d.hfov_deg);
 }
 
 // The options `ans agent` and `ans eval` share: episode length, the agent map, threads, how long to wait.

@@ -53,7 +53,8 @@ void run_agent(const AgentArgs& a) {
   std::fflush(stdout);
   require(!server.scenes.empty(), "agent: the server lists no scenes");
 
-  const policies::AgentStackConfig stack_config = agent_stack_config(a.map_size, a.steps, a.threads);
+  const policies::AgentStackConfig stack_config = agent_stack_config(a.map_size, a.steps, a.threads, &server);
+  warn_if_camera_differs(a.policy == "ans", server);
   LearnedAgent ans;
   if (a.policy == "ans") {
     ans = make_learned_agent(a.learned, a.train, envs.size(), stack_config.mapper);

@@ -16,6 +16,7 @@
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
+#include "apps/ans/camera_options.h"
 #include "apps/ans/commands.h"
 #include "apps/ans/dataset_options.h"
 #include "server/sim/mesh_folder.h"
@@ -46,6 +47,7 @@ struct BenchRenderOptions {
   std::vector<std::string> drop_materials;
   uint64_t seed = 1;
   DatasetOptions data;
+  CameraOptions camera;
 };
 
 // Where the agents of one scene may stand: navigable cell centres (the poses a user's episodes have) or, with
@@ -282,7 +284,7 @@ void run_bench_render(const BenchRenderOptions& o) {
   render::CameraConfig camera;
   camera.width = o.width;
   camera.height = o.height;
-  camera.validate();
+  o.camera.apply(camera);
   const auto scenes = load_scenes(o);
   const render::Renderer renderer(camera, o.threads);
 
@@ -290,7 +292,8 @@ void run_bench_render(const BenchRenderOptions& o) {
   j["benchmark"] = "render";
   j["date"] = utc_now();
   j["machine"] = {{"hardware_threads", std::thread::hardware_concurrency()}, {"cpu_model", cpu_model()}};
-  j["camera"] = {{"width", camera.width}, {"height", camera.height}, {"hfov_deg", camera.hfov_deg}};
+  j["camera"] = {{"width", camera.width}, {"height", camera.height}, {"hfov_deg", camera.hfov_deg},
+                 {"height_m", camera.height_m}};
   j["threads"] = renderer.threads();
   j["frames"] = o.frames;
   j["scene_flags"] = {{"robust", o.robust}, {"compact", o.compact}};
@@ -331,6 +334,7 @@ void add_bench_render_command(CLI::App& app) {
                   "Folder of scenes (searched recursively), one scene file (any format assimp reads), or "
                   "synthetic:TRIS[,TRIS...]");
   opts->data.add_to(*cmd);
+  opts->camera.add_to(*cmd);
   cmd->add_option("--agents", opts->agents, "Agents per batch; a comma list sweeps (e.g. 1,8,32)")
       ->delimiter(',')
       ->capture_default_str();

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "apps/ans/camera_options.h"
 #include "apps/ans/commands.h"
 #include "apps/ans/dataset_options.h"
 #include "common/error.h"
@@ -33,6 +34,7 @@ struct BenchSimArgs {
   uint64_t seed = 1;
   bool no_ground_truth = false;
   DatasetOptions data;
+  CameraOptions camera;
 };
 
 void run_bench_sim(const BenchSimArgs& a) {
@@ -61,6 +63,7 @@ void run_bench_sim(const BenchSimArgs& a) {
   sim::SimConfig config;
   config.camera.width = a.width;
   config.camera.height = a.height;
+  a.camera.apply(config.camera);
   config.render_threads = a.threads;
   config.ground_truth = !a.no_ground_truth;
   config.max_steps = 1 << 30;  // no episode ends during the measurement
@@ -169,6 +172,7 @@ void add_bench_sim_command(CLI::App& app) {
   cmd->add_option("--scenes", args->scenes,
                   "a generated split folder or any folder of meshes (default: one procedural small home)");
   args->data.add_to(*cmd);
+  args->camera.add_to(*cmd);
   cmd->add_option("--scene", args->scene, "one scene file");
   cmd->add_option("--envs", args->envs, "environments stepped together")->capture_default_str();
   cmd->add_option("--steps", args->steps, "measured steps (split into interleaved rounds)")->capture_default_str();

@@ -127,7 +127,8 @@ void run_eval(const EvalArgs& a) {
               named.size(), plan.source.c_str(), envs.size(), a.policy.c_str());
   std::fflush(stdout);
 
-  const policies::AgentStackConfig stack_config = agent_stack_config(a.map_size, a.steps, a.threads);
+  const policies::AgentStackConfig stack_config = agent_stack_config(a.map_size, a.steps, a.threads, &server);
+  warn_if_camera_differs(a.policy == "ans", server);
   LearnedAgent ans;  // --policy ans: deterministic global goals (the Gaussian's mean)
   if (a.policy == "ans")
     ans = make_learned_agent(a.learned, /*train=*/false, envs.size(), stack_config.mapper);

@@ -29,6 +29,7 @@
 #include "common/log.h"
 #include "server/nav/fast_marching.h"
 #include "server/scene/loader.h"
+#include "apps/ans/camera_options.h"
 #include "apps/ans/dataset_options.h"
 #include "server/sim/habitat_dataset.h"
 #include "server/sim/scene_set.h"
@@ -41,6 +42,7 @@ namespace fs = std::filesystem;
 struct ExploreArgs {
   std::string scenes, scene, out, policy = "fbe", motion_model = "locobot", up_axis = "y";
   DatasetOptions data;  // habitat layout (server/sim/habitat_dataset.h)
+  CameraOptions camera;
   bool strict = false;
   bool episodes_given = false;
   double unit_scale = 1.0;
@@ -131,6 +133,9 @@ void run_explore(const ExploreArgs& a) {
   config.sim.max_steps = a.steps;
   config.sim.noise_multiplier = a.noise_multiplier;
   config.sim.render_threads = a.threads;
+  a.camera.apply(config.sim.camera);  // the agent's mapper follows it (Explorer::set_camera)
+  if (a.policy == "ans" && !a.camera.is_default())
+    log::warn("explore", "the learned weights were trained with the default camera (1.25 m, 90 deg)");
   config.threads = a.threads;
   config.mapper.map_size = a.map_size;
   const size_t envs = std::min(episodes.size(), static_cast<size_t>(a.envs > 0 ? a.envs : 4));
@@ -293,6 +298,7 @@ void add_explore_command(CLI::App& app) {
       ->check(CLI::IsMember({"fbe", "random", "pointgoal", "ans"}))
       ->capture_default_str();
   args->learned.add_to(*cmd);
+  args->camera.add_to(*cmd);
   args->data.add_to(*cmd);
   cmd->add_option("--episodes", args->episodes, "episodes per scene; with --dataset the first N (default all)")
       ->capture_default_str()

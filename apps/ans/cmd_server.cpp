@@ -6,6 +6,7 @@
 #include <memory>
 #include <string>
 
+#include "apps/ans/camera_options.h"
 #include "apps/ans/commands.h"
 #include "apps/ans/dataset_options.h"
 #include "apps/ans/dds_options.h"
@@ -26,6 +27,7 @@ struct ServerArgs {
   DdsOptions dds;
   ServerTransportOption transport;
   DatasetOptions data;
+  CameraOptions camera;
 };
 
 // The pool: a generated split folder, or the scenes and episodes of a habitat-layout dataset.
@@ -51,6 +53,7 @@ void run_server(const ServerArgs& a) {
   sim_config.max_steps = a.max_steps;
   sim_config.noise_multiplier = a.noise_multiplier;
   sim_config.render_threads = a.threads;
+  a.camera.apply(sim_config.camera);
   service::SimHost host(sim_config, model, catalog, static_cast<std::size_t>(a.envs));
 
   service::ServiceConfig config;
@@ -58,6 +61,8 @@ void run_server(const ServerArgs& a) {
   config.dds = a.dds.config(a.name, "server");
   config.pool.num_envs = static_cast<std::size_t>(a.envs);
   config.pool.scenes = catalog.scene_ids();
+  config.camera_height_m = sim_config.camera.height_m;
+  config.camera_hfov_deg = sim_config.camera.hfov_deg;
   config.shm_to_workers = a.transport.shm() && !a.dds.no_shm;
   config.observation_data_sharing = a.transport.observation_sharing();
   config.max_envs_per_round = static_cast<std::size_t>(a.max_envs_per_round);
@@ -98,6 +103,7 @@ void add_server_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("server", "Host environments and serve agent workers / eval clients over DDS");
   cmd->add_option("--scenes", args->scenes, "a generated split folder with manifest.json (e.g. data/scenes/val)");
   args->data.add_to(*cmd);
+  args->camera.add_to(*cmd);
   cmd->add_option("--envs", args->envs, "environments hosted (K)")->capture_default_str();
   cmd->add_option("--seed", args->seed, "seed of random starts and motion noise")->capture_default_str();
   cmd->add_option("--max-steps", args->max_steps, "steps per episode before done")->capture_default_str();

@@ -529,6 +529,8 @@ struct DdsService::Impl {
     const double wall_us = std::chrono::duration<double, std::micro>(now - last_status).count();
     st.load(wall_us > 0 ? static_cast<float>(static_cast<double>(busy_us) / wall_us) : 0.0f);
     st.steps_total(steps);
+    st.camera_height_m(static_cast<float>(config.camera_height_m));
+    st.camera_hfov_deg(static_cast<float>(config.camera_hfov_deg));
     busy_us = 0;
     last_status = now;
     status.write(st);

@@ -22,6 +22,7 @@ struct ServiceConfig {
   EnvPoolConfig pool;
   SessionConfig sessions;
   std::chrono::milliseconds status_period{1000};  // ServerStatus publication period
+  double camera_height_m = 1.25, camera_hfov_deg = 90.0;  // the simulator's camera, published in the status
   // The server's participant talks UDP only (no shared-memory transport, no data-sharing) unless this is set.
   // Measured (docs/DDS.md, tests/agent/worker/slow_worker_test.cpp): with SHM, one SIGSTOPped worker stalled
   // every other worker's observations until its lease ran out; over UDP a stalled reader's full socket buffer

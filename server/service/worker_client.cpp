@@ -100,6 +100,8 @@ struct WorkerClient::Impl {
       info.load = st.load();
       info.steps_total = st.steps_total();
       info.draining = st.draining();
+      info.camera_height_m = st.camera_height_m();
+      info.camera_hfov_deg = st.camera_hfov_deg();
     }
   }
 

@@ -36,6 +36,7 @@ struct ServerInfo {
   float load = 0.0f;
   std::uint64_t steps_total = 0;
   bool draining = false;  // shutting down: refuses joins
+  double camera_height_m = 0.0, camera_hfov_deg = 0.0;  // its camera (0: a server that does not say)
 };
 
 // Which server join() may choose.

@@ -1,6 +1,7 @@
 // A server, two agent workers and an eval client as separate `ans` processes on loopback (domain 150): the eval's
 // episodes give exactly the metrics of the in-process Explorer on the same named episodes and seed, while the
-// workers keep stepping their own environments on the same server.
+// workers keep stepping their own environments on the same server. A server with another camera (domain 187):
+// the eval client maps with the camera the server's status names.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -75,6 +76,57 @@ TEST(DdsEval, TwoWorkersAndAnEvalClientMatchTheInProcessRun) {
   // The workers were stepping all along and leave cleanly; so does the server.
   EXPECT_EQ(w1.stop(SIGINT), 0);
   EXPECT_EQ(w2.stop(SIGINT), 0);
+  EXPECT_EQ(server.stop(SIGTERM), 0);
+}
+
+// `ans server --camera-height 0.8 --hfov 75` (a lower robot, a narrower lens): the eval client, given no camera,
+// projects depth with the server's (from its status), so its episodes equal the in-process run with that camera,
+// and differ from one mapped with the default camera.
+TEST(DdsEval, TheEvalMapsWithTheServersCamera) {
+  test::TempDir tmp("ans-dds-eval-camera");
+  const std::filesystem::path split = test::make_split(ANS_BIN, tmp.path, 1);
+  ASSERT_FALSE(split.empty()) << "scene generation failed";
+  const service::EpisodeCatalog catalog = service::EpisodeCatalog::load(split, kSeed);
+  std::vector<sim::EpisodeSpec> specs;
+  for (std::uint64_t k = 0; k < 2; ++k) specs.push_back(catalog.episode(catalog.scenes()[0].id, k).spec);
+  auto in_process = [&](double height_m, double hfov_deg) {
+    policies::ExploreConfig config;
+    config.sim.max_steps = kSteps;
+    config.sim.render_threads = 1;
+    config.sim.camera.height_m = height_m;
+    config.sim.camera.hfov_deg = hfov_deg;
+    config.threads = 1;
+    config.mapper.map_size = 480;
+    policies::FbePolicy policy(2);
+    policies::Explorer explorer(config, motion::MotionModel::builtin("locobot"), policy);
+    return explorer.run(specs);
+  };
+  const std::vector<policies::EpisodeRecord> expected = in_process(0.8, 75.0);
+  const std::vector<policies::EpisodeRecord> default_camera = in_process(1.25, 90.0);
+
+  const std::string domain = "187";
+  test::ChildProcess server({ANS_BIN, "--log-level", "warn", "server", "--scenes", split.string(), "--envs", "2",
+                             "--domain", domain, "--seed", std::to_string(kSeed), "--threads", "1",
+                             "--camera-height", "0.8", "--hfov", "75"});
+  ASSERT_NE(test::line_starting(server, "server "), "") << "server did not start";
+  const std::filesystem::path report = tmp.path / "report";
+  test::ChildProcess eval({ANS_BIN, "--log-level", "warn", "eval", "--scenes", split.string(), "--episodes", "2",
+                           "--steps", std::to_string(kSteps), "--envs", "2", "--policy", "fbe", "--seed",
+                           std::to_string(kSeed), "--report", report.string(), "--domain", domain, "--threads", "1"});
+  EXPECT_NE(test::line_starting(eval, "eval: "), "");
+  ASSERT_EQ(eval.wait(), 0);
+  const nlohmann::json metrics = read_json_file(report / "metrics.json");
+  ASSERT_EQ(metrics["episodes"].size(), expected.size());
+  bool differs_from_default = false;
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    const nlohmann::json& m = metrics["episodes"][i];
+    SCOPED_TRACE(expected[i].episode_id);
+    EXPECT_EQ(m["steps"], expected[i].steps);
+    EXPECT_DOUBLE_EQ(m["cov_m2"].get<double>(), expected[i].covered_m2());
+    EXPECT_NEAR(m["path_length_m"].get<double>(), expected[i].path_length_m, 1e-9);
+    differs_from_default |= std::abs(default_camera[i].covered_m2() - expected[i].covered_m2()) > 1e-9;
+  }
+  EXPECT_TRUE(differs_from_default) << "the camera changed nothing: this test could not tell the cameras apart";
   EXPECT_EQ(server.stop(SIGTERM), 0);
 }
 

@@ -1,4 +1,4 @@
-// Several servers on one domain (domains 190 and 183, one per test: ctest runs them at once; docs/DDS.md "Several
+// Several servers on one domain (domains 190, 183 and 184, one per test: ctest runs them at once; docs/DDS.md "Several
 // servers"): a join is addressed to one server and
 // only that one assigns; steps go to it alone; the others ignore the traffic (no error replies to another server's
 // worker); a worker that asks for more than any server has free gets a clear error naming each server.
@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "common/error.h"
+#include "idl/control.h"
 #include "idl/step.h"
 #include "server/service/dds_service.h"
 #include "server/service/worker_client.h"
@@ -156,6 +157,42 @@ TEST(AddressedJoin, ADrainingServerHandsItsWorkerOffToAnother) {
   ASSERT_EQ(w.step(envs, std::vector<std::uint8_t>{1, 2}, batch, 5s), std::nullopt);
   EXPECT_EQ(batch.envs().size(), 2u);
   a.reset();
+}
+
+// Each server's status names its camera (workers project depth with it) and every scene it serves, also past the
+// 64 an earlier status cut the list at (Gibson train has 72 scenes, HM3D train 800); more than the wire carries
+// is refused when the service is configured.
+TEST(AddressedJoin, EachStatusCarriesItsCameraAndEveryScene) {
+  StampingSeam seam_a, seam_b;
+  ServiceConfig ca = named("cam_a", 2, 184), cb = named("cam_b", 2, 184);
+  ca.camera_height_m = 0.6;
+  ca.camera_hfov_deg = 70.0;
+  cb.pool.scenes.clear();
+  for (int i = 0; i < 100; ++i) cb.pool.scenes.push_back("gibson_train_" + std::to_string(i));
+  DdsService a(ca, &seam_a);
+  DdsService b(cb, &seam_b);
+  a.start();
+  b.start();
+  WorkerClient w(fixtures::worker_config(184));
+  ASSERT_TRUE(sees_servers(w, 2));
+  for (const ServerInfo& s : w.servers()) {
+    if (s.name == "cam_a") {
+      EXPECT_FLOAT_EQ(static_cast<float>(s.camera_height_m), 0.6f);
+      EXPECT_FLOAT_EQ(static_cast<float>(s.camera_hfov_deg), 70.0f);
+      EXPECT_EQ(s.scenes, std::vector<std::string>{"scene_a"});
+    } else {
+      EXPECT_FLOAT_EQ(static_cast<float>(s.camera_height_m), 1.25f);
+      EXPECT_FLOAT_EQ(static_cast<float>(s.camera_hfov_deg), 90.0f);
+      ASSERT_EQ(s.scenes.size(), 100u);
+      EXPECT_EQ(s.scenes.back(), "gibson_train_99");
+    }
+  }
+  ServiceConfig too_many = named("big", 1, 184);
+  too_many.pool.scenes.assign(msg::kMaxStatusScenes + 1, "s");
+  EXPECT_THROW(too_many.validate(), Error);
+  ServiceConfig long_id = named("long", 1, 184);
+  long_id.pool.scenes = {std::string(msg::kSceneIdChars + 1, 'x')};
+  EXPECT_THROW(long_id.validate(), Error);
 }
 
 }  // namespace
