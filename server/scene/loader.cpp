@@ -332,6 +332,36 @@ void check_known_assimp_hangs(const fs::path& path) {
 
 namespace {
 
+bool is_gltf(const fs::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext == ".gltf" || ext == ".glb";
+}
+
+// KHR_texture_transform of the material's base-colour texture, applied to uvs[from..] as glTF defines it (in glTF's
+// UV space, origin top-left: uv' = offset + R(rotation) (scale * uv)). assimp 5.2 stores it as an aiUVTransform
+// after a change of coordinates (glTF2Importer.cpp); that change is undone here to recover the file's values.
+void apply_gltf_texture_transform(const aiMaterial& m, std::vector<Eigen::Vector2f>& uvs, std::size_t from) {
+  aiUVTransform t;
+  bool found = false;
+  for (aiTextureType type : {aiTextureType_BASE_COLOR, aiTextureType_DIFFUSE})
+    if (m.Get(AI_MATKEY_UVTRANSFORM(type, 0), t) == AI_SUCCESS) {
+      found = true;
+      break;
+    }
+  if (!found) return;
+  const double sx = t.mScaling.x, sy = t.mScaling.y, rotation = -t.mRotation;
+  const double c = std::cos(rotation), s = std::sin(rotation);
+  const double ox = t.mTranslation.x - 0.5 * sx * (-c + s + 1.0);
+  const double oy = -(t.mTranslation.y - 0.5 * sy * (s + c - 1.0) - 1.0 + sy);
+  if (!std::isfinite(ox + oy + sx + sy + c + s)) return;
+  for (std::size_t i = from; i < uvs.size(); ++i) {
+    const double u = sx * uvs[i].x(), v = sy * (1.0 - uvs[i].y());  // glTF's v, scaled
+    const double gu = ox + c * u - s * v, gv = oy + s * u + c * v;
+    uvs[i] = Eigen::Vector2f(static_cast<float>(gu), static_cast<float>(1.0 - gv));
+  }
+}
+
 // The assimp part of the import: what may crash or hang on a malformed file, so it runs in a child process
 // (LoadOptions::isolate). No logging here (the child has no logger thread's locks); warnings come from finish().
 RawImport import_with_assimp(const fs::path& path, const LoadOptions& options) {
@@ -345,7 +375,10 @@ RawImport import_with_assimp(const fs::path& path, const LoadOptions& options) {
   // clean_geometry() drops just the bad triangles instead, and non-finite UVs/colours are sanitised below.
   const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
                          aiProcess_SortByPType | aiProcess_RemoveComponent | aiProcess_ValidateDataStructure;
-  const aiScene* scene = importer.ReadFile(path.string(), flags);
+  // UV transforms (FBX, 3DS, ...) are baked into the UVs by assimp; glTF's KHR_texture_transform by ans (below):
+  // assimp 5.2 maps its offset wrongly whenever the scale is not 1 (assimp/assimp#6804).
+  const bool gltf = is_gltf(path);
+  const aiScene* scene = importer.ReadFile(path.string(), gltf ? flags : flags | aiProcess_TransformUVCoords);
   if (!scene) {
     std::string why = importer.GetErrorString();
     std::replace(why.begin(), why.end(), '\n', ' ');
@@ -424,6 +457,8 @@ RawImport import_with_assimp(const fs::path& path, const LoadOptions& options) {
       for (int k = 0; k < 3; ++k) mesh.indices.push_back(base + face.mIndices[k]);
       mesh.triangle_material.push_back(mat);
     }
+    if (gltf && any_uvs && am.HasTextureCoords(0) && am.mMaterialIndex < scene->mNumMaterials)
+      apply_gltf_texture_transform(*scene->mMaterials[am.mMaterialIndex], mesh.uvs, base);
   }
   return raw;
 }

@@ -6,10 +6,15 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <set>
 
 #include "common/files.h"
 #include "server/scene/episodes.h"
+#include "server/scene/frames.h"
+#include "tests/server/sim/test_scenes.h"
 #include "tests/eval/processes.h"
 #include "tests/server/service/server_watch.h"
 
@@ -296,6 +301,92 @@ TEST(HabitatLayout, BenchTakesTheDataset) {
     const std::size_t scenes = j["scenes"].is_array() ? j["scenes"].size() : j["scenes"].get<std::size_t>();
     EXPECT_EQ(scenes, 2u) << bench << ": " << j.dump();
   }
+}
+
+// A room as a user's own files would have it: OBJ + MTL with a PNG texture on the floor, or PLY with vertex colours
+// (y up, as habitat's files). Written by hand here, not by ans's exporter.
+void write_obj_room(const fs::path& dir, float w, float d) {
+  const scene::Mesh m = sim::testing::box_room(w, d);
+  std::ofstream obj(dir / "room.obj"), mtl(dir / "room.mtl");
+  obj << "mtllib room.mtl\n";
+  for (const Eigen::Vector3f& p : m.positions) {
+    const Eigen::Vector3f q = scene::world_to_y_up(p);
+    obj << "v " << q.x() << " " << q.y() << " " << q.z() << "\n";
+    obj << "vt " << p.x() << " " << p.y() << "\n";  // metric UVs: the texture repeats each metre
+  }
+  for (std::size_t i = 0; i < m.materials.size(); ++i) {
+    mtl << "newmtl " << m.materials[i].name << "\nKd 0.7 0.6 0.5\n" << (i == 0 ? "map_Kd floor.png\n" : "");
+    obj << "usemtl " << m.materials[i].name << "\n";
+    for (std::size_t t = 0; t < m.triangle_count(); ++t) {
+      if (m.triangle_material[t] != i) continue;
+      obj << "f";
+      for (int k = 0; k < 3; ++k) obj << " " << m.indices[3 * t + k] + 1 << "/" << m.indices[3 * t + k] + 1;
+      obj << "\n";
+    }
+  }
+  cv::Mat img(8, 8, CV_8UC3, cv::Scalar(40, 90, 160));
+  img(cv::Rect(0, 0, 4, 4)) = cv::Scalar(200, 200, 200);
+  cv::imwrite((dir / "floor.png").string(), img);
+}
+
+void write_ply_room(const fs::path& file, float w, float d) {
+  const scene::Mesh m = sim::testing::box_room(w, d);
+  std::ofstream ply(file);
+  ply << "ply\nformat ascii 1.0\nelement vertex " << m.positions.size()
+      << "\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\n"
+         "property uchar blue\nelement face "
+      << m.triangle_count() << "\nproperty list uchar int vertex_indices\nend_header\n";
+  for (const Eigen::Vector3f& p : m.positions) {
+    const Eigen::Vector3f q = scene::world_to_y_up(p);
+    ply << q.x() << " " << q.y() << " " << q.z() << " " << (p.z() < 0.01f ? "180 120 60" : "230 230 220") << "\n";
+  }
+  for (std::size_t t = 0; t < m.triangle_count(); ++t)
+    ply << "3 " << m.indices[3 * t] << " " << m.indices[3 * t + 1] << " " << m.indices[3 * t + 2] << "\n";
+}
+
+// A folder of a user's own files in three formats (OBJ + MTL + PNG, PLY with vertex colours, a textured .glb with
+// embedded images): `ans scenes episodes` makes a dataset of it and `ans explore --dataset` runs every episode (the
+// server and eval client load datasets the same way: ServerAndEvalRunTheDatasetLikeTheSplit); the OBJ's texture
+// and the PLY's colours are read.
+TEST(HabitatLayout, ObjPlyAndTexturedGlbScenesRunAsADataset) {
+  test::TempDir tmp("ans-habitat-formats");
+  const fs::path scenes = tmp.path / "data" / "scene_datasets";
+  fs::create_directories(scenes / "mine" / "obj");
+  write_obj_room(scenes / "mine" / "obj", 5.0f, 4.0f);
+  write_ply_room(scenes / "mine" / "scan.ply", 4.0f, 4.0f);
+  const std::string gen = std::string(ANS_BIN) + " --log-level warn scenes generate --split val --count 1 --size small"
+                          " --triangles 5000 --episodes 0 --seed 8 --out " + (tmp.path / "gen").string() + " > /dev/null";
+  ASSERT_EQ(std::system(gen.c_str()), 0);  // with textures (embedded PNGs)
+  fs::copy_file(tmp.path / "gen" / "val" / "gen_val_s8_0000.glb", scenes / "mine" / "textured.glb");
+  const fs::path file = tmp.path / "data" / "datasets" / "pointnav" / "mine" / "v1" / "val" / "val.json.gz";
+  const std::string episodes = std::string(ANS_BIN) + " --log-level warn scenes episodes --scenes " +
+                               (scenes / "mine").string() + " --scene-dir " + scenes.string() +
+                               " --count 2 --difficulty easy --seed 3 --out " + file.string() + " > " +
+                               (tmp.path / "episodes.txt").string() + " 2>&1";
+  ASSERT_EQ(std::system(episodes.c_str()), 0) << read_text_file(tmp.path / "episodes.txt");
+  const scene::EpisodeDataset d = scene::read_episodes(file);
+  std::set<std::string> ids;
+  for (const auto& e : d.episodes) ids.insert(e.scene_id);
+  EXPECT_EQ(ids, (std::set<std::string>{"mine/obj/room.obj", "mine/scan.ply", "mine/textured.glb"}));
+  const fs::path out = tmp.path / "explore";
+  const std::string run = std::string(ANS_BIN) + " --log-level warn explore --dataset " + file.string() +
+                          " --scene-dir " + scenes.string() + " --steps 20 --threads 1 --map-size 240 --out " +
+                          out.string() + " > " + (tmp.path / "explore.txt").string() + " 2>&1";
+  ASSERT_EQ(std::system(run.c_str()), 0) << read_text_file(tmp.path / "explore.txt");
+  const nlohmann::json summary = read_json_file(out / "summary.json");
+  EXPECT_EQ(summary["overall"]["episodes"].get<int>(), static_cast<int>(d.episodes.size()));
+  EXPECT_EQ(summary["dataset"]["skipped"].get<int>(), 0);
+  for (const auto& e : summary["episodes"]) EXPECT_GT(e["cov_m2"].get<double>(), 0.5) << e.dump();
+  // The OBJ's texture and the PLY's colours arrive: `ans scenes info` sees them.
+  const fs::path info = tmp.path / "info.txt";
+  ASSERT_EQ(std::system((std::string(ANS_BIN) + " scenes info " + (scenes / "mine" / "obj" / "room.obj").string() +
+                         " > " + info.string() + " && " + ANS_BIN + " scenes info " +
+                         (scenes / "mine" / "scan.ply").string() + " >> " + info.string())
+                            .c_str()),
+            0);
+  const std::string text = read_text_file(info);
+  EXPECT_NE(text.find("floor.png 8x8"), std::string::npos) << text;
+  EXPECT_NE(text.find("vertex colours: yes"), std::string::npos) << text;
 }
 
 }  // namespace

@@ -158,6 +158,46 @@ TEST(LoadMesh, GltfBaseColourAndEmbeddedTexture) {
   EXPECT_GT(n.normalized().z(), 0.99f);
 }
 
+// glTF's KHR_texture_transform (a tiled floor: the texture scaled, offset or rotated on the UVs) is baked into the
+// UVs, as a glTF viewer draws it.
+TEST(LoadMesh, GltfTextureTransformIsAppliedToTheUvs) {
+  const auto dir = make_temp_dir();
+  const std::string png = write_png(dir / "unused.png");
+  std::string gltf = make_gltf(png);
+  const std::string plain = R"("baseColorTexture":{"index":0})";
+  const auto at = gltf.find(plain);
+  ASSERT_NE(at, std::string::npos);
+  gltf.replace(at, plain.size(),
+               R"("baseColorTexture":{"index":0,"extensions":{"KHR_texture_transform":{"scale":[2,3],)"
+               R"("offset":[0.5,0.25]}}})");
+  gltf.replace(gltf.find(R"({"asset")"), 1, R"({"extensionsUsed":["KHR_texture_transform"],)");
+  write_file(dir / "plain.gltf", make_gltf(png));
+  write_file(dir / "tiled.gltf", gltf);
+  const Mesh a = load_mesh(dir / "plain.gltf"), b = load_mesh(dir / "tiled.gltf");
+  ASSERT_EQ(a.uvs.size(), 3u);
+  ASSERT_EQ(b.uvs.size(), 3u);
+  // In glTF's convention (origin top-left) uv' = uv * scale + offset; Mesh keeps assimp's v (bottom-left): v = 1 - v_gltf.
+  for (std::size_t i = 0; i < 3; ++i) {
+    const Eigen::Vector2f g(a.uvs[i].x(), 1.0f - a.uvs[i].y());  // the file's own UV
+    const Eigen::Vector2f want(g.x() * 2.0f + 0.5f, 1.0f - (g.y() * 3.0f + 0.25f));
+    EXPECT_TRUE(b.uvs[i].isApprox(want, 1e-5f)) << i << ": " << b.uvs[i].transpose() << " vs " << want.transpose();
+  }
+  // A quarter turn (glTF: uv' = R uv, R = [cos -sin; sin cos]) with an offset.
+  std::string turned = make_gltf(png);
+  turned.replace(turned.find(plain), plain.size(),
+                 R"("baseColorTexture":{"index":0,"extensions":{"KHR_texture_transform":{"rotation":1.5707963267948966,)"
+                 R"("offset":[1,0]}}})");
+  turned.replace(turned.find(R"({"asset")"), 1, R"({"extensionsUsed":["KHR_texture_transform"],)");
+  write_file(dir / "turned.gltf", turned);
+  const Mesh c = load_mesh(dir / "turned.gltf");
+  ASSERT_EQ(c.uvs.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    const Eigen::Vector2f g(a.uvs[i].x(), 1.0f - a.uvs[i].y());
+    const Eigen::Vector2f want(1.0f - g.y(), 1.0f - g.x());
+    EXPECT_LT((c.uvs[i] - want).norm(), 1e-5f) << i << ": " << c.uvs[i].transpose() << " vs " << want.transpose();
+  }
+}
+
 TEST(LoadMesh, MissingTextureWarnsAndKeepsBaseColour) {
   const auto dir = make_temp_dir();
   write_file(dir / "quad.obj", kQuadObj);
