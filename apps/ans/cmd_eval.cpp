@@ -245,7 +245,7 @@ void add_eval_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("eval", "Evaluate a policy on named episodes of a split through a running server");
   cmd->add_option("--split", args->split, "split name; scenes are data/scenes/<split> unless --scenes")
       ->capture_default_str();
-  cmd->add_option("--scenes", args->scenes, "the split folder the server was started with");
+  cmd->add_option("--scenes", args->scenes, "the split (or mesh) folder the server was started with");
   cmd->add_option("--episodes", args->episodes,
                   "episodes to run (k-th of every scene in turn; --dataset: the first N); 0 = one per scene (--dataset: "
                   "all)")

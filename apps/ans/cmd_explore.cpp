@@ -290,7 +290,7 @@ void run_explore(const ExploreArgs& a) {
 void add_explore_command(CLI::App& app) {
   auto args = std::make_shared<ExploreArgs>();
   auto* cmd = app.add_subcommand("explore", "Run exploration (fbe|random) or PointGoal episodes; write metrics, maps");
-  cmd->add_option("--scenes", args->scenes, "a generated split folder with manifest.json (e.g. data/scenes/val)");
+  cmd->add_option("--scenes", args->scenes, "a generated split folder with manifest.json (e.g. data/scenes/val), or any folder of meshes");
   cmd->add_option("--scene", args->scene, "one scene file (.glb, .obj, ...; see --up, --scale)");
   cmd->add_option("--up", args->up_axis, "the --scene file's up axis: y (glTF, habitat) or z")->capture_default_str();
   cmd->add_option("--scale", args->unit_scale, "the --scene file's units in metres")->capture_default_str();

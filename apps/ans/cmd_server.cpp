@@ -101,7 +101,8 @@ void run_server(const ServerArgs& a) {
 void add_server_command(CLI::App& app) {
   auto args = std::make_shared<ServerArgs>();
   auto* cmd = app.add_subcommand("server", "Host environments and serve agent workers / eval clients over DDS");
-  cmd->add_option("--scenes", args->scenes, "a generated split folder with manifest.json (e.g. data/scenes/val)");
+  cmd->add_option("--scenes", args->scenes,
+                  "a generated split folder with manifest.json (e.g. data/scenes/val), or any folder of meshes");
   args->data.add_to(*cmd);
   args->camera.add_to(*cmd);
   cmd->add_option("--envs", args->envs, "environments hosted (K)")->capture_default_str();
