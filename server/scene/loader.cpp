@@ -26,6 +26,8 @@
 #include "common/error.h"
 #include "common/log.h"
 #include "common/process.h"
+#include "server/scene/import_checks.h"
+#include "server/scene/raw_import.h"
 
 // assimp 5.2 as Debian builds it aborts the whole process on a failed internal assertion (ai_assert), e.g. in its
 // triangulation of a malformed glTF (found by tests/fuzz/mesh_loader_fuzz). This definition interposes the
@@ -85,20 +87,6 @@ bool to_texture(const cv::Mat& image, Texture& out) {
                 out.rgb.data() + static_cast<size_t>(r) * rgb.cols * 3);
   return true;
 }
-
-// What the import child sends back besides the geometry: each material's texture reference and the embedded
-// images they name (compressed files are decoded by the parent: OpenCV's thread pool does not survive a fork).
-struct EmbeddedImage {
-  std::string ref;         // "*N" or the name assimp gives it
-  std::string compressed;  // the PNG/JPG/... file's bytes; empty when `texels` holds the image
-  Texture texels;          // uncompressed embedded texels, converted to RGB8
-};
-
-struct RawImport {
-  Mesh mesh;                              // geometry and materials (texture -1), not yet cleaned
-  std::vector<std::string> texture_refs;  // per material: its base-colour texture ("" = none)
-  std::vector<EmbeddedImage> embedded;    // the embedded ones of those
-};
 
 EmbeddedImage copy_embedded(const aiTexture& tex, const std::string& ref) {
   EmbeddedImage e;
@@ -245,93 +233,6 @@ size_t clean_geometry(Mesh& mesh) {
   return dropped;
 }
 
-}  // namespace
-
-namespace {
-// Inputs that make assimp 5.2 loop forever instead of failing are refused before it sees them (found by
-// tests/fuzz/mesh_loader_fuzz; docs/RELIABILITY.md "Fuzzing"): its PLY reader spins on a header that never ends or
-// has a line it does not know (an unknown property type), so a PLY header must follow the PLY grammar.
-void check_ply_header(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  const std::string what = "cannot load mesh " + path.string() + ": ";
-  static const std::set<std::string> kTypes = {"char",  "uchar",  "short", "ushort", "int",    "uint",
-                                               "float", "double", "int8",  "uint8",  "int16",  "uint16",
-                                               "int32", "uint32", "float32", "float64"};
-  std::string line;
-  std::size_t bytes = 0;
-  for (int n = 1; std::getline(in, line); ++n) {
-    bytes += line.size() + 1;
-    require(bytes <= 64 * 1024, what + "its PLY header has no end_header in the first 64 KiB");
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    require(std::all_of(line.begin(), line.end(), [](unsigned char c) { return c == '\t' || (c >= 0x20 && c < 0x7f); }),
-            what + "PLY header line " + std::to_string(n) + " has a control or non-ASCII character");
-    std::istringstream words(line);
-    std::vector<std::string> w{std::istream_iterator<std::string>(words), std::istream_iterator<std::string>()};
-    const std::string at = what + "PLY header line " + std::to_string(n) + ": ";
-    if (n == 1) {
-      require(line == "ply", what + "not a PLY file (its first line is not 'ply')");  // assimp: any case
-      continue;
-    }
-    if (w.empty() || w[0] == "comment" || w[0] == "obj_info") continue;
-    if (w[0] == "end_header") {
-      require(w.size() == 1, what + "PLY header line " + std::to_string(n) + ": 'end_header' must stand alone");
-      return;
-    }
-    if (w[0] == "format") {
-      require(w.size() == 3 && (w[1] == "ascii" || w[1] == "binary_little_endian" || w[1] == "binary_big_endian"),
-              at + "expected 'format ascii|binary_little_endian|binary_big_endian VERSION'");
-    } else if (w[0] == "element") {
-      require(w.size() == 3 && !w[2].empty() && std::all_of(w[2].begin(), w[2].end(), ::isdigit),
-              at + "expected 'element NAME COUNT'");
-    } else if (w[0] == "property") {
-      const bool list = w.size() == 5 && w[1] == "list" && kTypes.count(w[2]) && kTypes.count(w[3]);
-      require(list || (w.size() == 3 && kTypes.count(w[1])), at + "unknown property '" + line.substr(0, 80) + "'");
-    } else {
-      require(false, at + "unknown keyword '" + w[0].substr(0, 40) + "'");
-    }
-  }
-  require(false, what + "its PLY header has no end_header");
-}
-
-// assimp 5.2 reads IFC2X3 only: an IFC4 file fails on its first entity whose fields changed (a message about
-// "argument 9 to IfcSpace") or worse, so the schema is named instead. The header is in the first few KiB.
-void check_ifc_schema(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::string head(16 * 1024, '\0');
-  in.read(head.data(), static_cast<std::streamsize>(head.size()));
-  head.resize(static_cast<std::size_t>(in.gcount()));
-  std::transform(head.begin(), head.end(), head.begin(), [](unsigned char c) { return std::toupper(c); });
-  const auto at = head.find("FILE_SCHEMA");
-  if (at == std::string::npos) return;  // assimp will say what is wrong
-  const auto open = head.find('\'', at), close = open == std::string::npos ? open : head.find('\'', open + 1);
-  if (close == std::string::npos) return;
-  const std::string schema = head.substr(open + 1, close - open - 1);
-  require(schema.rfind("IFC2X3", 0) == 0, "cannot load mesh " + path.string() + ": it is " + schema +
-                                               " and assimp reads IFC2X3 only; export it as IFC2X3, glTF or OBJ");
-}
-
-// assimp picks its PLY reader by the extension, or, when the extension's importer declines the file (a .glb
-// without the glTF magic), by content with "ply" near the start, case-insensitively. So: a .glb must be binary
-// glTF, and a .ply, or a file that starts like one, must have a well-formed PLY header.
-void check_known_assimp_hangs(const fs::path& path) {
-  auto lower = [](std::string x) {
-    std::transform(x.begin(), x.end(), x.begin(), [](unsigned char c) { return std::tolower(c); });
-    return x;
-  };
-  const std::string ext = lower(path.extension().string());
-  char magic[4] = {};
-  std::ifstream in(path, std::ios::binary);
-  in.read(magic, 4);
-  const std::string head(magic, static_cast<std::size_t>(in.gcount()));
-  if (ext == ".glb")
-    require(head == "glTF", "cannot load mesh " + path.string() + ": not a binary glTF file (no 'glTF' magic)");
-  if (ext == ".ply" || lower(head.substr(0, 3)) == "ply") check_ply_header(path);
-  if (ext == ".ifc") check_ifc_schema(path);
-}
-}  // namespace
-
-namespace {
-
 bool is_gltf(const fs::path& path) {
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
@@ -463,128 +364,6 @@ RawImport import_with_assimp(const fs::path& path, const LoadOptions& options) {
   return raw;
 }
 
-// The child's result on the pipe: sizes, then the plain bytes of each array (same machine, same layout).
-class Bytes {
- public:
-  template <class T>
-  void put(const std::vector<T>& v) {
-    static_assert(std::is_standard_layout_v<T>);  // plain numbers, or Eigen vectors of them
-    put_size(v.size());
-    out_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
-  }
-  void put(const std::string& x) {
-    put_size(x.size());
-    out_ += x;
-  }
-  void put(const Eigen::Vector3f& v) { out_.append(reinterpret_cast<const char*>(v.data()), sizeof(float) * 3); }
-  void put_size(std::uint64_t n) { out_.append(reinterpret_cast<const char*>(&n), sizeof n); }
-  std::string take() { return std::move(out_); }
-
- private:
-  std::string out_;
-};
-
-class Unbytes {
- public:
-  Unbytes(const std::string& in, const std::string& what) : in_(in), what_(what) {}
-  template <class T>
-  void get(std::vector<T>& v) {
-    const std::uint64_t n = get_size();
-    need(n, sizeof(T));
-    v.resize(n);
-    std::memcpy(static_cast<void*>(v.data()), in_.data() + at_, n * sizeof(T));
-    at_ += n * sizeof(T);
-  }
-  void get(std::string& x) {
-    const std::uint64_t n = get_size();
-    need(n, 1);
-    x.assign(in_.data() + at_, n);
-    at_ += n;
-  }
-  void get(Eigen::Vector3f& v) {
-    need(3, sizeof(float));
-    std::memcpy(v.data(), in_.data() + at_, sizeof(float) * 3);
-    at_ += sizeof(float) * 3;
-  }
-  std::uint64_t get_size() {
-    need(1, sizeof(std::uint64_t));
-    std::uint64_t n = 0;
-    std::memcpy(&n, in_.data() + at_, sizeof n);
-    at_ += sizeof n;
-    return n;
-  }
-  bool done() const { return at_ == in_.size(); }
-
- private:
-  void need(std::uint64_t n, std::size_t each) const {
-    if (n > (in_.size() - at_) / each) throw Error(what_ + ": the import child's result is truncated");
-  }
-  const std::string& in_;
-  std::string what_;
-  std::size_t at_ = 0;
-};
-
-std::string to_bytes(const RawImport& r) {
-  Bytes b;
-  const Mesh& m = r.mesh;
-  b.put(m.positions);
-  b.put(m.colors);
-  b.put(m.uvs);
-  b.put(m.indices);
-  b.put(m.triangle_material);
-  b.put_size(m.materials.size());
-  for (std::size_t i = 0; i < m.materials.size(); ++i) {
-    b.put(m.materials[i].name);
-    b.put(m.materials[i].base_color);
-    b.put(r.texture_refs[i]);
-  }
-  b.put_size(r.embedded.size());
-  for (const EmbeddedImage& e : r.embedded) {
-    b.put(e.ref);
-    b.put(e.compressed);
-    b.put_size(static_cast<std::uint64_t>(e.texels.width));
-    b.put_size(static_cast<std::uint64_t>(e.texels.height));
-    b.put(e.texels.rgb);
-  }
-  return b.take();
-}
-
-RawImport from_bytes(const std::string& bytes, const fs::path& path) {
-  Unbytes u(bytes, "cannot load mesh " + path.string());
-  RawImport r;
-  Mesh& m = r.mesh;
-  m.source = path.string();
-  u.get(m.positions);
-  u.get(m.colors);
-  u.get(m.uvs);
-  u.get(m.indices);
-  u.get(m.triangle_material);
-  const std::uint64_t nm = u.get_size();
-  for (std::uint64_t i = 0; i < nm && !u.done(); ++i) {
-    Material mat;
-    u.get(mat.name);
-    u.get(mat.base_color);
-    std::string ref;
-    u.get(ref);
-    m.materials.push_back(std::move(mat));
-    r.texture_refs.push_back(std::move(ref));
-  }
-  const std::uint64_t ne = u.get_size();
-  for (std::uint64_t i = 0; i < ne && !u.done(); ++i) {
-    EmbeddedImage e;
-    u.get(e.ref);
-    u.get(e.compressed);
-    e.texels.name = e.ref;
-    e.texels.width = static_cast<int>(u.get_size());
-    e.texels.height = static_cast<int>(u.get_size());
-    u.get(e.texels.rgb);
-    r.embedded.push_back(std::move(e));
-  }
-  if (m.materials.size() != nm || r.embedded.size() != ne || !u.done())
-    throw Error("cannot load mesh " + path.string() + ": the import child's result is malformed");
-  return r;
-}
-
 // The parent's part: textures, cleaning, warnings.
 Mesh finish(RawImport raw, const fs::path& path) {
   Mesh& mesh = raw.mesh;
@@ -615,7 +394,7 @@ Mesh load_mesh(const fs::path& path, const LoadOptions& options) {
   options.validate();
   std::error_code ec;
   require(fs::is_regular_file(path, ec), "cannot read mesh file " + path.string() + ": no such file");
-  check_known_assimp_hangs(path);
+  check_before_import(path);
   return options.isolate ? detail::import_isolated(path, options) : finish(import_with_assimp(path, options), path);
 }
 
