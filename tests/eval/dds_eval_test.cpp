@@ -19,6 +19,19 @@ namespace {
 constexpr int kSteps = 150;
 constexpr std::uint64_t kSeed = 3;
 
+// `ans eval` of `episodes` FBE episodes of split through the server on `domain`; returns its metrics.json ({} when
+// it failed: the test's expectations then say so).
+nlohmann::json run_eval(const std::filesystem::path& split, const std::filesystem::path& report, int episodes,
+                        const std::string& domain) {
+  test::ChildProcess eval({ANS_BIN, "--log-level", "warn", "eval", "--scenes", split.string(), "--episodes",
+                           std::to_string(episodes), "--steps", std::to_string(kSteps), "--envs", "2", "--policy",
+                           "fbe", "--seed", std::to_string(kSeed), "--report", report.string(), "--domain", domain,
+                           "--threads", "1"});
+  EXPECT_NE(test::line_starting(eval, "eval: "), "");
+  if (eval.wait() != 0) return nlohmann::json::object();
+  return read_json_file(report / "metrics.json");
+}
+
 TEST(DdsEval, TwoWorkersAndAnEvalClientMatchTheInProcessRun) {
   test::TempDir tmp("ans-dds-eval");
   const std::filesystem::path split = test::make_split(ANS_BIN, tmp.path, 2);
@@ -50,13 +63,8 @@ TEST(DdsEval, TwoWorkersAndAnEvalClientMatchTheInProcessRun) {
   ASSERT_NE(test::line_starting(w2, "agent "), "");
 
   const std::filesystem::path report = tmp.path / "report";
-  test::ChildProcess eval({ANS_BIN, "--log-level", "warn", "eval", "--scenes", split.string(), "--episodes", "4",
-                           "--steps", std::to_string(kSteps), "--envs", "2", "--policy", "fbe", "--seed",
-                           std::to_string(kSeed), "--report", report.string(), "--domain", domain, "--threads", "1"});
-  EXPECT_NE(test::line_starting(eval, "eval: "), "");
-  ASSERT_EQ(eval.wait(), 0);
-
-  const nlohmann::json metrics = read_json_file(report / "metrics.json");
+  const nlohmann::json metrics = run_eval(split, report, 4, domain);
+  ASSERT_TRUE(metrics.contains("episodes")) << "the eval failed";
   ASSERT_EQ(metrics["episodes"].size(), expected.size());
   for (std::size_t i = 0; i < expected.size(); ++i) {
     const nlohmann::json& m = metrics["episodes"][i];
@@ -109,13 +117,8 @@ TEST(DdsEval, TheEvalMapsWithTheServersCamera) {
                              "--domain", domain, "--seed", std::to_string(kSeed), "--threads", "1",
                              "--camera-height", "0.8", "--hfov", "75"});
   ASSERT_NE(test::line_starting(server, "server "), "") << "server did not start";
-  const std::filesystem::path report = tmp.path / "report";
-  test::ChildProcess eval({ANS_BIN, "--log-level", "warn", "eval", "--scenes", split.string(), "--episodes", "2",
-                           "--steps", std::to_string(kSteps), "--envs", "2", "--policy", "fbe", "--seed",
-                           std::to_string(kSeed), "--report", report.string(), "--domain", domain, "--threads", "1"});
-  EXPECT_NE(test::line_starting(eval, "eval: "), "");
-  ASSERT_EQ(eval.wait(), 0);
-  const nlohmann::json metrics = read_json_file(report / "metrics.json");
+  const nlohmann::json metrics = run_eval(split, tmp.path / "report", 2, domain);
+  ASSERT_TRUE(metrics.contains("episodes")) << "the eval failed";
   ASSERT_EQ(metrics["episodes"].size(), expected.size());
   bool differs_from_default = false;
   for (std::size_t i = 0; i < expected.size(); ++i) {
