@@ -1,5 +1,8 @@
 #include "server/nav/map_cache.h"
 
+#include <cstdlib>
+#include <functional>
+
 #include <cstring>
 #include <cstdio>
 
@@ -93,7 +96,13 @@ void write_scene_maps(const fs::path& path, const SceneMaps& m, uint64_t key) {
   // Write then rename, so a concurrent reader never sees half a file.
   const fs::path tmp = path.string() + ".tmp";
   write_text_file(tmp, gzip(w.out));
-  fs::rename(tmp, path);
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    const std::string why = ec.message();
+    fs::remove(tmp, ec);  // no half-written leftovers beside the scene
+    throw Error("cannot write " + path.string() + ": " + why);
+  }
 }
 
 std::optional<SceneMaps> read_scene_maps(const fs::path& path, uint64_t key) {
@@ -125,25 +134,57 @@ std::optional<SceneMaps> read_scene_maps(const fs::path& path, uint64_t key) {
   return m;
 }
 
+fs::path fallback_cache_path(const fs::path& cache_file) {
+  fs::path root;
+  if (const char* d = std::getenv("ANS_CACHE_DIR"); d != nullptr && *d != '\0') {
+    root = d;
+  } else if (const char* x = std::getenv("XDG_CACHE_HOME"); x != nullptr && *x != '\0') {
+    root = fs::path(x) / "ans";
+  } else if (const char* h = std::getenv("HOME"); h != nullptr && *h != '\0') {
+    root = fs::path(h) / ".cache" / "ans";
+  } else {
+    root = fs::temp_directory_path() / "ans-cache";
+  }
+  std::error_code ec;
+  const std::string where = fs::weakly_canonical(cache_file, ec).string();
+  char hex[17];
+  std::snprintf(hex, sizeof(hex), "%016llx",
+                static_cast<unsigned long long>(std::hash<std::string>{}(ec ? cache_file.string() : where)));
+  return root / "navmaps" / (std::string(hex) + "-" + cache_file.filename().string());
+}
+
 SceneMaps load_or_build_scene_maps(const scene::Mesh& mesh, const NavOptions& options, const FloorQuery& floor,
                                    const fs::path& cache_file) {
   options.validate();
   const double floor_z = find_floor_height(mesh, floor, options.floor);
   const uint64_t key = scene_maps_key(mesh_hash(mesh), options, floor_z);
-  try {
-    if (auto m = read_scene_maps(cache_file, key)) {
-      m->scene = mesh.source;
-      m->options = options;
-      return std::move(*m);
+  const fs::path fallback = fallback_cache_path(cache_file);
+  for (const fs::path& file : {cache_file, fallback}) {
+    try {
+      if (auto m = read_scene_maps(file, key)) {
+        m->scene = mesh.source;
+        m->options = options;
+        return std::move(*m);
+      }
+    } catch (const Error& e) {
+      log::warn("nav", e.what(), "; rebuilding it");
     }
-  } catch (const Error& e) {
-    log::warn("nav", e.what(), "; rebuilding it");
   }
   SceneMaps m = build_scene_maps_at(mesh, floor_z, options);
   try {
     write_scene_maps(cache_file, m, key);
+    return m;
   } catch (const std::exception& e) {
-    log::warn("nav", "cannot write the scene-maps cache ", cache_file.string(), ": ", e.what());
+    // A folder the user cannot write to (a shared dataset): the cache goes to the user's cache folder.
+    try {
+      fs::create_directories(fallback.parent_path());
+      write_scene_maps(fallback, m, key);
+      log::info("nav", "cannot write the scene-maps cache next to the scene (", cache_file.string(), ": ", e.what(),
+                "); cached in ", fallback.string());
+    } catch (const std::exception& e2) {
+      log::warn("nav", "cannot write the scene-maps cache ", cache_file.string(), " (", e.what(), ") nor ",
+                fallback.string(), " (", e2.what(), "); the maps are rebuilt each time");
+    }
   }
   return m;
 }

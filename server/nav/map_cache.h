@@ -20,8 +20,12 @@ void write_scene_maps(const std::filesystem::path& path, const SceneMaps& maps, 
 // nullopt when the file is missing or was written for another key; ans::Error naming the file when corrupt.
 std::optional<SceneMaps> read_scene_maps(const std::filesystem::path& path, uint64_t key);
 
-// Finds the floor (cheap), then reads cache_file when it matches, else builds and writes it (an unwritable location
-// only warns). cache_file is typically scene_maps_cache_path(scene_file, key) for a per-floor file name; a fixed
+// Where the cache of a scene in a folder the user cannot write to goes: $ANS_CACHE_DIR, else
+// $XDG_CACHE_HOME/ans, else ~/.cache/ans, under navmaps/, named by a hash of cache_file's full path.
+std::filesystem::path fallback_cache_path(const std::filesystem::path& cache_file);
+
+// Finds the floor (cheap), then reads cache_file (or its fallback_cache_path) when it matches, else builds and
+// writes it; where cache_file cannot be written, to the fallback (one info line; neither: one warning). cache_file is typically scene_maps_cache_path(scene_file, key) for a per-floor file name; a fixed
 // name works too (a file for another key is replaced).
 SceneMaps load_or_build_scene_maps(const scene::Mesh& mesh, const NavOptions& options, const FloorQuery& floor,
                                    const std::filesystem::path& cache_file);
