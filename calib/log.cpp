@@ -170,7 +170,8 @@ MeasurementLog read_logs(const std::vector<std::string>& paths, bool skip_bad) {
         require(!ep_name.empty(), where + "empty episode");
         double step_d = 0.0;
         require(parse_number(cells[static_cast<size_t>(col["step"])], step_d) && step_d >= 0 &&
-                    step_d == std::floor(step_d), where + "step must be a non-negative integer");
+                    step_d == std::floor(step_d) && step_d <= 2147483647.0,
+                where + "step must be a non-negative integer (at most 2^31 - 1)");
         row.step = static_cast<int>(step_d);
         double v[6];
         const char* pose_cols[6] = {"true_x", "true_y", "true_theta", "odom_x", "odom_y", "odom_theta"};

@@ -106,7 +106,7 @@ nlohmann::json read_json_file(const fs::path& path) {
   if (ends_with(path.string(), ".gz")) text = gunzip(text, path.string());
   try {
     return nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a number like 1e999999
     throw Error(path.string() + ": invalid JSON (" + e.what() + ")");
   }
 }
