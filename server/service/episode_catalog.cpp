@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <memory>
+#include <unordered_set>
 #include <utility>
 
 #include "common/error.h"
@@ -41,13 +42,12 @@ EpisodeCatalog EpisodeCatalog::from_dataset(sim::Dataset dataset, std::uint64_t 
   EpisodeCatalog c(std::move(dataset.scenes), fs::path(), seed);
   c.file_models_.resize(c.scenes_.size());
   bool unique = true;
+  std::vector<std::unordered_set<std::string>> ids(c.scenes_.size());  // HM3D train: ~10k episodes a scene
   for (std::size_t i = 0; i < dataset.episodes.size(); ++i) {
     const std::size_t si = dataset.scene_of[i];
     require(si < c.scenes_.size(), "episodes: episode " + dataset.episodes[i].id + " names a scene not in the pool");
-    auto& list = c.file_episodes_[si];
-    for (const scene::PointNavEpisode& other : list)
-      unique = unique && other.episode_id != dataset.pointnav[i].episode_id;
-    list.push_back(std::move(dataset.pointnav[i]));
+    unique = ids[si].insert(dataset.pointnav[i].episode_id).second && unique;
+    c.file_episodes_[si].push_back(std::move(dataset.pointnav[i]));
     c.file_models_[si].push_back(dataset.episodes[i].scene);  // the floor of its start
   }
   c.ids_from_file_ = unique;
