@@ -32,6 +32,21 @@ nlohmann::json run_eval(const std::filesystem::path& split, const std::filesyste
   return read_json_file(report / "metrics.json");
 }
 
+// The in-process Explorer (FBE, 2 envs) on `specs` with the given camera: what the eval over DDS must equal.
+std::vector<policies::EpisodeRecord> run_in_process(const std::vector<sim::EpisodeSpec>& specs,
+                                                    double camera_height_m = 1.25, double hfov_deg = 90.0) {
+  policies::ExploreConfig config;
+  config.sim.max_steps = kSteps;
+  config.sim.render_threads = 1;
+  config.sim.camera.height_m = camera_height_m;
+  config.sim.camera.hfov_deg = hfov_deg;
+  config.threads = 1;
+  config.mapper.map_size = 480;
+  policies::FbePolicy policy(2);
+  policies::Explorer explorer(config, motion::MotionModel::builtin("locobot"), policy);
+  return explorer.run(specs);
+}
+
 TEST(DdsEval, TwoWorkersAndAnEvalClientMatchTheInProcessRun) {
   test::TempDir tmp("ans-dds-eval");
   const std::filesystem::path split = test::make_split(ANS_BIN, tmp.path, 2);
@@ -42,14 +57,7 @@ TEST(DdsEval, TwoWorkersAndAnEvalClientMatchTheInProcessRun) {
   std::vector<sim::EpisodeSpec> specs;
   for (std::uint64_t k = 0; k < 2; ++k)
     for (const auto& s : catalog.scenes()) specs.push_back(catalog.episode(s.id, k).spec);  // eval's order
-  policies::ExploreConfig config;
-  config.sim.max_steps = kSteps;
-  config.sim.render_threads = 1;
-  config.threads = 1;
-  config.mapper.map_size = 480;
-  policies::FbePolicy policy(2);
-  policies::Explorer explorer(config, motion::MotionModel::builtin("locobot"), policy);
-  const std::vector<policies::EpisodeRecord> expected = explorer.run(specs);
+  const std::vector<policies::EpisodeRecord> expected = run_in_process(specs);
 
   const std::string domain = "150";
   test::ChildProcess server({ANS_BIN, "--log-level", "warn", "server", "--scenes", split.string(), "--envs", "6",
@@ -97,20 +105,8 @@ TEST(DdsEval, TheEvalMapsWithTheServersCamera) {
   const service::EpisodeCatalog catalog = service::EpisodeCatalog::load(split, kSeed);
   std::vector<sim::EpisodeSpec> specs;
   for (std::uint64_t k = 0; k < 2; ++k) specs.push_back(catalog.episode(catalog.scenes()[0].id, k).spec);
-  auto in_process = [&](double height_m, double hfov_deg) {
-    policies::ExploreConfig config;
-    config.sim.max_steps = kSteps;
-    config.sim.render_threads = 1;
-    config.sim.camera.height_m = height_m;
-    config.sim.camera.hfov_deg = hfov_deg;
-    config.threads = 1;
-    config.mapper.map_size = 480;
-    policies::FbePolicy policy(2);
-    policies::Explorer explorer(config, motion::MotionModel::builtin("locobot"), policy);
-    return explorer.run(specs);
-  };
-  const std::vector<policies::EpisodeRecord> expected = in_process(0.8, 75.0);
-  const std::vector<policies::EpisodeRecord> default_camera = in_process(1.25, 90.0);
+  const std::vector<policies::EpisodeRecord> expected = run_in_process(specs, 0.8, 75.0);
+  const std::vector<policies::EpisodeRecord> default_camera = run_in_process(specs);
 
   const std::string domain = "187";
   test::ChildProcess server({ANS_BIN, "--log-level", "warn", "server", "--scenes", split.string(), "--envs", "2",
