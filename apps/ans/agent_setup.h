@@ -14,6 +14,7 @@
 #include "agent/learned/ans_agent.h"
 #include "agent/policies/agent_stack.h"
 #include "common/error.h"
+#include "common/log.h"
 #include "dds/config.h"
 #include "server/render/camera.h"
 #include "server/service/worker_client.h"
@@ -44,10 +45,9 @@ inline void warn_if_camera_differs(bool learned, const service::ServerInfo& serv
   if (!learned || server.camera_height_m <= 0.0) return;
   if (std::abs(server.camera_height_m - d.height_m) < 1e-3 && std::abs(server.camera_hfov_deg - d.hfov_deg) < 1e-3)
     return;
-  std::fprintf(stderr,
-               "[ans] warning: server %s's camera is %.2f m high with a %.0f deg field of view; the learned weights "
-               "were trained with %.2f m and %.0f deg (depth is projected with the server's)\n",
-               server.name.c_str(), server.camera_height_m, server.camera_hfov_deg, d.height_m, d.hfov_deg);
+  log::warn("agent", "server ", server.name, "'s camera is ", server.camera_height_m, " m high with a ",
+            server.camera_hfov_deg, " deg field of view; the learned weights were trained with ", d.height_m,
+            " m and ", d.hfov_deg, " deg (depth is projected with the server's)");
 }
 
 // The options `ans agent` and `ans eval` share: episode length, the agent map, threads, how long to wait.
