@@ -29,9 +29,23 @@ ImitationResult ImitationTrainer::update(const ImitationSequence& s, const torch
   loss = loss / static_cast<double>(T);
   optimizer_.zero_grad();
   loss.backward();
-  if (cfg_.max_grad_norm > 0) torch::nn::utils::clip_grad_norm_(net_->parameters(), cfg_.max_grad_norm);
-  optimizer_.step();
+  // Weighted by sequences: the loss is a mean over them.
+  const double w = static_cast<double>(s.rgb.size(1));
+  if (sync_gradients(sync_, net_->parameters(), w)) {
+    if (cfg_.max_grad_norm > 0) torch::nn::utils::clip_grad_norm_(net_->parameters(), cfg_.max_grad_norm);
+    optimizer_.step();
+  }
+  sync_buffers(sync_, net_->buffers(), w);
   return {loss.item<double>(), correct.item<double>() / static_cast<double>(T), h.detach()};
+}
+
+void ImitationTrainer::update_empty() {
+  optimizer_.zero_grad();
+  if (sync_gradients(sync_, net_->parameters(), 0.0)) {
+    if (cfg_.max_grad_norm > 0) torch::nn::utils::clip_grad_norm_(net_->parameters(), cfg_.max_grad_norm);
+    optimizer_.step();
+  }
+  sync_buffers(sync_, net_->buffers(), 0.0);
 }
 
 }  // namespace ans::trainer

@@ -5,6 +5,7 @@
 #include <torch/optim/adam.h>
 
 #include "agent/networks/modules.h"
+#include "trainer/gradient_sync.h"
 
 namespace ans::trainer {
 
@@ -32,12 +33,15 @@ class ImitationTrainer {
  public:
   ImitationTrainer(networks::LocalPolicyNet net, const ImitationConfig& config);
   ImitationResult update(const ImitationSequence& seq, const torch::Tensor& h0);
+  void update_empty();  // data-parallel: no sequences on this rank (SlamTrainer::update_empty)
+  void set_sync(GradientSync* sync) { sync_ = sync; }
   torch::optim::Adam& optimizer() { return optimizer_; }
 
  private:
   networks::LocalPolicyNet net_;
   ImitationConfig cfg_;
   torch::optim::Adam optimizer_;
+  GradientSync* sync_ = nullptr;
 };
 
 }  // namespace ans::trainer

@@ -10,6 +10,7 @@
 #include <deque>
 #include <fstream>
 #include <map>
+#include <sstream>
 
 #include "agent/networks/modules.h"
 #include "common/error.h"
@@ -17,6 +18,7 @@
 #include "common/rng.h"
 #include "server/service/observation_codec.h"
 #include "trainer/checkpoint.h"
+#include "trainer/gradient_sync.h"
 #include "trainer/imitation.h"
 #include "trainer/metrics.h"
 #include "trainer/ppo.h"
@@ -94,6 +96,9 @@ struct Learner::Impl {
     PpoConfig p;
     p.lr = cfg.ppo_lr;
     p.epochs = cfg.ppo_epochs;
+    // The reference's "auto" for ppo_envs columns, fixed, so data-parallel ranks with fewer columns of their own
+    // run as many mini-batch steps.
+    p.mini_batches = std::max(1, cfg.ppo_envs / 2);
     return p;
   }
   ImitationConfig local_config() const {
@@ -162,6 +167,12 @@ struct Learner::Impl {
   }
 
   void slam_update() {
+    if (memory.size() < static_cast<std::size_t>(cfg.slam_min_samples)) {  // data-parallel: this rank's is short
+      Timed t(net_s);
+      slam.update_empty();
+      ++counters.slam_updates;
+      return;
+    }
     memory.sample(static_cast<std::size_t>(cfg.slam_batch), rng, batch);
     Timed t(net_s);
     const SlamLosses l = slam.update(batch);
@@ -173,6 +184,12 @@ struct Learner::Impl {
 
   void local_update() {
     std::vector<LocalSequence> seqs = steps.take(static_cast<std::size_t>(cfg.local_batch));
+    if (seqs.empty()) {  // data-parallel: no sequence on this rank
+      Timed timer(net_s);
+      imitation.update_empty();
+      ++counters.local_updates;
+      return;
+    }
     const int64_t T = cfg.local_steps, N = static_cast<int64_t>(seqs.size()), S = arch.frame_size;
     auto rgb = torch::empty({T, N, S, S, 3}, torch::kUInt8);
     auto bins = torch::empty({T, N, 3}, torch::kInt64);
@@ -208,7 +225,13 @@ struct Learner::Impl {
   }
 
   void ppo_update() {
-    const int T = cfg.ppo_steps, N = cfg.ppo_envs, G = arch.global.G;
+    const int T = cfg.ppo_steps, N = std::min(static_cast<int>(ready.size()), cfg.ppo_envs), G = arch.global.G;
+    ++counters.ppo_updates;
+    if (static_cast<int64_t>(T) * N < ppo.config().mini_batches) {  // data-parallel: nothing (enough) here
+      Timed timer(net_s);
+      ppo.update_empty();
+      return;
+    }
     std::vector<PpoColumn> cols(std::make_move_iterator(ready.begin()),
                                 std::make_move_iterator(ready.begin() + N));
     ready.erase(ready.begin(), ready.begin() + N);
@@ -249,7 +272,6 @@ struct Learner::Impl {
     const PpoStats s = ppo.update(r);
     m_ppo_value.add(s.value_loss), m_ppo_action.add(s.action_loss), m_ppo_entropy.add(s.entropy);
     m_ppo_return.add(r.returns.slice(0, 0, T).mean().item<double>());
-    ++counters.ppo_updates;
     counters.frames_trained += static_cast<std::uint64_t>(T * N);
   }
 
@@ -407,32 +429,137 @@ void Learner::add_episode(const std::string&, const learned::EpisodeSummary& e) 
   if (e.step_ms > 0) m.m_worker_net_share.add(e.network_ms / e.step_ms);
 }
 
-std::string Learner::train_once() {
+std::uint64_t Learner::weights_digest() const {
+  const Impl& m = *impl_;
+  std::uint64_t h = 1469598103934665603ull;
+  auto add = [&](const torch::Tensor& t) {
+    const auto c = t.detach().cpu().contiguous();
+    const auto* p = static_cast<const unsigned char*>(c.data_ptr());
+    const std::size_t n = static_cast<std::size_t>(c.numel()) * c.element_size();
+    for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
+  };
+  for (const torch::nn::Module* module :
+       {static_cast<const torch::nn::Module*>(m.slam_net.ptr().get()), static_cast<const torch::nn::Module*>(m.global_net.ptr().get()),
+        static_cast<const torch::nn::Module*>(m.local_net.ptr().get())}) {
+    for (const auto& p : module->parameters()) add(p);
+    for (const auto& b : module->buffers()) add(b);
+  }
+  return h;
+}
+
+LearnerDue Learner::due() {
   Impl& m = *impl_;
   m.drop_stale();
-  if (m.cfg.train_global && m.ready.size() >= static_cast<std::size_t>(m.cfg.ppo_envs)) {
-    m.ppo_update();
-    return "ppo";
-  }
-  const bool slam_due = m.cfg.train_slam && m.counters.credit >= 1.0 &&
-                        m.memory.size() >= static_cast<std::size_t>(m.cfg.slam_min_samples);
-  const bool local_due = m.cfg.train_local && m.steps.ready_streams() > 0 &&
-                         (m.steps.ready_streams() >= static_cast<std::size_t>(m.cfg.local_batch) || m.steps.backlog());
+  if (!m.cfg.train_local && m.steps.ready_streams() > 0) m.steps.take(m.steps.ready_streams());
+  LearnerDue d;
+  d.ppo_columns = static_cast<double>(m.ready.size());
+  d.local_streams = static_cast<double>(m.steps.ready_streams());
+  d.local_backlog = m.steps.backlog() ? 1.0 : 0.0;
+  d.slam_credit = m.counters.credit;
+  d.slam_ready = m.memory.size() >= static_cast<std::size_t>(m.cfg.slam_min_samples) ? 1.0 : 0.0;
+  return d;
+}
+
+std::string Learner::choose(const LearnerDue& d, int world_size) const {
+  const Impl& m = *impl_;
+  if (m.cfg.train_global && d.ppo_columns >= m.cfg.ppo_envs) return "ppo";
+  const bool slam_due = m.cfg.train_slam && d.slam_ready > 0 && d.slam_credit >= world_size;
+  const bool local_due = m.cfg.train_local && d.local_streams > 0 &&
+                         (d.local_streams >= m.cfg.local_batch || d.local_backlog > 0);
   // Both due means the trainer is behind: alternate. With fewer streams than local_batch a stream is always
   // backlogged then, and local updates first would take every turn (measured: 0 SLAM updates in 30 s, 2 workers).
-  if (local_due && !(slam_due && m.last_local)) {
+  if (local_due && !(slam_due && m.last_local)) return "local";
+  if (slam_due) return "slam";
+  return "";
+}
+
+void Learner::train(const std::string& kind) {
+  Impl& m = *impl_;
+  if (kind == "ppo") {
+    m.ppo_update();
+  } else if (kind == "local") {
     m.local_update();
     m.last_local = true;
-    return "local";
-  }
-  if (!m.cfg.train_local && m.steps.ready_streams() > 0) m.steps.take(m.steps.ready_streams());
-  if (slam_due) {
-    m.counters.credit -= 1.0;
+  } else if (kind == "slam") {
+    // Every rank pays for the update; a rank with a smaller share of the steps goes below 0 (bounded).
+    m.counters.credit = std::max(m.counters.credit - 1.0, -m.cfg.max_credit);
     m.slam_update();
     m.last_local = false;
-    return "slam";
+  } else {
+    require(kind.empty(), "trainer: unknown update kind '" + kind + "'");
   }
-  return "";
+}
+
+std::string Learner::train_once() {
+  const std::string kind = choose(due(), 1);
+  train(kind);
+  return kind;
+}
+
+void Learner::set_gradient_sync(GradientSync* sync) {
+  impl_->slam.set_sync(sync);
+  impl_->imitation.set_sync(sync);
+  impl_->ppo.set_sync(sync);
+}
+
+std::string Learner::shared_state() const {
+  Impl& m = *impl_;
+  Timed t(m.net_s);
+  const CheckpointParts p = m.parts();
+  torch::serialize::OutputArchive root;
+  for (const auto& [name, module] : p.modules) {
+    torch::serialize::OutputArchive a;
+    module->save(a);
+    root.write("module." + name, a);
+  }
+  for (const auto& [name, optimizer] : p.optimizers) {
+    torch::serialize::OutputArchive a;
+    optimizer->save(a);
+    root.write("optimizer." + name, a);
+  }
+  const LearnerCounters& c = m.counters;
+  root.write("updates", torch::tensor(std::vector<int64_t>{static_cast<int64_t>(c.slam_updates),
+                                                           static_cast<int64_t>(c.local_updates),
+                                                           static_cast<int64_t>(c.ppo_updates),
+                                                           static_cast<int64_t>(c.version),
+                                                           static_cast<int64_t>(m.ppo_at_broadcast)},
+                                      torch::kInt64));
+  std::ostringstream os;
+  root.save_to(os);
+  return os.str();
+}
+
+void Learner::adopt_shared_state(const std::string& bytes) {
+  Impl& m = *impl_;
+  Timed t(m.net_s);
+  CheckpointParts p = m.parts();
+  try {
+    torch::serialize::InputArchive root;
+    std::istringstream is(bytes);
+    root.load_from(is, m.device);
+    for (auto& [name, module] : p.modules) {
+      torch::serialize::InputArchive a;
+      root.read("module." + name, a);
+      module->load(a);
+    }
+    for (auto& [name, optimizer] : p.optimizers) {
+      torch::serialize::InputArchive a;
+      root.read("optimizer." + name, a);
+      optimizer->load(a);
+    }
+    torch::Tensor u;
+    root.read("updates", u);
+    u = u.cpu();
+    LearnerCounters& c = m.counters;
+    c.slam_updates = static_cast<std::uint64_t>(u[0].item<int64_t>());
+    c.local_updates = static_cast<std::uint64_t>(u[1].item<int64_t>());
+    c.ppo_updates = static_cast<std::uint64_t>(u[2].item<int64_t>());
+    c.version = static_cast<std::uint64_t>(u[3].item<int64_t>());
+    m.ppo_at_broadcast = static_cast<std::uint64_t>(u[4].item<int64_t>());
+  } catch (const c10::Error& e) {
+    throw Error(std::string("trainer: rank 0's networks do not load here (same --arch and --mapper-input on every "
+                            "rank?): ") + e.what_without_backtrace());
+  }
 }
 
 std::vector<std::pair<std::string, std::string>> Learner::next_weights() {

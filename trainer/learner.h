@@ -29,6 +29,8 @@
 
 namespace ans::trainer {
 
+class GradientSync;  // trainer/gradient_sync.h
+
 struct TrainerConfig {
   std::string arch = "small";     // paper | small | tiny (networks::Arch::by_name)
   std::uint64_t seed = 1;
@@ -67,6 +69,16 @@ struct LearnerCounters {
   std::uint64_t frames_trained = 0;  // samples through a SLAM, local or PPO update
 };
 
+// What one trainer could train now. The ranks of a data-parallel run sum theirs and all choose the same update
+// from the sums (Learner::choose), so they run it together.
+struct LearnerDue {
+  double ppo_columns = 0;    // complete, fresh columns
+  double local_streams = 0;  // streams with a complete sequence
+  double local_backlog = 0;  // 1: some stream has two queued
+  double slam_credit = 0;    // SLAM updates earned
+  double slam_ready = 0;     // 1: the memory holds slam_min_samples
+};
+
 class Learner {
  public:
   explicit Learner(const TrainerConfig& config);
@@ -79,8 +91,27 @@ class Learner {
   std::optional<std::string> add_global(const std::string& worker, learned::GlobalSample sample);
   void add_episode(const std::string& worker, const learned::EpisodeSummary& summary);
 
-  // Runs one update if one is due: "ppo", "local", "slam", or "" when nothing is.
+  // Runs one update if one is due: "ppo", "local", "slam", or "" when nothing is. Equals
+  // train(choose(due(), 1)).
   std::string train_once();
+
+  // Data-parallel runs (trainer/distributed/, docs/LEARNING.md "Data-parallel trainers"):
+  // - due(): this rank's state (drops stale columns first); the ranks sum it;
+  // - choose(sum, N): the update the schedule picks from the sum: PPO when the ranks hold ppo_envs columns
+  //   together, SLAM when their mean credit is >= 1, local as train_once; "" when none;
+  // - train(kind): this rank's share of that update (up to ppo_envs of its columns, local_batch of its streams, a
+  //   batch of its memory), or none, taking part with weight 0; every rank counts the update.
+  LearnerDue due();
+  std::string choose(const LearnerDue& all_ranks, int world_size) const;
+  void train(const std::string& kind);
+  void set_gradient_sync(GradientSync* sync);  // nullptr: one process
+  // The networks, optimisers and update counters as bytes: rank 0's go to the others at start, so every rank
+  // starts equal whatever it initialised or resumed from.
+  std::string shared_state() const;
+  void adopt_shared_state(const std::string& bytes);
+  // FNV-1a over the bytes of every parameter and buffer of the three networks: ranks compare theirs with rank 0's
+  // at each broadcast (a divergence is a bug, named, not trained on).
+  std::uint64_t weights_digest() const;
 
   // The three networks' blobs (networks::weights_to_bytes) under a new version (counters().version + 1).
   std::vector<std::pair<std::string, std::string>> next_weights();

@@ -113,8 +113,12 @@ PpoStats PpoTrainer::update(const RolloutStorage& r) {
                               old_v.index_select(0, idx), ret.index_select(0, idx), networks::gaussian_entropy(out), cfg_);
       optimizer_.zero_grad();
       l.total.backward();
-      torch::nn::utils::clip_grad_norm_(net_->parameters(), cfg_.max_grad_norm);
-      optimizer_.step();
+      // The norm is clipped after the ranks' average, so every rank clips the same gradient.
+      if (sync_gradients(sync_, net_->parameters(), static_cast<double>(mb))) {
+        torch::nn::utils::clip_grad_norm_(net_->parameters(), cfg_.max_grad_norm);
+        optimizer_.step();
+      }
+      sync_buffers(sync_, net_->buffers(), static_cast<double>(mb));
       s.value_loss += l.value_loss.item<double>();
       s.action_loss += l.action_loss.item<double>();
       s.entropy += l.entropy.item<double>();
@@ -123,6 +127,20 @@ PpoStats PpoTrainer::update(const RolloutStorage& r) {
   }
   s.value_loss /= s.updates, s.action_loss /= s.updates, s.entropy /= s.updates;
   return s;
+}
+
+void PpoTrainer::update_empty() {
+  require(cfg_.mini_batches > 0, "ppo: a data-parallel update needs a fixed number of mini-batches");
+  for (int e = 0; e < cfg_.epochs; ++e) {
+    for (int k = 0; k < cfg_.mini_batches; ++k) {
+      optimizer_.zero_grad();
+      if (sync_gradients(sync_, net_->parameters(), 0.0)) {
+        torch::nn::utils::clip_grad_norm_(net_->parameters(), cfg_.max_grad_norm);
+        optimizer_.step();
+      }
+      sync_buffers(sync_, net_->buffers(), 0.0);
+    }
+  }
 }
 
 }  // namespace ans::trainer

@@ -4,6 +4,7 @@
 #include <torch/optim/adam.h>
 
 #include "agent/networks/modules.h"
+#include "trainer/gradient_sync.h"
 
 namespace ans::trainer {
 
@@ -67,6 +68,10 @@ class PpoTrainer {
   PpoTrainer(networks::GlobalPolicyNet net, const PpoConfig& config);
   // Needs compute_returns first. Minibatches come from torch's global generator (saved in checkpoints).
   PpoStats update(const RolloutStorage& rollout);
+  // Data-parallel: no columns on this rank; takes part in each of the epochs x mini-batches averages with weight 0
+  // (needs mini_batches > 0, so every rank runs as many steps).
+  void update_empty();
+  void set_sync(GradientSync* sync) { sync_ = sync; }
   torch::optim::Adam& optimizer() { return optimizer_; }
   const PpoConfig& config() const { return cfg_; }
 
@@ -74,6 +79,7 @@ class PpoTrainer {
   networks::GlobalPolicyNet net_;
   PpoConfig cfg_;
   torch::optim::Adam optimizer_;
+  GradientSync* sync_ = nullptr;
 };
 
 }  // namespace ans::trainer

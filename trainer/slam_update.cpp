@@ -90,8 +90,16 @@ SlamLosses SlamTrainer::update(const SlamBatch& batch) {
   const SlamLosses l = losses(t, out, &total);
   optimizer_.zero_grad();
   total.backward();
-  optimizer_.step();
+  const double w = static_cast<double>(t.odometry.size(0));
+  if (sync_gradients(sync_, net_->parameters(), w)) optimizer_.step();
+  sync_buffers(sync_, net_->buffers(), w);
   return l;
+}
+
+void SlamTrainer::update_empty() {
+  optimizer_.zero_grad();
+  if (sync_gradients(sync_, net_->parameters(), 0.0)) optimizer_.step();
+  sync_buffers(sync_, net_->buffers(), 0.0);
 }
 
 SlamLosses SlamTrainer::evaluate(const SlamBatch& batch, MapScores* obstacle, MapScores* explored) {

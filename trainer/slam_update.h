@@ -5,6 +5,7 @@
 #include <torch/optim/adam.h>
 
 #include "agent/networks/modules.h"
+#include "trainer/gradient_sync.h"
 #include "trainer/metrics.h"
 #include "trainer/slam_memory.h"
 
@@ -40,6 +41,9 @@ class SlamTrainer {
  public:
   SlamTrainer(networks::NeuralSlam net, const SlamUpdateConfig& config);
   SlamLosses update(const SlamBatch& batch);  // one Adam step, train mode
+  // Data-parallel: this rank has no batch for an update the others run; takes part in the average with weight 0.
+  void update_empty();
+  void set_sync(GradientSync* sync) { sync_ = sync; }
   // No gradient, eval mode (restores train mode); adds the thresholded maps' scores when asked.
   SlamLosses evaluate(const SlamBatch& batch, MapScores* obstacle = nullptr, MapScores* explored = nullptr);
   torch::optim::Adam& optimizer() { return optimizer_; }
@@ -51,6 +55,7 @@ class SlamTrainer {
   networks::NeuralSlam net_;
   SlamUpdateConfig cfg_;
   torch::optim::Adam optimizer_;
+  GradientSync* sync_ = nullptr;
   torch::Device device_;
   int frame_size_, vision_range_;
 };
