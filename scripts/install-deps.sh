@@ -19,6 +19,8 @@ PKGS=(
   # scripts/fuzz.sh: clang with libFuzzer and the sanitizer runtimes, llvm-symbolizer for their reports.
   clang libclang-rt-14-dev llvm-14
   libtorch-dev
+  # trainer/distributed: the Gloo headers that LibTorch's c10d ProcessGroupGloo needs (libgloo0 comes with libtorch).
+  libgloo-dev
   # OpenBLAS on libgomp (LibTorch's OpenMP pool, so no thread oversubscription) instead of the reference BLAS that
   # libtorch-dev pulls in: LibTorch's Linear layers and transposed convolutions go through BLAS sgemm
   # (docs/BENCHMARKS.md "Training throughput").

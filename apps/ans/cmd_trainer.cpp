@@ -51,8 +51,11 @@ void run(TrainerArgs& a) {
   rc.threads = a.threads;
   rc.precision = a.precision;
   trainer::init_runtime(rc);
-  std::printf("trainer ready: run %s, arch %s, domain %d\n", c.run_dir.string().c_str(), c.learner.arch.c_str(),
+  std::printf("trainer ready: run %s, arch %s, domain %d", c.run_dir.string().c_str(), c.learner.arch.c_str(),
               a.dds.domain);
+  if (c.distributed.enabled())
+    std::printf(", rank %d of %d at %s", c.distributed.rank, c.distributed.world_size, c.distributed.rendezvous.c_str());
+  std::printf("\n");
   std::fflush(stdout);
   const trainer::TrainerRunResult r = trainer::run_trainer(c, [] { return dds::ShutdownSignal::requested(); });
   std::printf("trainer done: %llu env steps, %llu SLAM / %llu local / %llu PPO updates, weights v%llu, %.0f s\n",
@@ -125,6 +128,23 @@ void add_trainer_command(CLI::App& app) {
   cmd->add_option("--metrics-every-s", a->run.metrics_every_s, "seconds between metrics records")->capture_default_str();
   cmd->add_option("--queue-steps", a->run.intake.max_steps, "step samples queued at most (excess dropped, counted)")
       ->capture_default_str();
+  auto& dp = a->run.distributed;
+  cmd->add_option("--world-size", dp.world_size,
+                  "data-parallel trainers: the number of ranks (each reads every worker and trains its share of the "
+                  "episodes; gradients averaged over the ranks; docs/LEARNING.md \"Data-parallel trainers\")")
+      ->capture_default_str();
+  cmd->add_option("--rank", dp.rank, "this trainer's rank, 0..world-size-1 (rank 0 broadcasts weights, writes --run)")
+      ->capture_default_str();
+  cmd->add_option("--rendezvous", dp.rendezvous, "HOST:PORT where rank 0 listens for the other ranks")
+      ->capture_default_str();
+  cmd->add_option("--dp-join-timeout-s", dp.join_timeout_s, "seconds to wait for all ranks to join")
+      ->capture_default_str();
+  cmd->add_option("--dp-timeout-s", dp.timeout_s,
+                  "seconds one collective waits for the other ranks (a hung rank stops the run after this)")
+      ->capture_default_str();
+  cmd->add_option("--dp-interface", dp.interface,
+                  "network interface for the ranks' connections (default: GLOO_SOCKET_IFNAME, else the route to "
+                  "the rendezvous host)");
   cmd->add_flag("--no-slam", a->no_slam, "do not train the SLAM module");
   cmd->add_flag("--no-local", a->no_local, "do not train the local policy");
   cmd->add_flag("--no-global", a->no_global, "do not train the global policy");

@@ -17,6 +17,11 @@ ans_add_test(trainer_service_test
 target_compile_definitions(trainer_service_test PRIVATE ANS_TRAINER_PEER="$<TARGET_FILE:trainer_peer>"
   ANS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(trainer_service_test trainer_peer)
+# Data-parallel trainers: two ranks as threads over loopback Gloo (TCP ports picked free; no DDS).
+ans_add_test(trainer_distributed_test
+  SOURCES distributed_test.cpp
+  DEPS ans_trainer ans_trainer_distributed
+  TIMEOUT 120)
 # Checkpoints under faults: kill -9 mid-save (the checkpoint_writer helper), full disk, read-only folder.
 add_executable(checkpoint_writer checkpoint_writer.cpp)
 target_compile_options(checkpoint_writer PRIVATE ${ANS_WARNINGS})
@@ -27,10 +32,10 @@ ans_add_test(checkpoint_fault_test
   TIMEOUT 120)
 target_compile_definitions(checkpoint_fault_test PRIVATE ANS_CHECKPOINT_WRITER="$<TARGET_FILE:checkpoint_writer>")
 add_dependencies(checkpoint_fault_test checkpoint_writer)
-# Learning over DDS with the real processes: ans server + ans agent --train + ans trainer (domain 160), and a
-# cluster of three servers that loses one (domain 185).
+# Learning over DDS with the real processes: ans server + ans agent --train + ans trainer (domain 160), a
+# cluster of three servers that loses one (domain 185), and data-parallel trainer ranks (domain 195).
 ans_add_test(trainer_process_test
-  SOURCES trainer_processes_test.cpp cluster_test.cpp
+  SOURCES trainer_processes_test.cpp cluster_test.cpp distributed_processes_test.cpp
   DEPS ans_common ans_service nlohmann_json::nlohmann_json
   TIMEOUT 180)
 target_compile_definitions(trainer_process_test PRIVATE ANS_BIN="$<TARGET_FILE:ans>")

@@ -7,6 +7,7 @@
 #include <functional>
 
 #include "dds/config.h"
+#include "trainer/distributed/collective.h"
 #include "trainer/learner.h"
 #include "trainer/service/intake.h"
 
@@ -26,6 +27,9 @@ struct TrainerRunConfig {
   bool checkpoint_memory = true;  // the SLAM memory goes into the checkpoint (8 GB when full)
   double metrics_every_s = 10;
   double progress_every_s = 5;
+  // Data-parallel (world_size > 1): rank 0 uses run_dir and alone broadcasts weights and writes the exported
+  // weights and the report; rank R > 0 keeps its checkpoint and metrics in run_dir/rank-R.
+  DistributedConfig distributed;
   void validate() const;
 };
 
@@ -35,7 +39,8 @@ struct TrainerRunResult {
   double wall_s = 0, network_s = 0;
 };
 
-// Throws ans::Error on bad configuration or an unreadable checkpoint; bad samples are logged and skipped.
+// Throws ans::Error on bad configuration or an unreadable checkpoint; bad samples are logged and skipped. A
+// data-parallel rank that loses the group (another rank died or hung) writes its checkpoint, then throws.
 TrainerRunResult run_trainer(const TrainerRunConfig& config, const std::function<bool()>& stop);
 
 }  // namespace ans::trainer
