@@ -113,14 +113,16 @@ TEST(Cluster, ThreeServersLoseOneAndWorkersTrainerAndEvalCarryOn) {
   EXPECT_EQ(servers[victim_index]->stop(SIGKILL), 128 + SIGKILL);
   ASSERT_EQ(::kill(eval.pid(), SIGCONT), 0);
 
-  // Every env (6 workers x 1 + the eval's 2) on the other two servers within 15 s, nobody exited.
+  // Every env (6 workers x 1 + the eval's 2) on the other two servers, nobody exited. Waited for: on a quiet machine
+  // it takes ~2 s (printed below); with ctest -j2 and another multi-process test beside it on 2 cores, 15 s was
+  // not always enough.
   bool moved = false;
-  while (!moved && Clock::now() - t0 < 15s) {
+  while (!moved && Clock::now() - t0 < 90s) {
     moved = assigned(observer, victim) >= 8;
     if (!moved) std::this_thread::sleep_for(100ms);
   }
   const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-  EXPECT_TRUE(moved) << assigned(observer, victim) << " of 8 envs assigned on the other servers after 15 s";
+  EXPECT_TRUE(moved) << assigned(observer, victim) << " of 8 envs assigned on the other servers after 90 s";
   std::printf("all workers on the other two servers %.2f s after kill -9 of %s\n", seconds, victim.c_str());
   for (const auto& w : workers) EXPECT_TRUE(running(w->pid()));
   EXPECT_TRUE(running(trainer.pid()));

@@ -306,9 +306,17 @@ TEST(TrainerRun, SlamLossFallsOnSimulatedFramesSentOverDds) {
     std::this_thread::sleep_for(std::chrono::seconds(1));
     sent = link.stats().steps_sent;
   }
-  // Train on what arrived until ~400 SLAM updates.
-  while (!std::filesystem::exists(rc.run_dir / "metrics.jsonl")) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  std::this_thread::sleep_for(std::chrono::seconds(8));
+  // Train on what arrived: >= 200 steps earn >= 400 updates of credit (capped at 400); wait for 350 of them
+  // however slow the machine is, rather than for a fixed time.
+  const auto slam_updates = [&] {
+    double n = 0;
+    std::ifstream in(rc.run_dir / "metrics.jsonl");
+    for (std::string line; std::getline(in, line);) n = nlohmann::json::parse(line).value("slam_updates", n);
+    return n;
+  };
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(100);
+  while (slam_updates() < 350 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
   stop = true;
   t.join();
   // Everything the link sent arrives; on a loaded machine a burst may overrun the writer's bounded history and
