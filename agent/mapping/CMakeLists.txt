@@ -1,3 +1,3 @@
 ans_add_library(ans_mapping
-  SOURCES mapper.cpp
+  SOURCES mapper.cpp scan_match.cpp
   DEPS ans_nav)

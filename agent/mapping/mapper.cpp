@@ -11,6 +11,7 @@ void MapperConfig::validate() const {
   require(map_size > 0 && map_size % 2 == 0, "mapper: map_size must be a positive even number");
   projection.validate();
   require(projection.vision_range <= map_size, "mapper: vision_range larger than the map");
+  scan_match.validate();
 }
 
 Mapper::Mapper(const MapperConfig& config) : config_(config), projector_((config.validate(), config.projection)) {}
@@ -34,6 +35,12 @@ void Mapper::reset(MapState& state) const {
     }
   }
   state.ego.assign(2 * static_cast<size_t>(config_.projection.patch_cells()), 0.0f);
+  state.scan_points.reserve(2 * static_cast<size_t>(config_.scan_match.max_points + 1));
+}
+
+void Mapper::project(MapState& state, std::span<const float> depth) const {
+  require(state.ego.size() == 2 * static_cast<size_t>(config_.projection.patch_cells()), "mapper: update before reset");
+  projector_.project(depth, state.ego);
 }
 
 void Mapper::update(MapState& state, std::span<const float> depth, const Pose2& T_map_agent) const {

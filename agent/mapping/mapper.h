@@ -10,6 +10,7 @@
 #include <span>
 #include <vector>
 
+#include "agent/mapping/scan_match.h"
 #include "common/geometry.h"
 #include "server/nav/grid.h"
 #include "server/nav/projection.h"
@@ -20,6 +21,9 @@ struct MapperConfig {
   int map_size = 480;            // M: 480 for training (24 m), 960 for evaluation
   nav::ProjectionConfig projection;  // camera, 5 cm cells, vision range 64 (its cell_m is the map's)
   bool bilinear = false;         // patch sampling; the reference's grid_sample is bilinear
+  // The classical pose: dead-reckoned odometry, or (enabled) odometry corrected by scan-to-map matching of each
+  // projection before it is added (scan_match.h). Used by the classical perception (policies::DepthPerception).
+  ScanMatchConfig scan_match;
   void validate() const;
 };
 
@@ -27,6 +31,7 @@ struct MapperConfig {
 struct MapState {
   nav::Grid<float> obstacle, explored;  // M x M, probabilities / 0-1
   std::vector<float> ego;               // 2 x V x V scratch: the last egocentric projection
+  std::vector<float> scan_points;       // scan matching scratch
 };
 
 class Mapper {
@@ -38,6 +43,8 @@ class Mapper {
   void reset(MapState& state) const;
   // Projects a depth image (projection.h conventions) and aggregates it at the pose estimate.
   void update(MapState& state, std::span<const float> depth, const Pose2& T_map_agent) const;
+  // The projection alone, into state.ego (update() = project() + aggregate()).
+  void project(MapState& state, std::span<const float> depth) const;
   // Aggregates an egocentric 2 x V x V patch (obstacle, explored), e.g. the Neural SLAM mapper's prediction.
   void aggregate(MapState& state, std::span<const float> ego_patch, const Pose2& T_map_agent) const;
 

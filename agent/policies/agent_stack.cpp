@@ -41,7 +41,19 @@ void DepthPerception::update(std::span<const std::size_t> envs, std::span<const 
   parallel(envs.size(), [&](std::size_t k) {
     const std::size_t env = envs[k];
     if (obs[k].step > 0) T_map_agent[env] = T_map_agent[env] * obs[k].odometry;
-    mapper_.update(maps[env], obs[k].depth_m, T_map_agent[env]);
+    const mapping::MapperConfig& mc = mapper_.config();
+    if (!mc.scan_match.enabled || obs[k].step == 0) {
+      mapper_.update(maps[env], obs[k].depth_m, T_map_agent[env]);
+      return;
+    }
+    mapping::MapState& m = maps[env];
+    mapper_.project(m, obs[k].depth_m);
+    const int V = mc.projection.vision_range;
+    T_map_agent[env] = mapping::match_scan(m.obstacle, m.explored, std::span<const float>(m.ego).first(
+                                               static_cast<std::size_t>(V) * V),
+                                           V, mc.projection.cell_m, T_map_agent[env], mc.scan_match, m.scan_points)
+                           .T_map_agent;
+    mapper_.aggregate(m, m.ego, T_map_agent[env]);
   });
 }
 

@@ -107,8 +107,9 @@ class Perception {
                       std::span<Pose2> T_map_agent, std::span<mapping::MapState> maps, const ParallelFor& parallel) = 0;
 };
 
-// The classical perception: dead-reckoned odometry, T_map_agent(k) = T_map_agent(k-1) * odometry(k), and the depth
-// mapper (projection of the depth image, element-wise max into the map). Per env, in parallel.
+// The classical perception: dead-reckoned odometry, T_map_agent(k) = T_map_agent(k-1) * odometry(k), corrected by
+// scan-to-map matching when the mapper's scan_match is enabled, and the depth mapper (projection of the depth
+// image, element-wise max into the map). Per env, in parallel.
 class DepthPerception final : public Perception {
  public:
   explicit DepthPerception(const mapping::Mapper& mapper) : mapper_(mapper) {}

@@ -58,6 +58,21 @@ inline void add_agent_stack_options(CLI::App& cmd, int& steps, int& map_size, in
   cmd.add_option("--wait", wait_s, "seconds to wait for a server")->capture_default_str();
 }
 
+// --pose-correction: how the classical perception (fbe, pointgoal, planner policies) places each depth projection.
+inline void add_pose_correction_option(CLI::App& cmd, std::string& value) {
+  cmd.add_option("--pose-correction", value,
+                 "classical policies: odometry (dead reckoning, the paper's baselines) or scan-match (odometry "
+                 "corrected by matching each depth projection against the map, agent/mapping/scan_match.h)")
+      ->check(CLI::IsMember({"odometry", "scan-match"}))
+      ->capture_default_str();
+}
+inline void apply_pose_correction(const std::string& value, const std::string& policy, mapping::MapperConfig& m) {
+  require(value == "odometry" || policy != "ans",
+          "--pose-correction scan-match is for the classical policies; --policy ans has its learned pose estimator "
+          "(--no-pose-estimator for raw odometry)");
+  m.scan_match.enabled = value == "scan-match";
+}
+
 // Waits for a server that suits `choice` (a name, the scenes needed), joins the one with the most free envs with
 // `envs` environments; `info` gets its status. Throws ans::Error naming the domain and each server's reason.
 inline std::vector<service::EnvId> join_server(service::WorkerClient& client, int domain, std::size_t envs,

@@ -24,7 +24,7 @@ namespace ans::cli {
 namespace {
 
 struct AgentArgs {
-  std::string policy = "fbe", server;
+  std::string policy = "fbe", server, pose_correction = "odometry";
   int envs = 4, steps = 1000, map_size = 480, threads = 0, wait_s = 30;
   std::size_t episodes = 0;  // 0 = until stopped
   std::uint64_t seed = 1;
@@ -53,7 +53,8 @@ void run_agent(const AgentArgs& a) {
   std::fflush(stdout);
   require(!server.scenes.empty(), "agent: the server lists no scenes");
 
-  const policies::AgentStackConfig stack_config = agent_stack_config(a.map_size, a.steps, a.threads, &server);
+  policies::AgentStackConfig stack_config = agent_stack_config(a.map_size, a.steps, a.threads, &server);
+  apply_pose_correction(a.pose_correction, a.policy, stack_config.mapper);
   warn_if_camera_differs(a.policy == "ans", server);
   LearnedAgent ans;
   if (a.policy == "ans") {
@@ -142,6 +143,7 @@ void add_agent_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--seed", args->seed, "seed of episode choice and policy randomness")->capture_default_str();
   add_agent_stack_options(*cmd, args->steps, args->map_size, args->threads, args->wait_s);
+  add_pose_correction_option(*cmd, args->pose_correction);
   add_server_choice_option(*cmd, args->server);
   args->dds.add_to(*cmd);
   cmd->callback([args] { run_agent(*args); });

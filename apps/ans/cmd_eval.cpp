@@ -33,7 +33,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct EvalArgs {
-  std::string split = "val", scenes, report, policy = "fbe", server;
+  std::string split = "val", scenes, report, policy = "fbe", server, pose_correction = "odometry";
   int episodes = 0, envs = 4, steps = 1000, map_size = 480, threads = 0, wait_s = 30;
   std::uint64_t seed = 1;
   DdsOptions dds;
@@ -127,7 +127,8 @@ void run_eval(const EvalArgs& a) {
               named.size(), plan.source.c_str(), envs.size(), a.policy.c_str());
   std::fflush(stdout);
 
-  const policies::AgentStackConfig stack_config = agent_stack_config(a.map_size, a.steps, a.threads, &server);
+  policies::AgentStackConfig stack_config = agent_stack_config(a.map_size, a.steps, a.threads, &server);
+  apply_pose_correction(a.pose_correction, a.policy, stack_config.mapper);
   warn_if_camera_differs(a.policy == "ans", server);
   LearnedAgent ans;  // --policy ans: deterministic global goals (the Gaussian's mean)
   if (a.policy == "ans")
@@ -260,6 +261,7 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--seed", args->seed, "the server's --seed (policy randomness follows the episode seeds)")
       ->capture_default_str();
   add_agent_stack_options(*cmd, args->steps, args->map_size, args->threads, args->wait_s);
+  add_pose_correction_option(*cmd, args->pose_correction);
   add_server_choice_option(*cmd, args->server);
   args->dds.add_to(*cmd);
   args->data.add_to(*cmd);

@@ -41,6 +41,7 @@ namespace fs = std::filesystem;
 
 struct ExploreArgs {
   std::string scenes, scene, out, policy = "fbe", motion_model = "locobot", up_axis = "y";
+  std::string pose_correction = "odometry";
   DatasetOptions data;  // habitat layout (server/sim/habitat_dataset.h)
   CameraOptions camera;
   bool strict = false;
@@ -138,6 +139,7 @@ void run_explore(const ExploreArgs& a) {
     log::warn("explore", "the learned weights were trained with the default camera (1.25 m, 90 deg)");
   config.threads = a.threads;
   config.mapper.map_size = a.map_size;
+  apply_pose_correction(a.pose_correction, a.policy, config.mapper);
   const size_t envs = std::min(episodes.size(), static_cast<size_t>(a.envs > 0 ? a.envs : 4));
   LearnedAgent ans;
   if (a.policy == "ans") ans = make_learned_agent(a.learned, /*train=*/false, envs, config.mapper);
@@ -188,7 +190,8 @@ void run_explore(const ExploreArgs& a) {
   Totals overall;
   std::map<std::string, Totals> per_class;
   nav::FastMarching fmm;  // geodesic start-goal distances for SPL
-  double successes = 0.0, spl_sum = 0.0;
+  double successes = 0.0, spl_sum = 0.0, pose_error_sum = 0.0;
+  int pose_error_n = 0;
   nlohmann::json rows = nlohmann::json::array();
   std::string csv = "episode_id,scene_id,size_class,step,cov_m2,pct_cov\n";
   for (size_t k = 0; k < records.size(); ++k) {
@@ -202,6 +205,12 @@ void run_explore(const ExploreArgs& a) {
                           {"pct_cov", r.coverage_ratio()}, {"steps", r.steps}, {"collisions", r.collisions},
                           {"goals", r.goals.size()}};
     if (r.left_map) row["left_map"] = true;  // ended at the edge of its map (agent/policies/agent_stack.h)
+    // Where the agent thought it ended against where it did: the pose estimate's drift over the episode.
+    if (!r.true_trajectory.empty() && r.estimated_trajectory.size() == r.true_trajectory.size()) {
+      const Pose2 &t = r.true_trajectory.back(), &e = r.estimated_trajectory.back();
+      row["pose_error_m"] = std::hypot(t.x - e.x, t.y - e.y);
+      pose_error_sum += std::hypot(t.x - e.x, t.y - e.y), ++pose_error_n;
+    }
     if (pointgoal && episodes[k].goal) {
       // Success: stopped within 0.2 m of the goal. SPL = success x geodesic / max(geodesic, path length).
       const nav::SceneMaps& maps = episodes[k].scene->maps();
@@ -248,6 +257,7 @@ void run_explore(const ExploreArgs& a) {
                             {"wall_seconds", seconds},
                             {"env_steps_per_s", total_steps / seconds}};
   for (const auto& [cls, t] : per_class) summary["per_size_class"][cls] = t.json();
+  if (pose_error_n > 0) summary["mean_pose_error_m"] = pose_error_sum / pose_error_n;
   summary["run_seconds"] = run_seconds;
   if (a.data.given())
     summary["dataset"] = {{"file", a.data.dataset}, {"scene_dir", a.data.scene_dir}, {"skipped", skipped}};
@@ -281,6 +291,7 @@ void run_explore(const ExploreArgs& a) {
     std::printf("; %s %%Cov %.3f Cov %.2f m2 (%d)", cls.c_str(), t.json()["pct_cov"].get<double>(),
                 t.json()["cov_m2"].get<double>(), t.n);
   if (pointgoal) std::printf("; success %.3f SPL %.3f", successes / records.size(), spl_sum / records.size());
+  if (pose_error_n > 0) std::printf("; pose error at the end %.3f m", pose_error_sum / pose_error_n);
   std::printf("\nwrote %s, %s, %s/\n", (out / "summary.json").c_str(), (out / "coverage_curve.csv").c_str(),
               (out / "maps").c_str());
 }
@@ -314,6 +325,7 @@ void add_explore_command(CLI::App& app) {
   cmd->add_option("--threads", args->threads, "render and agent threads, 0 = all cores")->capture_default_str();
   cmd->add_option("--envs", args->envs, "environments stepped together, 0 = min(episodes, 4)")->capture_default_str();
   cmd->add_option("--map-size", args->map_size, "agent map cells per side (5 cm; 480 = 24 m)")->capture_default_str();
+  add_pose_correction_option(*cmd, args->pose_correction);
   cmd->callback([args] {
     // The run's own description, recorded in summary.json (docs quote it).
     ExploreArgs& a = *args;

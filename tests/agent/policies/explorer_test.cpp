@@ -86,6 +86,36 @@ TEST(PointGoalPolicy, ReachesAGoalBehindAWallAndStops) {
   EXPECT_GT(max_y, 3.0);  // went through the gap
 }
 
+// The classical pose correction against the real simulator's LoCoBot noise: FBE in a furnished 7 x 5 m room,
+// the same 4 episodes (starts, noise seeds) dead-reckoned and scan-matched. Where the agent thinks it ended drifts
+// less with the scan matching.
+TEST(ScanMatch, DriftsLessThanDeadReckoningOnTheSimulatorsNoise) {
+  scene::Mesh mesh = sim::testing::box_room(7.0f, 5.0f);
+  const int wood = sim::testing::add_material(mesh, "table", {0.6f, 0.4f, 0.2f});
+  sim::testing::add_box(mesh, {1.5f, 1.0f, 0.0f}, {2.3f, 1.6f, 0.8f}, wood);
+  sim::testing::add_box(mesh, {4.5f, 3.2f, 0.0f}, {5.5f, 3.8f, 1.0f}, wood);
+  sim::testing::add_box(mesh, {3.2f, 0.2f, 0.0f}, {3.6f, 2.0f, 1.5f}, wood);
+  const auto scene = sim::SceneModel::build(mesh);
+  auto end_error = [&](bool scan_match) {
+    ExploreConfig c = config(400);
+    c.mapper.scan_match.enabled = scan_match;
+    FbePolicy policy(2);
+    Explorer explorer(c, motion::MotionModel::builtin("locobot"), policy);
+    std::vector<sim::EpisodeSpec> eps;
+    for (uint64_t k = 0; k < 4; ++k) eps.push_back(episode(scene, {1.0 + k, 2.5, 0.5 * k}, 11 + k));
+    double sum = 0;
+    for (const EpisodeRecord& r : explorer.run(eps)) {
+      const Pose2 &t = r.true_trajectory.back(), &e = r.estimated_trajectory.back();
+      sum += std::hypot(t.x - e.x, t.y - e.y);
+    }
+    return sum / 4;
+  };
+  const double odometry = end_error(false), matched = end_error(true);
+  std::printf("end-of-episode pose error: odometry %.3f m, scan matching %.3f m\n", odometry, matched);
+  EXPECT_GT(odometry, 0.05);  // the noise is on
+  EXPECT_LT(matched, 0.7 * odometry);
+}
+
 TEST(Explorer, RejectsMoreEnvsThanEpisodesAndUnknownPolicies) {
   const auto scene = sim::SceneModel::build(sim::testing::box_room(4.0f, 4.0f));
   RandomPolicy policy(2);
