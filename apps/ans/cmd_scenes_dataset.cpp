@@ -162,7 +162,8 @@ void add_scenes_episodes_command(CLI::App& scenes) {
       ->required();
   cmd->add_option("--count", args->count, "episodes per scene (fewer where the scene is too small)")
       ->capture_default_str();
-  cmd->add_option("--difficulty", args->difficulty, "any|easy|medium|hard (geodesic distance ranges, server/nav)")
+  cmd->add_option("--difficulty", args->difficulty, "any|easy|medium|hard (geodesic distance ranges), hard-gedr (geodesic / euclidean >= 2), "
+                  "hard-dist (geodesic > 10 m): the ANS paper's harder PointGoal splits (server/nav)")
       ->capture_default_str();
   cmd->add_option("--seed", args->seed, "episode seed")->capture_default_str();
   cmd->add_flag("--content", args->content,

@@ -15,7 +15,9 @@ Difficulty parse_difficulty(const std::string& name) {
   if (name == "easy") return Difficulty::Easy;
   if (name == "medium") return Difficulty::Medium;
   if (name == "hard") return Difficulty::Hard;
-  throw Error("unknown difficulty '" + name + "' (expected any|easy|medium|hard)");
+  if (name == "hard-gedr") return Difficulty::HardGedr;
+  if (name == "hard-dist") return Difficulty::HardDist;
+  throw Error("unknown difficulty '" + name + "' (expected any|easy|medium|hard|hard-gedr|hard-dist)");
 }
 
 const char* to_string(Difficulty d) {
@@ -23,6 +25,8 @@ const char* to_string(Difficulty d) {
     case Difficulty::Easy: return "easy";
     case Difficulty::Medium: return "medium";
     case Difficulty::Hard: return "hard";
+    case Difficulty::HardGedr: return "hard-gedr";
+    case Difficulty::HardDist: return "hard-dist";
     default: return "any";
   }
 }
@@ -42,6 +46,7 @@ void EpisodeGenConfig::range(double& lo, double& hi) const {
     case Difficulty::Easy: lo = 1.5, hi = 3.0; break;
     case Difficulty::Medium: lo = 3.0, hi = 5.0; break;
     case Difficulty::Hard: lo = 5.0, hi = 30.0; break;
+    case Difficulty::HardDist: lo = 10.0 + 1e-9, hi = 60.0; break;
     default: lo = min_any_m, hi = max_any_m;
   }
 }
@@ -91,6 +96,7 @@ std::vector<scene::PointNavEpisode> generate_pointnav_episodes(const SceneMaps& 
         const double euclid = (goal - start).norm();
         const double geo = std::max(fm.at_point(goal), euclid);  // as geodesic_distance()
         if (!(geo >= lo && geo <= hi) || euclid <= 0.0) continue;
+        if (geo / euclid < config.required_ratio()) continue;
         if (geo / euclid < config.min_ratio && u01(rng) > config.straight_keep_prob) continue;
         scene::PointNavEpisode ep;
         ep.episode_id = std::to_string(out.size());
@@ -102,7 +108,8 @@ std::vector<scene::PointNavEpisode> generate_pointnav_episodes(const SceneMaps& 
         goal_entry.radius = config.goal_radius_m;
         ep.goals.push_back(goal_entry);
         ep.geodesic_distance = geo;
-        ep.info = {{"geodesic_distance", geo}, {"euclidean_distance", euclid}, {"difficulty", difficulty_of(geo)}};
+        ep.info = {{"geodesic_distance", geo}, {"euclidean_distance", euclid}, {"difficulty", config.difficulty == Difficulty::HardGedr || config.difficulty == Difficulty::HardDist
+                                     ? to_string(config.difficulty) : difficulty_of(geo)}};
         out.push_back(std::move(ep));
         done = true;
         break;

@@ -12,14 +12,19 @@
 
 namespace ans::nav {
 
-enum class Difficulty { Any, Easy, Medium, Hard };
-Difficulty parse_difficulty(const std::string& name);  // any|easy|medium|hard; throws ans::Error otherwise
+// Any/Easy/Medium/Hard: geodesic ranges. The ANS paper's harder PointGoal splits (its Table 3): HardGedr, a
+// geodesic / euclidean distance ratio >= 2 (paths around walls), any distance; HardDist, a geodesic distance over
+// 10 m.
+enum class Difficulty { Any, Easy, Medium, Hard, HardGedr, HardDist };
+// any|easy|medium|hard|hard-gedr|hard-dist; throws ans::Error otherwise
+Difficulty parse_difficulty(const std::string& name);
 const char* to_string(Difficulty d);
 
 struct EpisodeGenConfig {
   int episodes = 100;
   Difficulty difficulty = Difficulty::Any;
-  // Geodesic ranges in metres: easy [1.5, 3), medium [3, 5), hard [5, 30]; any = [min_any_m, max_any_m].
+  // Geodesic ranges in metres: easy [1.5, 3), medium [3, 5), hard [5, 30], hard-dist (10, 60]; any and hard-gedr
+  // = [min_any_m, max_any_m].
   double min_any_m = 1.0, max_any_m = 30.0;
   double min_ratio = 1.1;
   double straight_keep_prob = 0.2;
@@ -28,6 +33,7 @@ struct EpisodeGenConfig {
   int start_tries = 200;       // starts per episode before giving up
   void validate() const;
   void range(double& lo, double& hi) const;
+  double required_ratio() const { return difficulty == Difficulty::HardGedr ? 2.0 : 0.0; }  // no exceptions
 };
 
 // Episodes on the largest navigable component of `maps`. Positions are written in habitat's frame (y up), at the

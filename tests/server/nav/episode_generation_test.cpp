@@ -47,6 +47,41 @@ TEST(EpisodeGeneration, EpisodesRespectRangeRatioAndNavigability) {
   EXPECT_LT(straight, 20);  // straight paths are mostly rejected
 }
 
+// The paper's harder PointGoal splits: around the partition (ratio >= 2, checked by our own Fast Marching), and
+// far (> 10 m) in a 14 m corridor with two partitions.
+TEST(EpisodeGeneration, HardGedrAndHardDistSplits) {
+  const SceneMaps maps = build_scene_maps(room_with_partition());
+  EpisodeGenConfig cfg;
+  cfg.episodes = 20;
+  cfg.difficulty = parse_difficulty("hard-gedr");
+  Rng rng = make_rng(3);
+  const auto eps = generate_pointnav_episodes(maps, "room.glb", cfg, rng);
+  ASSERT_EQ(eps.size(), 20u);
+  FastMarching fm;
+  for (const auto& ep : eps) {
+    const Eigen::Vector3d s = scene::habitat_to_world(ep.start_position), g = scene::habitat_to_world(ep.goals.at(0).position);
+    const double geo = geodesic_distance(fm, maps.spec, maps.navigable.data, s.head<2>(), g.head<2>());
+    EXPECT_GE(geo / (g - s).norm(), 2.0 - 1e-9);
+    EXPECT_EQ(ep.info.at("difficulty"), "hard-gedr");
+    // Start and goal on either side of the partition (x = 3 m): a same-side pair cannot reach ratio 2 here.
+    EXPECT_LT((s.x() - 3.0) * (g.x() - 3.0), 0.0);
+  }
+  scene::Mesh corridor = test::box_room(14.0f, 3.0f);
+  corridor.append(test::box({4.95f, 0.0f, 0.0f}, {5.05f, 2.0f, 2.5f}, "p1"));
+  corridor.append(test::box({9.95f, 1.0f, 0.0f}, {10.05f, 3.0f, 2.5f}, "p2"));
+  const SceneMaps far = build_scene_maps(corridor);
+  cfg.difficulty = parse_difficulty("hard-dist");
+  cfg.episodes = 10;
+  const auto far_eps = generate_pointnav_episodes(far, "corridor.glb", cfg, rng);
+  ASSERT_EQ(far_eps.size(), 10u);
+  for (const auto& ep : far_eps) {
+    EXPECT_GT(*ep.geodesic_distance, 10.0);
+    EXPECT_EQ(ep.info.at("difficulty"), "hard-dist");
+  }
+  // The 6 x 4 m room has no 10 m path: none, with a warning.
+  EXPECT_TRUE(generate_pointnav_episodes(maps, "room.glb", cfg, rng).empty());
+}
+
 TEST(EpisodeGeneration, ImpossibleRangesGiveFewerEpisodesAndBadNamesThrow) {
   const SceneMaps maps = build_scene_maps(test::box_room(2.0f, 2.0f));
   EpisodeGenConfig cfg;
