@@ -28,19 +28,36 @@ std::string tensor_string(const torch::Tensor& t) {
 
 }  // namespace
 
+void save_parts(torch::serialize::OutputArchive& root, const CheckpointParts& p) {
+  for (const auto& [name, m] : p.modules) {
+    torch::serialize::OutputArchive a;
+    m->save(a);
+    root.write("module." + name, a);
+  }
+  for (const auto& [name, o] : p.optimizers) {
+    torch::serialize::OutputArchive a;
+    o->save(a);
+    root.write("optimizer." + name, a);
+  }
+}
+
+void load_parts(torch::serialize::InputArchive& root, CheckpointParts& p, const std::string& what) {
+  for (auto& [name, m] : p.modules) {
+    torch::serialize::InputArchive a;
+    require(root.try_read("module." + name, a), what + ": no module '" + name + "'");
+    m->load(a);
+  }
+  for (auto& [name, o] : p.optimizers) {
+    torch::serialize::InputArchive a;
+    require(root.try_read("optimizer." + name, a), what + ": no optimizer '" + name + "'");
+    o->load(a);
+  }
+}
+
 void save_checkpoint(const std::string& path, const CheckpointParts& p) {
   try {
     torch::serialize::OutputArchive root;
-    for (const auto& [name, m] : p.modules) {
-      torch::serialize::OutputArchive a;
-      m->save(a);
-      root.write("module." + name, a);
-    }
-    for (const auto& [name, o] : p.optimizers) {
-      torch::serialize::OutputArchive a;
-      o->save(a);
-      root.write("optimizer." + name, a);
-    }
+    save_parts(root, p);
     std::vector<int64_t> values;
     std::string names;
     for (const auto& [k, v] : p.counters) names += k + '\n', values.push_back(v);
@@ -76,16 +93,7 @@ void load_checkpoint(const std::string& path, CheckpointParts& p) {
     }
     torch::serialize::InputArchive root;
     root.load_from(path, device);
-    for (auto& [name, m] : p.modules) {
-      torch::serialize::InputArchive a;
-      require(root.try_read("module." + name, a), "checkpoint '" + path + "': no module '" + name + "'");
-      m->load(a);
-    }
-    for (auto& [name, o] : p.optimizers) {
-      torch::serialize::InputArchive a;
-      require(root.try_read("optimizer." + name, a), "checkpoint '" + path + "': no optimizer '" + name + "'");
-      o->load(a);
-    }
+    load_parts(root, p, "checkpoint '" + path + "'");
     torch::Tensor names, values;
     root.read("counters.names", names);
     root.read("counters.values", values);

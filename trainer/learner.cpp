@@ -507,16 +507,7 @@ std::string Learner::shared_state() const {
   Timed t(m.net_s);
   const CheckpointParts p = m.parts();
   torch::serialize::OutputArchive root;
-  for (const auto& [name, module] : p.modules) {
-    torch::serialize::OutputArchive a;
-    module->save(a);
-    root.write("module." + name, a);
-  }
-  for (const auto& [name, optimizer] : p.optimizers) {
-    torch::serialize::OutputArchive a;
-    optimizer->save(a);
-    root.write("optimizer." + name, a);
-  }
+  save_parts(root, p);
   const LearnerCounters& c = m.counters;
   root.write("updates", torch::tensor(std::vector<int64_t>{static_cast<int64_t>(c.slam_updates),
                                                            static_cast<int64_t>(c.local_updates),
@@ -537,16 +528,7 @@ void Learner::adopt_shared_state(const std::string& bytes) {
     torch::serialize::InputArchive root;
     std::istringstream is(bytes);
     root.load_from(is, m.device);
-    for (auto& [name, module] : p.modules) {
-      torch::serialize::InputArchive a;
-      root.read("module." + name, a);
-      module->load(a);
-    }
-    for (auto& [name, optimizer] : p.optimizers) {
-      torch::serialize::InputArchive a;
-      root.read("optimizer." + name, a);
-      optimizer->load(a);
-    }
+    load_parts(root, p, "rank 0's state");
     torch::Tensor u;
     root.read("updates", u);
     u = u.cpu();

@@ -5,8 +5,6 @@
 // averaging its gradients every step as `ans trainer --world-size N` does. Prints one line per configuration and
 // the time one gradient average takes.
 // ans_dp_bench [THREADS=2] [RANKS=2] [SECONDS=20]
-#include <netinet/in.h>
-#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -21,6 +19,7 @@
 
 #include "agent/networks/modules.h"
 #include "agent/networks/runtime.h"
+#include "tests/trainer/free_port.h"
 #include "trainer/distributed/collective.h"
 #include "trainer/gradient_sync.h"
 #include "trainer/imitation.h"
@@ -30,17 +29,7 @@ namespace {
 using namespace ans;
 using Clock = std::chrono::steady_clock;
 
-int free_port() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t len = sizeof a;
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
+using test::free_port;
 
 trainer::SlamBatch batch(const networks::Arch& a, int n) {
   std::mt19937 rng(1);

@@ -3,9 +3,7 @@
 // a killed rank makes the other stop with a clear message and its checkpoint, and the run resumes with the same
 // world size (only).
 #include <gtest/gtest.h>
-#include <netinet/in.h>
 #include <signal.h>
-#include <sys/socket.h>
 
 #include <filesystem>
 #include <fstream>
@@ -13,6 +11,7 @@
 #include <string>
 
 #include "tests/eval/processes.h"
+#include "tests/trainer/free_port.h"
 
 namespace ans {
 namespace {
@@ -22,17 +21,7 @@ test::ChildProcess ans_process(const std::string& args) {
   return test::ChildProcess({"/bin/sh", "-c", "exec " + std::string(ANS_BIN) + " " + args + " 2>&1"});
 }
 
-int free_port() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t len = sizeof a;
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
+using test::free_port;
 
 // Reads lines until one contains `what` (true) or EOF (false); everything read goes to `seen`.
 bool read_until(test::ChildProcess& p, const std::string& what, std::string* seen = nullptr) {

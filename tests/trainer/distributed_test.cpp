@@ -3,14 +3,13 @@
 // an update). After every update both hold the same weights, bit for bit; without the gradient average they part
 // at the first update (the check can fail). And the episode share spreads work evenly.
 #include <gtest/gtest.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
 #include <unistd.h>
 
 #include <map>
 #include <thread>
 
 #include "common/error.h"
+#include "tests/trainer/free_port.h"
 #include "tests/trainer/samples.h"
 #include "trainer/distributed/collective.h"
 #include "trainer/distributed/share.h"
@@ -19,18 +18,7 @@
 namespace ans::trainer {
 namespace {
 
-// A TCP port that was free a moment ago (the rendezvous binds it next).
-int free_port() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t len = sizeof a;
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
+using test::free_port;
 
 TrainerConfig tiny(std::uint64_t seed) {
   TrainerConfig c;

@@ -85,13 +85,7 @@ class GlooGradientSync final : public GradientSync {
       at += k + 1;
     }
     flat[n - 1] = static_cast<float>(weight);
-    std::vector<at::Tensor> t{flat};
-    try {
-      group_.allreduce(t)->wait();
-    } catch (const std::exception& e) {
-      throw Error("trainer rank " + std::to_string(rank_) + ": averaging gradients failed (a rank died or hung, "
-                  "or the network broke): " + first_line(e.what()));
-    }
+    sum(flat, "averaging gradients");
     const double total = flat[n - 1].item<double>();
     if (!(total > 0)) return false;
     const float* f = flat.data_ptr<float>();
@@ -121,13 +115,7 @@ class GlooGradientSync final : public GradientSync {
       at += k;
     }
     flat[n - 1] = weight;
-    std::vector<at::Tensor> t{flat};
-    try {
-      group_.allreduce(t)->wait();
-    } catch (const std::exception& e) {
-      throw Error("trainer rank " + std::to_string(rank_) + ": averaging batch-norm statistics failed (a rank died "
-                  "or hung, or the network broke): " + first_line(e.what()));
-    }
+    sum(flat, "averaging batch-norm statistics");
     const double total = flat[n - 1].item<double>();
     if (!(total > 0)) return;
     at = 0;
@@ -142,6 +130,16 @@ class GlooGradientSync final : public GradientSync {
   }
 
  private:
+  void sum(const torch::Tensor& flat, const char* what) {
+    std::vector<at::Tensor> t{flat};
+    try {
+      group_.allreduce(t)->wait();
+    } catch (const std::exception& e) {
+      throw Error("trainer rank " + std::to_string(rank_) + ": " + what + " failed (a rank died or hung past "
+                  "--dp-timeout-s, or the network broke): " + first_line(e.what()));
+    }
+  }
+
   c10d::ProcessGroupGloo& group_;
   int rank_;
 };
