@@ -13,8 +13,10 @@ foreach(name IN LISTS ANS_IDL_FILES)
   add_custom_command(
     OUTPUT ${outputs}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${ANS_IDL_OUT}
-    COMMAND ${FASTDDSGEN} -replace -d ${ANS_IDL_OUT} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.idl > /dev/null
-    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.idl
+    # Through a check of its four files (cmake/fastddsgen.cmake): fastddsgen can exit 0 having written only two.
+    COMMAND ${CMAKE_COMMAND} -DFASTDDSGEN=${FASTDDSGEN} -DIDL=${CMAKE_CURRENT_SOURCE_DIR}/${name}.idl
+      -DOUT=${ANS_IDL_OUT} -DNAME=${name} -P ${PROJECT_SOURCE_DIR}/cmake/fastddsgen.cmake
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.idl ${PROJECT_SOURCE_DIR}/cmake/fastddsgen.cmake
     COMMENT "fastddsgen ${name}.idl"
     VERBATIM)
   list(APPEND ANS_IDL_SOURCES ${ANS_IDL_OUT}/${name}.cxx ${ANS_IDL_OUT}/${name}PubSubTypes.cxx)
