@@ -430,7 +430,6 @@ void Learner::add_episode(const std::string&, const learned::EpisodeSummary& e) 
 }
 
 std::uint64_t Learner::weights_digest() const {
-  const Impl& m = *impl_;
   std::uint64_t h = 1469598103934665603ull;
   auto add = [&](const torch::Tensor& t) {
     const auto c = t.detach().cpu().contiguous();
@@ -438,9 +437,7 @@ std::uint64_t Learner::weights_digest() const {
     const std::size_t n = static_cast<std::size_t>(c.numel()) * c.element_size();
     for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
   };
-  for (const torch::nn::Module* module :
-       {static_cast<const torch::nn::Module*>(m.slam_net.ptr().get()), static_cast<const torch::nn::Module*>(m.global_net.ptr().get()),
-        static_cast<const torch::nn::Module*>(m.local_net.ptr().get())}) {
+  for (const auto& [name, module] : impl_->parts().modules) {
     for (const auto& p : module->parameters()) add(p);
     for (const auto& b : module->buffers()) add(b);
   }

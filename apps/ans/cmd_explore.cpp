@@ -127,8 +127,8 @@ void run_explore(const ExploreArgs& a) {
   }
   std::map<const sim::SceneModel*, std::string> size_class, scene_id;
   for (const auto& s : scenes) size_class[s.model.get()] = s.size_class, scene_id[s.model.get()] = s.id;
-  for (const auto& [model, si] : floor_scene)
-    size_class[model] = scenes[si].size_class, scene_id[model] = scenes[si].id;
+  for (const auto& [floor_model, si] : floor_scene)
+    size_class[floor_model] = scenes[si].size_class, scene_id[floor_model] = scenes[si].id;
 
   policies::ExploreConfig config;
   config.sim.max_steps = a.steps;
@@ -208,8 +208,9 @@ void run_explore(const ExploreArgs& a) {
     // Where the agent thought it ended against where it did: the pose estimate's drift over the episode.
     if (!r.true_trajectory.empty() && r.estimated_trajectory.size() == r.true_trajectory.size()) {
       const Pose2 &t = r.true_trajectory.back(), &e = r.estimated_trajectory.back();
-      row["pose_error_m"] = std::hypot(t.x - e.x, t.y - e.y);
-      pose_error_sum += std::hypot(t.x - e.x, t.y - e.y), ++pose_error_n;
+      const double error = std::hypot(t.x - e.x, t.y - e.y);
+      row["pose_error_m"] = error;
+      pose_error_sum += error, ++pose_error_n;
     }
     if (pointgoal && episodes[k].goal) {
       // Success: stopped within 0.2 m of the goal. SPL = success x geodesic / max(geodesic, path length).

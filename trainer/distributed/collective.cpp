@@ -21,6 +21,12 @@ namespace {
 
 std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
 
+// Every collective's failure reads the same: which rank, what it was doing, the likely causes, c10d's message.
+[[noreturn]] void group_failed(int rank, const std::string& what, const std::exception& e) {
+  throw Error("trainer rank " + std::to_string(rank) + ": " + what + " failed (a rank died or hung past " +
+              "--dp-timeout-s, or the network broke): " + first_line(e.what()));
+}
+
 // The local address of the route to host:port (a connected UDP socket sends nothing), for Gloo to bind.
 std::string local_address_towards(const std::string& host, int port) {
   addrinfo hints{}, *res = nullptr;
@@ -135,8 +141,7 @@ class GlooGradientSync final : public GradientSync {
     try {
       group_.allreduce(t)->wait();
     } catch (const std::exception& e) {
-      throw Error("trainer rank " + std::to_string(rank_) + ": " + what + " failed (a rank died or hung past "
-                  "--dp-timeout-s, or the network broke): " + first_line(e.what()));
+      group_failed(rank_, what, e);
     }
   }
 
@@ -151,10 +156,6 @@ struct Collective::Impl {
   c10::intrusive_ptr<c10d::ProcessGroupGloo> group;
   std::unique_ptr<GlooGradientSync> sync;
 
-  [[noreturn]] void fail(const std::string& what, const std::exception& e) const {
-    throw Error("trainer rank " + std::to_string(cfg.rank) + ": " + what + " failed (a rank died or hung past " +
-                "--dp-timeout-s, or the network broke): " + first_line(e.what()));
-  }
 };
 
 Collective::Collective(const DistributedConfig& config) : impl_(std::make_unique<Impl>()) {
@@ -206,7 +207,7 @@ void Collective::sum(std::vector<double>& values) {
   try {
     impl_->group->allreduce(ts)->wait();
   } catch (const std::exception& e) {
-    impl_->fail("agreeing on the next update", e);
+    group_failed(impl_->cfg.rank, "agreeing on the next update", e);
   }
   std::memcpy(values.data(), t.data_ptr<double>(), values.size() * sizeof(double));
 }
@@ -223,7 +224,7 @@ void Collective::broadcast(std::string& bytes, int root) {
     impl_->group->broadcast(data, o)->wait();
     bytes.assign(reinterpret_cast<const char*>(data[0].data_ptr<uint8_t>()), static_cast<std::size_t>(n));
   } catch (const std::exception& e) {
-    impl_->fail("broadcasting rank " + std::to_string(root) + "'s state", e);
+    group_failed(impl_->cfg.rank, "broadcasting rank " + std::to_string(root) + "'s state", e);
   }
 }
 

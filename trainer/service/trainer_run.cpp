@@ -212,7 +212,24 @@ TrainerRunResult run_trainer(const TrainerRunConfig& config, const std::function
     return world == 1 || rank_of_episode(worker, env, episode, world) == rank;
   };
   std::optional<Error> lost;  // the data-parallel group failed
-  int resyncs = 0;            // times the ranks' weights differed at a broadcast
+  // The ranks' weights are equal by construction when their arithmetic is (same LibTorch, BLAS and thread count).
+  // Where it is not (hosts with other core counts reduce in another order), they drift by rounding: found at a
+  // broadcast and put back to rank 0's, networks and optimisers.
+  int resyncs = 0;
+  auto resync_if_weights_differ = [&] {
+    std::string digest = std::to_string(learner.weights_digest());
+    const std::string mine = digest;
+    group->broadcast(digest, 0);
+    std::vector<double> differ = {digest != mine ? 1.0 : 0.0};
+    group->sum(differ);
+    if (differ[0] == 0) return;
+    if (resyncs++ == 0 || digest != mine)
+      log::warn("trainer", "rank ", rank, ": ", static_cast<int>(differ[0]), " rank(s) hold other weights than rank 0 at v",
+                learner.counters().version, "; all take rank 0's (", resyncs, " time(s) so far)");
+    std::string state = lead ? learner.shared_state() : std::string();
+    group->broadcast(state, 0);
+    if (!lead) learner.adopt_shared_state(state);
+  };
   for (;;) {
     const bool want_stop = stop() || (config.seconds > 0 && since(t0) >= config.seconds);
     if (want_stop && !group) break;
@@ -246,22 +263,7 @@ TrainerRunResult run_trainer(const TrainerRunConfig& config, const std::function
         learner.train(kind);
         if (v[6] > 0) {
           broadcast();
-          // The ranks' weights are equal by construction when their arithmetic is (same LibTorch, BLAS and thread
-          // count). Where it is not (hosts with other core counts reduce in another order), they drift by rounding:
-          // found here and put back to rank 0's, networks and optimisers.
-          std::string digest = std::to_string(learner.weights_digest());
-          const std::string mine = digest;
-          group->broadcast(digest, 0);
-          std::vector<double> differ = {digest != mine ? 1.0 : 0.0};
-          group->sum(differ);
-          if (differ[0] > 0) {
-            if (resyncs++ == 0 || digest != mine)
-              log::warn("trainer", "rank ", rank, ": ", static_cast<int>(differ[0]), " rank(s) hold other weights than "
-                        "rank 0 at v", learner.counters().version, "; all take rank 0's (", resyncs, " time(s) so far)");
-            std::string state = lead ? learner.shared_state() : std::string();
-            group->broadcast(state, 0);
-            if (!lead) learner.adopt_shared_state(state);
-          }
+          resync_if_weights_differ();
         }
       } catch (const Error& e) {
         log::error("trainer", e.what());
