@@ -221,6 +221,7 @@ BaseFitReport refit_base(const motion::MotionModel& model, const StepSet& data, 
       r.choices.push_back(ch);
     }
     auto& am = r.model.actions[static_cast<size_t>(a)];
+    am.fitted_on_steps = static_cast<int>(u.size());
     if (opt.unseen_noise && V.norm() > 0) {
       double lo = 0.0, hi = 1.0;
       if (!(fits(am.actuation, 1.0) && fits(am.odometry, 1.0))) {
@@ -232,10 +233,13 @@ BaseFitReport refit_base(const motion::MotionModel& model, const StepSet& data, 
       }
       take_out(am.actuation);
       take_out(am.odometry);
-      // EM first (robust), then Newton where it crawls (one Gaussian each).
+      // EM first (robust), then Newton where it crawls: on everything for one Gaussian each, on the spreads for
+      // mixtures.
       unseen_em(u, e, am.actuation, am.odometry, V, 500);
       if (am.actuation.components.size() == 1 && am.odometry.components.size() == 1)
         unseen_ml_gaussian(u, e, am.actuation.components[0], am.odometry.components[0], V);
+      else
+        unseen_polish_scales(u, e, am.actuation, am.odometry, V);
     }
     if (opt.unseen_noise)
       for (int i = 0; i < 9; ++i) am.unseen_cov[static_cast<size_t>(i)] = V(i / 3, i % 3);

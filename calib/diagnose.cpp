@@ -62,6 +62,7 @@ nlohmann::json Candidate::to_json() const {
   if (!named.empty()) j["named_as"] = named;
   j["delta_bic"] = delta_bic;
   j["train_delta_log_likelihood"] = fit.delta_ll;
+  j["weighed_delta_log_likelihood"] = weighed_delta_ll;
   j["num_params"] = fit.num_params;
   j["heldout_delta_nll_per_step"] = heldout_delta_nll_per_step;
   j["significant"] = significant;
@@ -118,12 +119,58 @@ std::vector<Effect> candidate_effects(const motion::MotionModel& model, const St
   return out;
 }
 
+namespace {
+
+// 1 + n_t / n_b for a change fitted on n_t train steps of actions whose base was fitted on n_b steps; 1 where any
+// of them is taken as exact.
+double base_error_factor(const motion::MotionModel& model, const FittedEffect& fit) {
+  long long n_b = 0;
+  for (int a = 0; a < motion::kNumMoveActions; ++a) {
+    if (!fit.effect.applies_to(static_cast<motion::Action>(a))) continue;
+    const int n = model.actions[static_cast<size_t>(a)].fitted_on_steps;
+    if (n <= 0) return 1.0;
+    n_b += n;
+  }
+  return n_b > 0 ? 1.0 + static_cast<double>(fit.affected.size()) / static_cast<double>(n_b) : 1.0;
+}
+
+// The train gain left once the base's own error is allowed for. A term's constant part (its fit without the
+// dependence) is what a base error can fake, so only that share is deflated; a covariate's slope or levels'
+// differences keep their full weight. An extra mode can fake a mis-chosen number of components: deflated whole.
+// Drifts, slopes over heading and collision slides have no counterpart in the base.
+double weighed_gain(const motion::MotionModel& model, const FittedEffect& fit, const StepSet& train,
+                    const DiagnoseOptions& opt) {
+  if (!opt.base_uncertainty || fit.delta_ll <= 0) return fit.delta_ll;
+  const double f = base_error_factor(model, fit);
+  if (f <= 1.0) return fit.delta_ll;
+  if (fit.effect.kind == EffectKind::Mixture) return fit.delta_ll / f;
+  // A user's expression is a hypothesis of its own, not a search over the grammar.
+  if (fit.effect.kind != EffectKind::Term || fit.effect.dependency == DependencyType::Expression) return fit.delta_ll;
+  double flat_gain = fit.delta_ll, f_flat = f;
+  if (fit.effect.dependency != DependencyType::None) {
+    Effect flat = fit.effect;
+    flat.dependency = DependencyType::None;
+    flat.depends_on.clear();
+    flat.levels.clear();
+    flat.shape = motion::Shape::Linear;
+    flat.knot = flat.center = 0.0;
+    flat.values.assign(static_cast<size_t>(flat.params_per_block()), 0.0);
+    const FittedEffect ff = fit_effect(model, flat, train, step_log_likelihoods(model.bind(train.log->schema), train));
+    flat_gain = std::max(0.0, ff.delta_ll);
+    f_flat = base_error_factor(model, ff);
+  }
+  return fit.delta_ll - (1.0 - 1.0 / f_flat) * std::min(fit.delta_ll, flat_gain);
+}
+
+}  // namespace
+
 Candidate score_fitted(const motion::MotionModel& model, FittedEffect fit, const StepSet& train, const StepSet& heldout,
                        const std::vector<double>& base_held, const DiagnoseOptions& opt) {
   Candidate c;
   c.fit = std::move(fit);
   const double n = static_cast<double>(std::max<size_t>(train.size(), 2));
-  c.delta_bic = c.fit.num_params * std::log(n) - 2.0 * c.fit.delta_ll;
+  c.weighed_delta_ll = weighed_gain(model, c.fit, train, opt);
+  c.delta_bic = c.fit.num_params * std::log(n) - 2.0 * c.weighed_delta_ll;
   motion::MotionModel m = model;
   m.effects.push_back(c.fit.effect);
   const auto ll = step_log_likelihoods(m.bind(heldout.log->schema), heldout);
@@ -380,6 +427,14 @@ Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, 
       for (const auto& a : added) os << " " << a << ";";
     }
   }
+  long long base_steps = 0;
+  bool all_fitted = true;
+  for (const auto& am : model.actions) base_steps += am.fitted_on_steps, all_fitted &= am.fitted_on_steps > 0;
+  if (opt.base_uncertainty && all_fitted) {
+    d.base_fitted_on_steps = static_cast<size_t>(base_steps);
+    os << " The base was fitted on " << base_steps
+       << " steps: each candidate's constant part is weighed against the base's own sampling error (--exact-base: not).";
+  }
   d.conclusion = os.str();
   return d;
 }
@@ -393,6 +448,7 @@ nlohmann::json Diagnosis::to_json(size_t max_candidates) const {
                    {"train_steps", train_steps},
                    {"heldout_steps", heldout_steps}};
   j["indistinguishable_from"] = indistinguishable_from;
+  j["base_fitted_on_steps"] = base_fitted_on_steps;
   if (!evidence.effect.empty()) j["channel_evidence"] = evidence.to_json();
   if (!preferred_mean_over.empty()) j["preferred_mean_over"] = preferred_mean_over;
   j["candidates"] = nlohmann::json::array();

@@ -17,11 +17,15 @@ struct DiagnoseOptions {
   int max_effects = 3;                    // ladder length
   int threads = 2;
   int screen_top = 40;                    // grammar candidates fitted in full after screening (plus the best of each dependence)
+  // A base fitted on n_b steps (actions' fitted_on_steps) is off by its own sampling error, which a constant change
+  // fitted on n_t steps absorbs: its gain is divided by 1 + n_t / n_b (the two-sample test). false: the base is exact.
+  bool base_uncertainty = true;
   void validate() const;
 };
 
 struct Candidate {
   FittedEffect fit;
+  double weighed_delta_ll = 0.0;  // fit.delta_ll less what the base's own error could explain (DiagnoseOptions)
   double delta_bic = 0.0;
   double heldout_delta_nll_per_step = 0.0;  // negative = the held-out data are better explained
   bool significant = false;
@@ -37,6 +41,7 @@ struct LadderRow {
 struct Diagnosis {
   double baseline_train_nll_per_step = 0.0, baseline_heldout_nll_per_step = 0.0;
   size_t train_steps = 0, heldout_steps = 0;
+  size_t base_fitted_on_steps = 0;  // > 0: candidates were weighed against the base's own error (DiagnoseOptions)
   std::vector<Candidate> candidates;  // best first (delta BIC)
   std::vector<std::string> indistinguishable_from;
   ChannelEvidence evidence;               // for the chosen effect

@@ -222,3 +222,77 @@ double unseen_ml_gaussian(const std::vector<motion::Vec3>& u, const std::vector<
 }
 
 }  // namespace ans::calib
+
+namespace ans::calib {
+
+double unseen_log_likelihood(const std::vector<motion::Vec3>& u, const std::vector<motion::Vec3>& e,
+                             const motion::Gmm3& actuation, const motion::Gmm3& odometry, const Eigen::Matrix3d& V) {
+  const int Ka = static_cast<int>(actuation.components.size()), Kb = static_cast<int>(odometry.components.size());
+  const int P = Ka * Kb;
+  std::vector<Mat6> cinv(P);
+  std::vector<double> lognorm(P), r(P);
+  for (int a = 0; a < Ka; ++a)
+    for (int b = 0; b < Kb; ++b) {
+      const int p = a * Kb + b;
+      Mat6 C;
+      C << to_eigen(actuation.components[a].cov) + V, -V, -V, to_eigen(odometry.components[b].cov) + V;
+      Eigen::LLT<Mat6> llt(C);
+      if (llt.info() != Eigen::Success) return -1e300;
+      const Mat6 L = llt.matrixL();
+      cinv[p] = llt.solve(Mat6::Identity());
+      lognorm[p] = std::log(actuation.components[a].weight * odometry.components[b].weight) -
+                   L.diagonal().array().log().sum() - 3.0 * std::log(2 * M_PI);
+    }
+  double ll = 0;
+  for (size_t i = 0; i < u.size(); ++i) {
+    double mx = -1e300;
+    for (int a = 0; a < Ka; ++a)
+      for (int b = 0; b < Kb; ++b) {
+        const int p = a * Kb + b;
+        Vec6 z;
+        for (int c = 0; c < 3; ++c)
+          z[c] = u[i][c] - actuation.components[a].mean[c], z[3 + c] = e[i][c] - odometry.components[b].mean[c];
+        r[p] = lognorm[p] - 0.5 * z.dot(cinv[p] * z);
+        mx = std::max(mx, r[p]);
+      }
+    double s = 0;
+    for (int p = 0; p < P; ++p) s += std::exp(r[p] - mx);
+    ll += mx + std::log(s);
+  }
+  return ll;
+}
+
+double unseen_polish_scales(const std::vector<motion::Vec3>& u, const std::vector<motion::Vec3>& e,
+                            motion::Gmm3& actuation, motion::Gmm3& odometry, Eigen::Matrix3d& V) {
+  const motion::Gmm3 a0 = actuation, o0 = odometry;
+  const Eigen::Matrix3d V0 = V;
+  const auto scaled = [](const motion::Mat3& c, const double* t) {
+    motion::Mat3 out;
+    for (int i = 0; i < 9; ++i) out[static_cast<size_t>(i)] = c[static_cast<size_t>(i)] * std::exp(t[i / 3] + t[i % 3]);
+    return out;
+  };
+  // Parameters: per-axis log standard-deviation scales of the actuation components, the odometry components, V.
+  const auto apply = [&](const std::vector<double>& t, motion::Gmm3& ga, motion::Gmm3& go, Eigen::Matrix3d& Vt) {
+    ga = a0;
+    go = o0;
+    for (auto& c : ga.components) c.cov = scaled(c.cov, t.data());
+    for (auto& c : go.components) c.cov = scaled(c.cov, t.data() + 3);
+    const Eigen::Vector3d d(std::exp(t[6]), std::exp(t[7]), std::exp(t[8]));
+    Vt = d.asDiagonal() * V0 * d.asDiagonal();
+  };
+  const auto f = [&](const std::vector<double>& t) {
+    motion::Gmm3 ga, go;
+    Eigen::Matrix3d Vt;
+    apply(t, ga, go, Vt);
+    return unseen_log_likelihood(u, e, ga, go, Vt);
+  };
+  const std::vector<double> t0(9, 0.0);
+  const NewtonResult r = newton_maximize(f, t0, std::vector<double>(9, 0.01), std::vector<double>(9, -20.0), 30);
+  if (!(r.f > f(t0))) return f(t0);
+  apply(r.x, actuation, odometry, V);
+  actuation.finalize("refit base actuation");
+  odometry.finalize("refit base odometry");
+  return r.f;
+}
+
+}  // namespace ans::calib

@@ -21,4 +21,14 @@ double unseen_em(const std::vector<motion::Vec3>& u, const std::vector<motion::V
 double unseen_ml_gaussian(const std::vector<motion::Vec3>& u, const std::vector<motion::Vec3>& e,
                           motion::Gaussian3& actuation, motion::Gaussian3& odometry, Eigen::Matrix3d& V);
 
+// The joint log-likelihood of (u_i, e_i) under the mixtures and V.
+double unseen_log_likelihood(const std::vector<motion::Vec3>& u, const std::vector<motion::Vec3>& e,
+                             const motion::Gmm3& actuation, const motion::Gmm3& odometry, const Eigen::Matrix3d& V);
+
+// Mixtures: EM stops short of the maximum along the spreads when the odometry's own error is tiny next to V (its
+// rate is the missing information's share, near 1 there). Newton on per-axis log scales of the actuation
+// components, the odometry components and V (9 parameters, shapes kept) finishes it. Returns the log-likelihood.
+double unseen_polish_scales(const std::vector<motion::Vec3>& u, const std::vector<motion::Vec3>& e,
+                            motion::Gmm3& actuation, motion::Gmm3& odometry, Eigen::Matrix3d& V);
+
 }  // namespace ans::calib

@@ -26,7 +26,7 @@ struct CalibArgs {
   std::vector<std::string> logs, heldout, adds;
   std::string report, out, like;
   uint64_t seed = 1;
-  bool skip_bad = false, refit_base = false;
+  bool skip_bad = false, refit_base = false, exact_base = false;
   int max_effects = 3, threads = 2, max_components = 4;
 };
 
@@ -97,6 +97,7 @@ void run_diagnose(const CalibArgs& a) {
   calib::DiagnoseOptions opt;
   opt.max_effects = a.max_effects;
   opt.threads = a.threads;
+  opt.base_uncertainty = !a.exact_base;
   const calib::Diagnosis d = calib::diagnose(model, log, held, opt);
   auto j = d.to_json();
   j["model"] = model.name;
@@ -197,6 +198,8 @@ void add_calib_command(CLI::App& app) {
   dia->add_option("--report", args->report, "Output folder: diagnosis.json, report.html, fitted_model.json")->required();
   dia->add_option("--max-effects", args->max_effects, "Length of the greedy model ladder")->capture_default_str()->check(CLI::Range(0, 10));
   dia->add_option("--threads", args->threads, "Threads for the candidates")->capture_default_str()->check(CLI::Range(1, 64));
+  dia->add_flag("--exact-base", args->exact_base,
+                "Take a refitted base (fitted_on_steps in its file) as exact: no allowance for its own sampling error");
   dia->callback([args] { run_diagnose(*args); });
 
   auto* fit = calib->add_subcommand("fit", "Fit added effects' parameters and write a model file");

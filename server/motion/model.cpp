@@ -84,6 +84,12 @@ MotionModel MotionModel::from_json(const nlohmann::json& j, const std::string& w
     require(ja.contains("actuation") && ja.contains("odometry"), what + ": actions." + an + " needs actuation and odometry");
     am.actuation = Gmm3::from_json(ja["actuation"], what + ": actions." + an + ".actuation");
     am.odometry = Gmm3::from_json(ja["odometry"], what + ": actions." + an + ".odometry");
+    if (ja.contains("fitted_on_steps")) {
+      require(ja["fitted_on_steps"].is_number_integer() && ja["fitted_on_steps"].get<long long>() >= 0 &&
+                  ja["fitted_on_steps"].get<long long>() <= 1000000000,
+              what + ": actions." + an + ".fitted_on_steps must be an integer in [0, 1e9]");
+      am.fitted_on_steps = ja["fitted_on_steps"].get<int>();
+    }
     if (ja.contains("unseen_covariance")) {
       const auto& u = ja["unseen_covariance"];
       require(u.is_array() && u.size() == 3, what + ": actions." + an + ".unseen_covariance must be 3x3");
@@ -124,6 +130,7 @@ nlohmann::json MotionModel::to_json() const {
     ja = {{"command", {am.command[0], am.command[1], am.command[2]}},
           {"actuation", am.actuation.to_json()},
           {"odometry", am.odometry.to_json()}};
+    if (am.fitted_on_steps > 0) ja["fitted_on_steps"] = am.fitted_on_steps;
     bool any = false;
     for (double v : am.unseen_cov) any |= v != 0.0;
     if (any)
@@ -142,6 +149,7 @@ void MotionModel::validate() const {
     for (double v : actions[a].command) require(std::isfinite(v), "model " + name + ": command is not finite");
     require(!actions[a].actuation.components.empty() && !actions[a].odometry.components.empty(),
             "model " + name + ": action " + std::string(action_name(static_cast<Action>(a))) + " has an empty mixture");
+    require(actions[a].fitted_on_steps >= 0, "model " + name + ": fitted_on_steps must be >= 0");
     const Mat3& u = actions[a].unseen_cov;
     const std::string what = "model " + name + ": action " + std::string(action_name(static_cast<Action>(a))) + " unseen covariance";
     for (int i = 0; i < 3; ++i) {

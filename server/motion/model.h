@@ -24,6 +24,9 @@ struct ActionModel {
   // actuation mixture, so it moves the odometry error the opposite way. Zero in the paper's model; `calib fit
   // --refit-base` estimates it from the actuation / odometry-error covariance. Symmetric positive semi-definite.
   Mat3 unseen_cov{};
+  // Steps of this action the mixtures were fitted on (`calib fit --refit-base` writes it); 0 = taken as exact (the
+  // built-in models). `calib diagnose` weighs a candidate against the base's own sampling error with it.
+  int fitted_on_steps = 0;
 };
 
 class BoundModel;

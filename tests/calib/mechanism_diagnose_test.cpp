@@ -56,7 +56,8 @@ bool matches(const Claim& c, const mech::Truth& t) {
 }
 
 // 60 train + 30 held-out episodes of 100 steps (6,000 / 3,000 steps); base refitted from a 60-episode null log.
-Diagnosis diagnose_mechanisms(const std::vector<mech::Mechanism>& hidden, uint64_t seed, int max_effects) {
+Diagnosis diagnose_mechanisms(const std::vector<mech::Mechanism>& hidden, uint64_t seed, int max_effects,
+                              bool base_uncertainty = true) {
   const mech::Robot robot;
   mech::Scenario null_run;
   null_run.episodes = 60;
@@ -74,6 +75,7 @@ Diagnosis diagnose_mechanisms(const std::vector<mech::Mechanism>& hidden, uint64
   for (size_t e = 60; e < held.size(); ++e) held[e] = true;
   DiagnoseOptions opt;
   opt.max_effects = max_effects;
+  opt.base_uncertainty = base_uncertainty;
   auto d = diagnose(base, log, held, opt);
   if (env_int("ANS_MECH_TABLE", 0) >= 2) {
     for (const auto& e : base.effects) std::printf("  base: %s %s\n", e.label().c_str(), e.to_json()["values"].dump().c_str());
@@ -134,14 +136,57 @@ TEST(MechanismDiagnosis, NamesOdometryCauses) {
 }
 
 TEST(MechanismDiagnosis, NullLogsWithDecoysRaiseNoAlarm) {
-  const int seeds = env_int("ANS_MECH_SEEDS", 1) * 2;
+  const int seeds = env_int("ANS_MECH_SEEDS", 1) * 2, first_seed = env_int("ANS_MECH_FIRST_SEED", 0);
   int alarms = 0;
-  for (int s = 0; s < seeds; ++s) {
+  for (int s = first_seed; s < first_seed + seeds; ++s) {
     const Diagnosis d = diagnose_mechanisms({}, 900 + static_cast<uint64_t>(s), 0);
     alarms += d.missing_effect_found;
     if (d.missing_effect_found) ADD_FAILURE() << "seed " << s << ": " << d.conclusion;
   }
   EXPECT_EQ(alarms, 0);
+}
+
+// Two logs of one robot differ by sampling error, and so does a base refitted from one of them. Null seed 16:
+// taken as exact, the base's odometry spread of the turns is off enough for a noise scale to pass (delta BIC
+// -16.7); weighed against the base's own 6,000 steps, nothing is found.
+TEST(MechanismDiagnosis, ARefittedBaseIsWeighedAgainstItsOwnSamplingError) {
+  const Diagnosis exact = diagnose_mechanisms({}, 916, 0, false);
+  EXPECT_TRUE(exact.missing_effect_found) << exact.conclusion;
+  const Diagnosis weighed = diagnose_mechanisms({}, 916, 0, true);
+  EXPECT_FALSE(weighed.missing_effect_found) << weighed.conclusion;
+  EXPECT_EQ(weighed.base_fitted_on_steps, 6000u);
+  EXPECT_NE(weighed.conclusion.find("fitted on 6000 steps"), std::string::npos) << weighed.conclusion;
+  EXPECT_EQ(exact.base_fitted_on_steps, 0u);
+}
+
+// EM stops short along the spreads when the odometry's own error is tiny next to the unseen noise; the base of
+// null seed 19 has mixtures (two odometry components for turn_left) and is left at its own maximum there: no
+// noise scale of any channel and turn gains on the very log it was fitted on.
+TEST(RefitBase, LeavesNoSpreadToGainOnItsOwnLog) {
+  const mech::Robot robot;
+  mech::Scenario s;
+  s.episodes = 60;
+  s.seed = 5919;  // the base of null seed 19 (5000 + 900 + 19)
+  const auto log = mech::generate(robot, s);
+  const auto steps = make_step_set(log, std::vector<bool>(log.episodes.size(), true));
+  const auto base = refit_base(motion::MotionModel::builtin("ideal"), steps).model;
+  bool mixtures = false;
+  for (const auto& am : base.actions) mixtures |= am.actuation.components.size() > 1 || am.odometry.components.size() > 1;
+  ASSERT_TRUE(mixtures) << "the case under test: a base with mixtures";
+  const auto base_ll = step_log_likelihoods(base.bind(log.schema), steps);
+  for (const auto ch : {motion::Channel::Seen, motion::Channel::Unseen, motion::Channel::Odometry})
+    for (const uint8_t mask : {uint8_t{2}, uint8_t{4}, uint8_t{6}}) {
+      motion::Effect e;
+      e.kind = motion::EffectKind::Term;
+      e.channel = ch;
+      e.target = ch == motion::Channel::Odometry ? motion::Target::Odometry : motion::Target::Actuation;
+      e.form = motion::Form::Noise;
+      e.component = -1;
+      e.actions_mask = mask;
+      e.values.assign(static_cast<size_t>(e.blocks() * e.params_per_block()), 0.0);
+      const FittedEffect f = fit_effect(base, e, steps, base_ll);
+      EXPECT_LT(f.delta_ll, 3.0) << e.label();
+    }
 }
 
 TEST(MechanismDiagnosis, TheLadderFindsTwoAndThreeSimultaneousCauses) {

@@ -45,6 +45,7 @@ TEST(MotionModel, JsonRoundTripKeepsEffects) {
   e.values = {-0.05, 0.01};
   e.intervals = {-0.06, -0.04, 0.0, 0.02};
   m.effects.push_back(e);
+  m.actions[1].fitted_on_steps = 1521;  // a refitted base records its sample size per action
   const auto dir = std::filesystem::temp_directory_path() / "ans_motion_model_test";
   std::filesystem::create_directories(dir);
   m.save(dir / "m.json");
@@ -54,6 +55,8 @@ TEST(MotionModel, JsonRoundTripKeepsEffects) {
   EXPECT_EQ(back.effects[0].levels, e.levels);
   EXPECT_EQ(back.effects[0].values, e.values);
   EXPECT_EQ(back.effects[0].intervals, e.intervals);
+  EXPECT_EQ(back.actions[1].fitted_on_steps, 1521);
+  EXPECT_EQ(back.actions[0].fitted_on_steps, 0);
   EXPECT_EQ(back.to_json(), m.to_json());
   std::filesystem::remove_all(dir);
 }
@@ -70,6 +73,15 @@ TEST(MotionModel, RejectsBadFilesWithTheirName) {
   } catch (const ans::Error& e) {
     EXPECT_NE(std::string(e.what()).find("a.json"), std::string::npos);
     EXPECT_NE(std::string(e.what()).find("turn_left"), std::string::npos);
+  }
+  j = MotionModel::builtin("locobot").to_json();
+  j["actions"]["forward"]["fitted_on_steps"] = -3;
+  ans::write_json_file(dir / "d.json", j);
+  try {
+    MotionModel::load(dir / "d.json");
+    FAIL() << "expected an error";
+  } catch (const ans::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("fitted_on_steps"), std::string::npos) << e.what();
   }
   j = MotionModel::builtin("locobot").to_json();
   j["effects"] = {{{"effect", "slope"}, {"depends_on", "floor"}}};  // slope must depend on heading
