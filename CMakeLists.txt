@@ -16,6 +16,7 @@ option(ANS_BUILD_TESTS "Build the tests" ON)
 option(ANS_BUILD_BENCHMARKS "Build the Google Benchmark suite" ON)
 option(ANS_WERROR "Treat warnings as errors" OFF)
 # scripts/fuzz.sh: clang, its own build folder; tests/fuzz targets link libFuzzer (the sanitizers come with the flags).
+set(ANS_TEST_TIMEOUT_SCALE 1 CACHE STRING "Multiplies every test's ctest timeout (sanitizer builds: 5)")
 option(ANS_FUZZ "Build tests/fuzz as libFuzzer targets (clang)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)

@@ -33,9 +33,16 @@ else
   export TSAN_OPTIONS=${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1:suppressions=$PWD/tests/tsan.supp}
   [ $# -gt 0 ] || set -- -R 'DdsService|SimHost|TrainerRun|TrainerDds|Intake'
 fi
-cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DANS_BUILD_BENCHMARKS=OFF \
+cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DANS_BUILD_BENCHMARKS=OFF -DANS_TEST_TIMEOUT_SCALE=5 \
   -DCMAKE_C_FLAGS="$flags" -DCMAKE_CXX_FLAGS="$flags" >/dev/null
 targets=()
 for t in ${TARGETS:-}; do targets+=(--target "$t"); done
 cmake --build "$dir" -j"${JOBS:-$(nproc)}" "${targets[@]}"
+if [ "$mode" = tsan ]; then
+  # Debian's oneTBB is not built with TSan: the hand-off of a split parallel_for range (inlined from its headers
+  # into our code) synchronises inside libtbb, where TSan cannot see it, and reads as a race. On one CPU TBB starts
+  # no workers, so its loops run on the calling thread; our own threads (DDS listeners, SimHost, the trainer's
+  # intake) still interleave and are checked.
+  exec taskset -c 0 ctest --test-dir "$dir" --output-on-failure -j"${JOBS:-$(nproc)}" "$@"
+fi
 ctest --test-dir "$dir" --output-on-failure -j"${JOBS:-$(nproc)}" "$@"

@@ -36,7 +36,14 @@ bool cpu_has_avx512();
 // Shades the 16 lanes of a packet into rgb[3k + c]; lanes that missed (or are invalid) come out black. Written as
 // a gather of per-lane inputs followed by branch-free lane loops (vectorised by the compiler), because per-lane
 // branches and scalar maths cost about as much as the ray traversal itself.
-__attribute__((target_clones("arch=x86-64-v3", "default")))  // AVX2 clone picked at load time, SSE2 fallback
+// The clone's ifunc resolver runs during relocation, before a sanitizer's runtime is up, and its instrumented
+// prologue crashes there: sanitizer builds take the default clone only.
+#if defined(__SANITIZE_THREAD__) || defined(__SANITIZE_ADDRESS__)
+#define ANS_SHADE_CLONES
+#else
+#define ANS_SHADE_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))  // AVX2 at load time, SSE2 fallback
+#endif
+ANS_SHADE_CLONES
 inline void shade_packet(const RenderScene::Data& s, const RTCRayHit16& rh, uint8_t rgb[48]) {
   alignas(64) uint32_t c0[16], c1[16], c2[16];
   alignas(64) int32_t slot[16] = {};
