@@ -63,6 +63,7 @@ nlohmann::json Candidate::to_json() const {
   j["delta_bic"] = delta_bic;
   j["train_delta_log_likelihood"] = fit.delta_ll;
   j["weighed_delta_log_likelihood"] = weighed_delta_ll;
+  j["weighed_delta_bic"] = weighed_delta_bic;
   j["num_params"] = fit.num_params;
   j["heldout_delta_nll_per_step"] = heldout_delta_nll_per_step;
   j["significant"] = significant;
@@ -169,8 +170,11 @@ Candidate score_fitted(const motion::MotionModel& model, FittedEffect fit, const
   Candidate c;
   c.fit = std::move(fit);
   const double n = static_cast<double>(std::max<size_t>(train.size(), 2));
+  c.delta_bic = c.fit.num_params * std::log(n) - 2.0 * c.fit.delta_ll;
+  // Significance against the base's own error; the ranking of significant candidates keeps the raw gain (the
+  // allowance is for whether something is there, not for which of two real explanations is better).
   c.weighed_delta_ll = weighed_gain(model, c.fit, train, opt);
-  c.delta_bic = c.fit.num_params * std::log(n) - 2.0 * c.weighed_delta_ll;
+  c.weighed_delta_bic = c.fit.num_params * std::log(n) - 2.0 * c.weighed_delta_ll;
   motion::MotionModel m = model;
   m.effects.push_back(c.fit.effect);
   const auto ll = step_log_likelihoods(m.bind(heldout.log->schema), heldout);
@@ -179,7 +183,7 @@ Candidate score_fitted(const motion::MotionModel& model, FittedEffect fit, const
   c.heldout_delta_nll_per_step = heldout.size() ? -d / static_cast<double>(heldout.size()) : 0.0;
   // On held-out data it must gain at least one nat per fitted parameter (an AIC-like bar): a change that only
   // fits the train noise gains about nothing there.
-  c.significant = c.fit.num_params > 0 && c.delta_bic < opt.bic_threshold && d > c.fit.num_params;
+  c.significant = c.fit.num_params > 0 && c.weighed_delta_bic < opt.bic_threshold && d > c.fit.num_params;
   return c;
 }
 
@@ -400,8 +404,12 @@ Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, 
     d.missing_effect_found = false;
     os << "No candidate effect is significant (delta BIC < " << opt.bic_threshold
        << " with a held-out gain): the model explains these logs as well as any single added effect.";
-    if (!d.candidates.empty())
-      os << " Closest: " << d.candidates[0].fit.effect.label() << " (delta BIC " << d.candidates[0].delta_bic << ").";
+    if (!d.candidates.empty()) {
+      const Candidate& c = d.candidates[0];
+      os << " Closest: " << c.fit.effect.label() << " (delta BIC " << c.delta_bic;
+      if (c.weighed_delta_bic != c.delta_bic) os << "; " << c.weighed_delta_bic << " allowing for the base's own error";
+      os << ").";
+    }
   } else {
     d.missing_effect_found = true;
     std::set<std::string> seen{claim_key(top->fit.effect)};

@@ -25,8 +25,9 @@ struct DiagnoseOptions {
 
 struct Candidate {
   FittedEffect fit;
+  double delta_bic = 0.0;          // ranks the significant candidates
   double weighed_delta_ll = 0.0;  // fit.delta_ll less what the base's own error could explain (DiagnoseOptions)
-  double delta_bic = 0.0;
+  double weighed_delta_bic = 0.0; // decides significance
   double heldout_delta_nll_per_step = 0.0;  // negative = the held-out data are better explained
   bool significant = false;
   nlohmann::json to_json() const;
