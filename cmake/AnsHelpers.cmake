@@ -28,6 +28,7 @@ function(ans_add_test name)
   endif()
   # Sanitizer builds run several times slower (scripts/test.sh sets the scale there).
   math(EXPR ARG_TIMEOUT "${ARG_TIMEOUT} * ${ANS_TEST_TIMEOUT_SCALE}")
+  target_compile_definitions(${name} PRIVATE ANS_TEST_TIMEOUT_SCALE=${ANS_TEST_TIMEOUT_SCALE})
   gtest_discover_tests(${name}
     WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
     PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}"

@@ -307,14 +307,15 @@ TEST(TrainerRun, SlamLossFallsOnSimulatedFramesSentOverDds) {
     sent = link.stats().steps_sent;
   }
   // Train on what arrived: >= 200 steps earn >= 400 updates of credit (capped at 400); wait for 350 of them
-  // however slow the machine is, rather than for a fixed time.
+  // however slow the machine is, rather than for a fixed time (the deadline is only a net under ctest's timeout,
+  // scaled with it in sanitizer builds, where TSan on one CPU makes about one update a second).
   const auto slam_updates = [&] {
     double n = 0;
     std::ifstream in(rc.run_dir / "metrics.jsonl");
     for (std::string line; std::getline(in, line);) n = nlohmann::json::parse(line).value("slam_updates", n);
     return n;
   };
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(100);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(100 * ANS_TEST_TIMEOUT_SCALE);
   while (slam_updates() < 350 && std::chrono::steady_clock::now() < deadline)
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
   stop = true;
