@@ -122,6 +122,18 @@ std::vector<Effect> candidate_effects(const motion::MotionModel& model, const St
 
 namespace {
 
+// The same change without what it depends on: one constant block.
+Effect without_dependence(const Effect& e) {
+  Effect flat = e;
+  flat.dependency = DependencyType::None;
+  flat.depends_on.clear();
+  flat.levels.clear();
+  flat.shape = motion::Shape::Linear;
+  flat.knot = flat.center = 0.0;
+  flat.values.assign(static_cast<size_t>(flat.params_per_block()), 0.0);
+  return flat;
+}
+
 // 1 + n_t / n_b for a change fitted on n_t train steps of actions whose base was fitted on n_b steps; 1 where any
 // of them is taken as exact.
 double base_error_factor(const motion::MotionModel& model, const FittedEffect& fit) {
@@ -140,7 +152,7 @@ double base_error_factor(const motion::MotionModel& model, const FittedEffect& f
 // differences keep their full weight. An extra mode can fake a mis-chosen number of components: deflated whole.
 // Drifts, slopes over heading and collision slides have no counterpart in the base.
 double weighed_gain(const motion::MotionModel& model, const FittedEffect& fit, const StepSet& train,
-                    const DiagnoseOptions& opt) {
+                    const std::vector<double>& base_train, const DiagnoseOptions& opt) {
   if (!opt.base_uncertainty || fit.delta_ll <= 0) return fit.delta_ll;
   const double f = base_error_factor(model, fit);
   if (f <= 1.0) return fit.delta_ll;
@@ -149,14 +161,7 @@ double weighed_gain(const motion::MotionModel& model, const FittedEffect& fit, c
   if (fit.effect.kind != EffectKind::Term || fit.effect.dependency == DependencyType::Expression) return fit.delta_ll;
   double flat_gain = fit.delta_ll, f_flat = f;
   if (fit.effect.dependency != DependencyType::None) {
-    Effect flat = fit.effect;
-    flat.dependency = DependencyType::None;
-    flat.depends_on.clear();
-    flat.levels.clear();
-    flat.shape = motion::Shape::Linear;
-    flat.knot = flat.center = 0.0;
-    flat.values.assign(static_cast<size_t>(flat.params_per_block()), 0.0);
-    const FittedEffect ff = fit_effect(model, flat, train, step_log_likelihoods(model.bind(train.log->schema), train));
+    const FittedEffect ff = fit_effect(model, without_dependence(fit.effect), train, base_train);
     flat_gain = std::max(0.0, ff.delta_ll);
     f_flat = base_error_factor(model, ff);
   }
@@ -166,14 +171,15 @@ double weighed_gain(const motion::MotionModel& model, const FittedEffect& fit, c
 }  // namespace
 
 Candidate score_fitted(const motion::MotionModel& model, FittedEffect fit, const StepSet& train, const StepSet& heldout,
-                       const std::vector<double>& base_held, const DiagnoseOptions& opt) {
+                       const std::vector<double>& base_train, const std::vector<double>& base_held,
+                       const DiagnoseOptions& opt) {
   Candidate c;
   c.fit = std::move(fit);
   const double n = static_cast<double>(std::max<size_t>(train.size(), 2));
   c.delta_bic = c.fit.num_params * std::log(n) - 2.0 * c.fit.delta_ll;
   // Significance against the base's own error; the ranking of significant candidates keeps the raw gain (the
   // allowance is for whether something is there, not for which of two real explanations is better).
-  c.weighed_delta_ll = weighed_gain(model, c.fit, train, opt);
+  c.weighed_delta_ll = weighed_gain(model, c.fit, train, base_train, opt);
   c.weighed_delta_bic = c.fit.num_params * std::log(n) - 2.0 * c.weighed_delta_ll;
   motion::MotionModel m = model;
   m.effects.push_back(c.fit.effect);
@@ -200,7 +206,8 @@ std::vector<Candidate> score_candidates(const motion::MotionModel& model, const 
   const auto work = [&] {
     for (size_t i = next++; i < templates.size(); i = next++) {
       try {
-        out[i] = score_fitted(model, fit_effect(model, templates[i], train, base_train), train, heldout, base_held, opt);
+        out[i] = score_fitted(model, fit_effect(model, templates[i], train, base_train), train, heldout, base_train,
+                              base_held, opt);
       } catch (const std::exception& e) {
         errors[i] = templates[i].label() + ": " + e.what();
         out[i].delta_bic = 1e300;
@@ -291,11 +298,7 @@ Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, 
         (pick->fit.effect.dependency == DependencyType::Categorical ||
          pick->fit.effect.dependency == DependencyType::PreviousAction ||
          pick->fit.effect.dependency == DependencyType::ActionPrevious)) {
-      Effect flat = pick->fit.effect;
-      flat.dependency = DependencyType::None;
-      flat.depends_on.clear();
-      flat.levels.clear();
-      flat.values.assign(static_cast<size_t>(flat.params_per_block()), 0.0);
+      const Effect flat = without_dependence(pick->fit.effect);
       FittedEffect best;
       best.delta_ll = -1e300;
       // Flat in any channel; an offset also as a scale (turning left and right, a scale has opposite offsets).
@@ -310,7 +313,7 @@ Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, 
           if (f.delta_ll > best.delta_ll) best = std::move(f);
         }
       }
-      simpler = score_fitted(current, best, train, held, base_held, opt);
+      simpler = score_fitted(current, best, train, held, base_train, base_held, opt);
       // Two rungs ahead: the level change then the flat one, against the flat one then the level change, each
       // sequence scored by BIC over the rungs that are significant (a second rung that adds nothing costs nothing).
       if (simpler.significant && simpler.fit.delta_ll >= 0.25 * pick->fit.delta_ll) {
@@ -347,7 +350,8 @@ Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, 
             e.component = -1;
           }
           e.values.assign(static_cast<size_t>(e.blocks() * e.params_per_block()), 0.0);
-          Candidate c = score_fitted(current, fit_effect(current, e, train, base_train), train, held, base_held, opt);
+          Candidate c = score_fitted(current, fit_effect(current, e, train, base_train), train, held, base_train,
+                                     base_held, opt);
           if (c.significant && c.delta_bic < best->delta_bic - 10.0) {
             wider = std::move(c);
             best = &wider;
@@ -365,7 +369,7 @@ Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, 
       for (int c = 0; c < 3; ++c)
         if (ev.delta_ll[c] > ev.delta_ll[best] + 5.0) best = c;
       if (best != static_cast<int>(pick->fit.effect.channel)) {
-        switched = score_fitted(current, ev.fits[best], train, held, base_held, opt);
+        switched = score_fitted(current, ev.fits[best], train, held, base_train, base_held, opt);
         if (switched.significant) {
           ev.chosen = std::string(motion::channel_name(switched.fit.effect.channel));
           ev.switched_from = pick->fit.effect.label();

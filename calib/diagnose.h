@@ -59,9 +59,11 @@ struct Diagnosis {
 std::vector<motion::Effect> candidate_effects(const motion::MotionModel& model, const StepSet& train,
                                               const DiagnoseOptions& opt);
 
-// Scores one fitted effect: delta BIC on train, held-out gain (base_held: the model's held-out step log-likelihoods).
+// Scores one fitted effect: delta BIC on train, held-out gain (base_train / base_held: the model's step
+// log-likelihoods).
 Candidate score_fitted(const motion::MotionModel& model, FittedEffect fit, const StepSet& train, const StepSet& heldout,
-                       const std::vector<double>& base_held, const DiagnoseOptions& opt);
+                       const std::vector<double>& base_train, const std::vector<double>& base_held,
+                       const DiagnoseOptions& opt);
 
 // Fits and scores each candidate (in parallel); sorted best first.
 std::vector<Candidate> score_candidates(const motion::MotionModel& model, const StepSet& train,

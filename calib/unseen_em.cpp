@@ -21,6 +21,27 @@ void store(const Eigen::Matrix3d& m, motion::Mat3& out) {
   for (int i = 0; i < 9; ++i) out[static_cast<size_t>(i)] = 0.5 * (m(i / 3, i % 3) + m(i % 3, i / 3));
 }
 
+// Per component pair (a, b): the inverse of the 6-D covariance [[A_a + V, -V], [-V, B_b + V]] and the log of the
+// pair's weight times its Gaussian normaliser. False when a pair's covariance is not positive definite.
+bool pair_terms(const motion::Gmm3& actuation, const motion::Gmm3& odometry, const Eigen::Matrix3d& V,
+                std::vector<Mat6>& cinv, std::vector<double>& lognorm) {
+  const int Ka = static_cast<int>(actuation.components.size()), Kb = static_cast<int>(odometry.components.size());
+  bool ok = true;
+  for (int a = 0; a < Ka; ++a)
+    for (int b = 0; b < Kb; ++b) {
+      const int p = a * Kb + b;
+      Mat6 C;
+      C << to_eigen(actuation.components[a].cov) + V, -V, -V, to_eigen(odometry.components[b].cov) + V;
+      Eigen::LLT<Mat6> llt(C);
+      ok &= llt.info() == Eigen::Success;
+      const Mat6 L = llt.matrixL();
+      cinv[p] = llt.solve(Mat6::Identity());
+      lognorm[p] = std::log(actuation.components[a].weight * odometry.components[b].weight) -
+                   L.diagonal().array().log().sum() - 3.0 * std::log(2 * M_PI);
+    }
+  return ok;
+}
+
 }  // namespace
 
 double unseen_em(const std::vector<motion::Vec3>& u, const std::vector<motion::Vec3>& e, motion::Gmm3& actuation,
@@ -45,19 +66,10 @@ double unseen_em(const std::vector<motion::Vec3>& u, const std::vector<motion::V
   std::vector<double> r(P);
   double prev = -1e300, ll = 0;
   for (int it = 0; it < iterations; ++it) {
+    pair_terms(actuation, odometry, V, cinv, lognorm);
     for (int a = 0; a < Ka; ++a)
       for (int b = 0; b < Kb; ++b) {
         const int p = a * Kb + b;
-        Mat6 C;
-        C.topLeftCorner<3, 3>() = to_eigen(actuation.components[a].cov) + V;
-        C.bottomRightCorner<3, 3>() = to_eigen(odometry.components[b].cov) + V;
-        C.topRightCorner<3, 3>() = -V;
-        C.bottomLeftCorner<3, 3>() = -V;
-        Eigen::LLT<Mat6> llt(C);
-        const Mat6 L = llt.matrixL();
-        cinv[p] = llt.solve(Mat6::Identity());
-        lognorm[p] = std::log(actuation.components[a].weight * odometry.components[b].weight) -
-                     L.diagonal().array().log().sum() - 3.0 * std::log(2 * M_PI);
         Eigen::Matrix<double, 3, 6> cov_eta_z;
         cov_eta_z << V, -V;
         gain[p] = cov_eta_z * cinv[p];
@@ -221,28 +233,13 @@ double unseen_ml_gaussian(const std::vector<motion::Vec3>& u, const std::vector<
   return r.f - 3.0 * n * std::log(2 * M_PI);
 }
 
-}  // namespace ans::calib
-
-namespace ans::calib {
-
 double unseen_log_likelihood(const std::vector<motion::Vec3>& u, const std::vector<motion::Vec3>& e,
                              const motion::Gmm3& actuation, const motion::Gmm3& odometry, const Eigen::Matrix3d& V) {
   const int Ka = static_cast<int>(actuation.components.size()), Kb = static_cast<int>(odometry.components.size());
   const int P = Ka * Kb;
   std::vector<Mat6> cinv(P);
   std::vector<double> lognorm(P), r(P);
-  for (int a = 0; a < Ka; ++a)
-    for (int b = 0; b < Kb; ++b) {
-      const int p = a * Kb + b;
-      Mat6 C;
-      C << to_eigen(actuation.components[a].cov) + V, -V, -V, to_eigen(odometry.components[b].cov) + V;
-      Eigen::LLT<Mat6> llt(C);
-      if (llt.info() != Eigen::Success) return -1e300;
-      const Mat6 L = llt.matrixL();
-      cinv[p] = llt.solve(Mat6::Identity());
-      lognorm[p] = std::log(actuation.components[a].weight * odometry.components[b].weight) -
-                   L.diagonal().array().log().sum() - 3.0 * std::log(2 * M_PI);
-    }
+  if (!pair_terms(actuation, odometry, V, cinv, lognorm)) return -1e300;
   double ll = 0;
   for (size_t i = 0; i < u.size(); ++i) {
     double mx = -1e300;
