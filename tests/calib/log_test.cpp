@@ -5,13 +5,24 @@
 #include "calib/log.h"
 #include "common/error.h"
 #include "common/files.h"
+#include "tests/support/scratch.h"
 
 using namespace ans;
 using namespace ans::calib;
 
 namespace {
+// This process's scratch folder (removed at exit); the files keep their names, which the errors quote.
+const std::filesystem::path& scratch_dir() {
+  static const std::filesystem::path dir = [] {
+    auto d = ans::testing::scratch_path("ans_calib_log_test");
+    std::filesystem::create_directories(d);
+    return d;
+  }();
+  return dir;
+}
+
 std::string write(const std::string& name, const std::string& text) {
-  const auto p = std::filesystem::temp_directory_path() / ("ans_calib_log_test_" + name);
+  const auto p = scratch_dir() / name;
   write_text_file(p, text);
   return p.string();
 }
@@ -49,7 +60,7 @@ TEST(MeasurementLog, ReadsColumnsStepsAndCovariateTypes) {
   EXPECT_TRUE(log.rows[static_cast<size_t>(steps[1].row)].collided);
   EXPECT_EQ(steps[2].previous, motion::Action::Stop);
   // Round trip.
-  const auto q = (std::filesystem::temp_directory_path() / "ans_calib_log_test_rt.csv").string();
+  const auto q = (scratch_dir() / "rt.csv").string();
   write_log(q, log);
   const auto back = read_logs({q}, false);
   EXPECT_EQ(back.rows.size(), log.rows.size());
