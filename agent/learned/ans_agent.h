@@ -57,7 +57,10 @@ struct AnsConfig {
   // correction. Weights without that file, blobs from the trainer, and false here keep the reference behaviour.
   bool pose_if_better = true;
   int goal_interval_steps = 25;    // a global decision every this many steps
-  double point_stop_radius_m = 0.2;  // GoalChoice::Point: Stop within this of the goal (by the pose estimate)
+  // GoalChoice::Point: Stop within this of the goal (by the pose estimate). Under success's 0.2 m: stopping at
+  // 0.2 by the estimate ends half the near misses just outside (docs/RESULTS.md "PointGoal", dev split val seed 77:
+  // success 0.929 / 0.964 / 1.000 / 1.000 at 0.2 / 0.15 / 0.12 / 0.1; Hard-Dist best at 0.12).
+  double point_stop_radius_m = 0.12;
   double reward_per_m2 = 0.02;     // global reward = this x newly covered ground-truth m2
   std::uint64_t seed = 1;          // initial (random) weights
   planning::PlannerConfig planner;

@@ -192,10 +192,10 @@ motion::Action PointGoalPolicy::act(size_t env, const PolicyInput& in) {
   return to_action(planning::deterministic_action(plan, planner_.config()));
 }
 
-std::unique_ptr<Policy> make_policy(std::string_view name, size_t num_envs) {
+std::unique_ptr<Policy> make_policy(std::string_view name, size_t num_envs, const PointGoalConfig& pointgoal) {
   if (name == "fbe") return std::make_unique<FbePolicy>(num_envs);
   if (name == "random") return std::make_unique<RandomPolicy>(num_envs);
-  if (name == "pointgoal") return std::make_unique<PointGoalPolicy>(num_envs);
+  if (name == "pointgoal") return std::make_unique<PointGoalPolicy>(num_envs, pointgoal);
   throw Error("policy '" + std::string(name) + "' is not one of fbe, random, pointgoal");
 }
 

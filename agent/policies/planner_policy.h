@@ -92,7 +92,7 @@ class PointGoalPolicy final : public Policy {
   std::vector<std::optional<Eigen::Vector2d>> goals_;
 };
 
-// "fbe" | "random" | "pointgoal"; throws ans::Error naming the policy otherwise.
-std::unique_ptr<Policy> make_policy(std::string_view name, size_t num_envs);
+// "fbe" | "random" | "pointgoal" (with `pointgoal` as its config); throws ans::Error naming the policy otherwise.
+std::unique_ptr<Policy> make_policy(std::string_view name, size_t num_envs, const PointGoalConfig& pointgoal = {});
 
 }  // namespace ans::policies

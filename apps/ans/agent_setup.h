@@ -13,6 +13,7 @@
 
 #include "agent/learned/ans_agent.h"
 #include "agent/policies/agent_stack.h"
+#include "agent/policies/planner_policy.h"
 #include "common/error.h"
 #include "common/log.h"
 #include "dds/config.h"
@@ -112,6 +113,8 @@ struct LearnedOptions {
   int torch_threads = 1;
   std::string precision = "auto";  // agent/networks/precision.h
   std::uint64_t seed = 1;  // initial random weights (when --weights has none)
+  double stop_radius_m = 0.0;  // PointGoal, learned and classical: Stop within this of the goal by the estimate;
+                               // 0 = the policy's own default (AnsConfig, PointGoalConfig)
   void add_to(CLI::App& cmd) {
     cmd.add_option("--arch", arch, "--policy ans: network sizes paper|small|tiny")
         ->check(CLI::IsMember({"paper", "small", "tiny"}))
@@ -138,9 +141,14 @@ struct LearnedOptions {
                    "--policy ans, eval: long-term goals drawn from the global policy (sample, as the reference), "
                    "its mean, or the closest frontier on the predicted map (frontier: the paper's ablation "
                    "'ANS w/o global policy'); point: PointGoal, the episode's goal replaces the global policy and "
-                   "the agent stops within 0.2 m of it by its pose estimate (the paper's transfer)")
+                   "the agent stops within --stop-radius of it by its pose estimate (the paper's transfer)")
         ->check(CLI::IsMember({"sample", "mean", "frontier", "point"}))
         ->capture_default_str();
+    cmd.add_option("--stop-radius", stop_radius_m,
+                   "PointGoal (--policy pointgoal, or ans with --global-goals point): the agent stops once its pose "
+                   "estimate is within this many metres of the goal; success is judged at 0.2 m from the true "
+                   "position (default: 0.12 for ans, 0.2 for pointgoal, each chosen on a dev split)")
+        ->check(CLI::Range(0.01, 2.0));
     cmd.add_option("--expert-frame", expert_frame,
                    "--policy ans --train: the imitation expert plans on the ground truth from the true pose (true, "
                    "the reference) or from the agent's estimated pose, the frame of the local policy's inputs "
@@ -159,6 +167,13 @@ struct LearnedOptions {
         ->capture_default_str();
   }
 };
+
+// The classical PointGoal policy's config from the shared options (--stop-radius).
+inline policies::PointGoalConfig pointgoal_config(const LearnedOptions& o) {
+  policies::PointGoalConfig c;
+  if (o.stop_radius_m > 0.0) c.stop_radius_m = o.stop_radius_m;
+  return c;
+}
 
 // The learned agent as the stack sees it: one object is the policy and the perception. The trainer link goes first
 // when this is destroyed (its weights callback points at the agent).

@@ -62,7 +62,7 @@ void run_agent(const AgentArgs& a) {
     if (a.train) connect_trainer(ans, a.dds.config("ans-agent-trainer-link", "worker"));
   }
   const std::unique_ptr<policies::Policy> classical =
-      ans.policy ? nullptr : policies::make_policy(a.policy, envs.size());
+      ans.policy ? nullptr : policies::make_policy(a.policy, envs.size(), pointgoal_config(a.learned));
   policies::Policy& policy = ans.policy ? *ans.policy : *classical;
   policies::AgentStack stack(stack_config, policy, ans.perception);
   Rng rng = make_rng(a.seed, 0xA6E47);

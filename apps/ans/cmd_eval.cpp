@@ -134,7 +134,7 @@ void run_eval(const EvalArgs& a) {
   if (a.policy == "ans")
     ans = make_learned_agent(a.learned, /*train=*/false, envs.size(), stack_config.mapper);
   const std::unique_ptr<policies::Policy> classical =
-      ans.policy ? nullptr : policies::make_policy(a.policy, envs.size());
+      ans.policy ? nullptr : policies::make_policy(a.policy, envs.size(), pointgoal_config(a.learned));
   policies::Policy& policy = ans.policy ? *ans.policy : *classical;
   policies::AgentStack stack(stack_config, policy, ans.perception);
   auto episode = [&](std::size_t i) {

@@ -49,6 +49,7 @@ LearnedAgent make_learned_agent(const LearnedOptions& o, bool train, std::size_t
   c.eval_goals = learned::parse_goal_choice(o.global_goals);
   c.expert_frame = learned::parse_expert_frame(o.expert_frame);
   c.new_goal_when_reached = o.new_goal_when_reached;
+  if (o.stop_radius_m > 0.0) c.point_stop_radius_m = o.stop_radius_m;
   const std::string weights = o.weights.empty() ? std::string() : resolve_weights(o.weights);
   c.mapper_input = o.mapper_input != "auto"  ? networks::parse_mapper_input(o.mapper_input)
                    : weights.empty()         ? networks::MapperInput::Rgb

@@ -86,6 +86,24 @@ TEST(PointGoalPolicy, ReachesAGoalBehindAWallAndStops) {
   EXPECT_GT(max_y, 3.0);  // went through the gap
 }
 
+// The stop rule is the estimate inside stop_radius_m, not the success radius: with noise off (estimate = truth)
+// the agent stops inside whichever radius it is given, so a radius under the 0.2 m of success leaves a margin for
+// the pose error of a noisy run.
+TEST(PointGoalPolicy, StopsInsideItsStopRadius) {
+  const auto scene = sim::SceneModel::build(sim::testing::box_room(6.0f, 4.0f));
+  for (const double radius : {0.3, 0.1}) {
+    PointGoalConfig pc;
+    pc.stop_radius_m = radius;
+    PointGoalPolicy policy(1, pc);
+    Explorer explorer(config(300, 0.0), motion::MotionModel::builtin("locobot"), policy);
+    sim::EpisodeSpec e = episode(scene, {1.0, 1.0, 0.0}, 1);
+    e.goal = Eigen::Vector2d(4.6, 2.7);
+    const auto records = explorer.run(std::vector<sim::EpisodeSpec>{e});
+    EXPECT_TRUE(records[0].stopped) << "radius " << radius;
+    EXPECT_LE(records[0].goal_distance_m, radius + 1e-6) << "radius " << radius;
+  }
+}
+
 // The classical pose correction against the real simulator's LoCoBot noise: FBE in a furnished 7 x 5 m room,
 // the same 4 episodes (starts, noise seeds) dead-reckoned and scan-matched. Where the agent thinks it ended drifts
 // less with the scan matching.
