@@ -37,11 +37,13 @@ std::vector<Eigen::Vector2i> disk_offsets(double radius_cells) {
 Planner::Planner(const PlannerConfig& config) : config_(config) { config_.validate(); }
 
 void Planner::reset(PlannerState& s, const nav::GridSpec& map) const {
-  if (s.collision.data.size() != static_cast<size_t>(map.size())) {
-    s.collision = nav::Grid<uint8_t>(map, 0);
-  } else {
-    s.collision.spec = map;
-    std::fill(s.collision.data.begin(), s.collision.data.end(), uint8_t{0});
+  for (nav::Grid<uint8_t>* grid : {&s.collision, &s.visited}) {
+    if (grid->data.size() != static_cast<size_t>(map.size())) {
+      *grid = nav::Grid<uint8_t>(map, 0);
+    } else {
+      grid->spec = map;
+      std::fill(grid->data.begin(), grid->data.end(), uint8_t{0});
+    }
   }
   s.blocked.resize(static_cast<size_t>(map.size()));
   s.traversable.resize(static_cast<size_t>(map.size()));
@@ -52,8 +54,18 @@ void Planner::reset(PlannerState& s, const nav::GridSpec& map) const {
 }
 
 bool Planner::observe_motion(PlannerState& s, const Pose2& before, const Pose2& after, bool forward) const {
-  if (!forward) return false;
   const double dx = after.x - before.x, dy = after.y - before.y;
+  {
+    // The path between the two estimates, sampled at half a cell.
+    const nav::GridSpec& g = s.visited.spec;
+    const int n = 1 + static_cast<int>(std::ceil(std::hypot(dx, dy) / (0.5 * g.cell_m)));
+    for (int i = 0; i <= n; ++i) {
+      const double t = static_cast<double>(i) / n;
+      const Eigen::Vector2i c = g.cell_of(before.x + t * dx, before.y + t * dy);
+      if (g.contains(c.x(), c.y())) s.visited.at(c.x(), c.y()) = 1;
+    }
+  }
+  if (!forward) return false;
   if (std::abs(dx) < 0.05 && std::abs(dy) < 0.05) {
     s.collision_width = std::min(s.collision_width + 2, config_.collision_width_max);
   } else {
@@ -78,25 +90,42 @@ bool Planner::observe_motion(PlannerState& s, const Pose2& before, const Pose2& 
   return true;
 }
 
-void Planner::build_traversable(PlannerState& s, std::span<const float> obstacle, const Pose2& T_map_agent) const {
+void Planner::build_traversable(PlannerState& s, std::span<const float> obstacle, const Pose2& T_map_agent,
+                                bool dilate_map) const {
   const nav::GridSpec& g = s.collision.spec;
   const int w = g.width, h = g.height;
   std::fill(s.traversable.begin(), s.traversable.end(), uint8_t{1});
-  for (int iy = 0; iy < h; ++iy) {
-    for (int ix = 0; ix < w; ++ix) {
-      const size_t k = static_cast<size_t>(iy) * w + ix;
-      if (!(obstacle[k] > config_.obstacle_threshold) && !s.collision.data[k]) continue;
-      for (const auto& d : s.dilation) {
-        const int x = ix + d.x(), y = iy + d.y();
-        if (x >= 0 && y >= 0 && x < w && y < h) s.traversable[static_cast<size_t>(y) * w + x] = 0;
-      }
+  const auto block_around = [&](int ix, int iy) {
+    for (const auto& d : s.dilation) {
+      const int x = ix + d.x(), y = iy + d.y();
+      if (x >= 0 && y >= 0 && x < w && y < h) s.traversable[static_cast<size_t>(y) * w + x] = 0;
     }
-  }
+  };
+  for (int iy = 0; iy < h; ++iy)
+    for (int ix = 0; ix < w; ++ix)
+      if (obstacle[static_cast<size_t>(iy) * w + ix] > config_.obstacle_threshold) {
+        if (dilate_map)
+          block_around(ix, iy);
+        else
+          s.traversable[static_cast<size_t>(iy) * w + ix] = 0;
+      }
   const Eigen::Vector2i a = g.cell_of(T_map_agent.x, T_map_agent.y);
   for (const auto& d : s.clearance) {
     const int x = a.x() + d.x(), y = a.y() + d.y();
     if (g.contains(x, y)) s.traversable[static_cast<size_t>(g.index(x, y))] = 1;
   }
+  // Where the agent has been is free whatever the map says since: the way back out of a tight spot.
+  for (size_t k = 0; k < s.visited.data.size(); ++k)
+    if (s.visited.data[k]) s.traversable[k] = 1;
+  // Collision cells after the clearance: the clearance forgives mapping noise under the agent, but a bump is
+  // certain. Cleared, the cells just ahead of a blocked agent kept a short-term goal 0.1 m into the obstacle and
+  // the agent pressed on for hundreds of steps. Only its own 3 x 3 block stays free (as the reference keeps it).
+  for (int iy = 0; iy < h; ++iy)
+    for (int ix = 0; ix < w; ++ix)
+      if (s.collision.data[static_cast<size_t>(iy) * w + ix]) block_around(ix, iy);
+  for (int dy = -1; dy <= 1; ++dy)
+    for (int dx = -1; dx <= 1; ++dx)
+      if (g.contains(a.x() + dx, a.y() + dy)) s.traversable[static_cast<size_t>(g.index(a.x() + dx, a.y() + dy))] = 1;
 }
 
 PlanResult Planner::plan(PlannerState& s, std::span<const float> obstacle, const Pose2& T_map_agent,
@@ -111,7 +140,7 @@ PlanResult Planner::plan(PlannerState& s, std::span<const float> obstacle, const
     os << "planner: agent position (" << agent.x() << ", " << agent.y() << ") is outside the map";
     throw Error(os.str());
   }
-  build_traversable(s, obstacle, T_map_agent);
+  build_traversable(s, obstacle, T_map_agent, /*dilate_map=*/true);
   const int64_t agent_index = g.index(a.x(), a.y());
 
   PlanResult r;
@@ -122,6 +151,12 @@ PlanResult Planner::plan(PlannerState& s, std::span<const float> obstacle, const
   s.to_goal.start(g, s.traversable);
   s.to_goal.add_source_cell(gc.x(), gc.y());
   s.to_goal.run(agent_index);
+  if (!(s.to_goal.at(a.x(), a.y()) < nav::FastMarching::kInf) && !s.dilation.empty()) {
+    build_traversable(s, obstacle, T_map_agent, /*dilate_map=*/false);
+    s.to_goal.start(g, s.traversable);
+    s.to_goal.add_source_cell(gc.x(), gc.y());
+    s.to_goal.run(agent_index);
+  }
   if (!(s.to_goal.at(a.x(), a.y()) < nav::FastMarching::kInf)) {
     // Unreachable (or on an obstacle): aim at the reachable cell nearest to it.
     r.goal_reachable = false;

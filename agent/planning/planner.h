@@ -4,7 +4,11 @@
 // smallest distance within step_m of the agent (the farthest point along the path within 0.25 m). Goal unreachable
 // -> the reachable cell nearest to it. Collision marking as the reference: when a forward step moved less than
 // collision_threshold_m, a length x width block of cells ahead (starting buffer cells ahead) becomes an obstacle for
-// the episode; the width grows by 2 (up to collision_width_max) while the agent stays within 5 cm.
+// the episode; the width grows by 2 (up to collision_width_max) while the agent stays within 5 cm. Traversable =
+// not within dilation_radius_m of a map obstacle, or within agent_clearance_m of the agent, or on the agent's
+// path so far; then not within dilation_radius_m of a collision cell; the agent's own 3 x 3 cells always. A goal
+// unreachable so is planned again with the map's obstacles undilated (a gap the dilation closed, or an obstacle
+// edge smeared by pose error) before the nearest reachable cell stands in for it.
 //
 // All positions are in the map frame of the grid (mapping/mapper.h); angles counter-clockwise, positive = left.
 #include <cstdint>
@@ -33,6 +37,7 @@ struct PlannerConfig {
 // Per-environment state: collision cells and the planning workspaces. No allocation per step after reset().
 struct PlannerState {
   nav::Grid<uint8_t> collision;   // episode-long collision obstacles
+  nav::Grid<uint8_t> visited;     // cells the agent's estimated path crossed: known free (as the reference)
   std::vector<uint8_t> blocked;   // scratch: obstacle cells above threshold
   std::vector<uint8_t> traversable;
   nav::FastMarching to_goal, from_agent;
@@ -60,7 +65,8 @@ class Planner {
   const PlannerConfig& config() const { return config_; }
 
   void reset(PlannerState& state, const nav::GridSpec& map) const;
-  // After every action: marks collision cells when a forward step moved less than collision_threshold_m.
+  // After every action: marks the path as visited, and collision cells when a forward step moved less than
+  // collision_threshold_m.
   // Returns whether it counted as a collision.
   bool observe_motion(PlannerState& state, const Pose2& T_map_before, const Pose2& T_map_after, bool forward) const;
   // obstacle: the predicted obstacle map over the reset() grid.
@@ -68,7 +74,9 @@ class Planner {
                   const Eigen::Vector2d& goal) const;
 
  private:
-  void build_traversable(PlannerState& state, std::span<const float> obstacle, const Pose2& T_map_agent) const;
+  // dilate_map: grow the map's obstacles by dilation_radius_m (collision cells are grown either way).
+  void build_traversable(PlannerState& state, std::span<const float> obstacle, const Pose2& T_map_agent,
+                         bool dilate_map) const;
 
   PlannerConfig config_;
 };

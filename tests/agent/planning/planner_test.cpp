@@ -129,5 +129,60 @@ TEST(Planner, ACollisionMarksCellsAheadAndThePlanGoesAround) {
   EXPECT_EQ(st.consecutive_collisions, 0);
 }
 
+// A doorway narrower than the dilated obstacles leave (0.15 m here; 0.1 m of dilation on each side closes it)
+// keeps the goal behind the wall reachable: the plan is made again on the undilated map before the nearest
+// reachable cell stands in for the goal (that cell was the wall just ahead, where agents pressed on).
+TEST(Planner, AGapTheDilationClosesIsPlannedThroughOnTheUndilatedMap) {
+  World w;
+  w.wall(1.0, -3.0, 1.1, -0.08);
+  w.wall(1.0, 0.08, 1.1, 3.0);
+  const Planner planner;
+  PlannerState st;
+  planner.reset(st, w.spec);
+  const PlanResult r = planner.plan(st, w.obstacle, {0.0, 0.0, 0.0}, {2.0, 0.0});
+  EXPECT_TRUE(r.goal_reachable);
+  EXPECT_NEAR(r.goal_distance_m, 2.0, 0.15);
+  EXPECT_NEAR(r.angle_deg, 0.0, 15.0);
+  EXPECT_GT(follow(planner, st, w, {0.0, 0.0, 0.0}, {2.0, 0.0}), 0.0);
+}
+
+// Where the agent has been is free whatever the map says later (a smeared obstacle over the way back).
+TEST(Planner, ThePathTakenStaysTraversable) {
+  World w;
+  const Planner planner;
+  PlannerState st;
+  planner.reset(st, w.spec);
+  // The agent came along y = 0 from x = -1 to x = 0.
+  for (int k = 0; k < 4; ++k) planner.observe_motion(st, {-1.0 + 0.25 * k, 0.0, 0.0}, {-0.75 + 0.25 * k, 0.0, 0.0}, true);
+  // Now the map closes it in: a box of obstacles around it with no way out but where it came from, which the map
+  // also (wrongly) shows as an obstacle.
+  w.wall(-2.0, 0.3, 0.6, 0.4);
+  w.wall(-2.0, -0.4, 0.6, -0.3);
+  w.wall(0.5, -0.4, 0.6, 0.4);
+  w.wall(-0.6, -0.3, -0.5, 0.3);
+  const PlanResult r = planner.plan(st, w.obstacle, {0.0, 0.0, 0.0}, {-1.5, 1.5});
+  EXPECT_TRUE(r.goal_reachable);
+  EXPECT_GT(std::abs(r.angle_deg), 90.0);  // back the way it came
+}
+
+// A bump blocks the cells ahead even inside the clearance around the agent: pressed against the end of a dead-end
+// corridor with the goal behind it (unreachable), the stand-in goal is not a cell ahead inside the clearance (where
+// the agent pressed on) but a cell beside the bumped strip.
+TEST(Planner, ABumpBlocksTheCellsAheadInsideTheClearance) {
+  World w;
+  w.wall(0.3, -3.0, 0.4, 3.0);  // a wall across the whole map, 0.3 m ahead
+  w.wall(-3.0, 0.26, 0.34, 0.34);
+  w.wall(-3.0, -0.34, 0.34, -0.26);  // the corridor's sides
+  const Planner planner;
+  PlannerState st;
+  planner.reset(st, w.spec);
+  const Pose2 pose{0.025, 0.025, 0.0};  // a cell centre
+  for (int k = 0; k < 4; ++k) planner.observe_motion(st, pose, pose, true);
+  const PlanResult r = planner.plan(st, w.obstacle, pose, {1.5, 0.025});
+  EXPECT_FALSE(r.goal_reachable);
+  const Eigen::Vector2d d = r.goal_used - Eigen::Vector2d(pose.x, pose.y);
+  EXPECT_FALSE(d.x() > 0.05 && std::abs(d.y()) < 0.1) << "stand-in goal straight ahead: " << r.goal_used.transpose();
+}
+
 }  // namespace
 }  // namespace ans::planning
