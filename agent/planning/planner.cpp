@@ -50,6 +50,7 @@ void Planner::reset(PlannerState& s, const nav::GridSpec& map) const {
   s.collision_width = 1;
   s.consecutive_collisions = 0;
   s.dilation = disk_offsets(config_.dilation_radius_m / map.cell_m);
+  s.half_dilation = disk_offsets(0.5 * config_.dilation_radius_m / map.cell_m);
   s.clearance = disk_offsets(config_.agent_clearance_m / map.cell_m);
 }
 
@@ -91,24 +92,20 @@ bool Planner::observe_motion(PlannerState& s, const Pose2& before, const Pose2& 
 }
 
 void Planner::build_traversable(PlannerState& s, std::span<const float> obstacle, const Pose2& T_map_agent,
-                                bool dilate_map) const {
+                                bool full) const {
   const nav::GridSpec& g = s.collision.spec;
   const int w = g.width, h = g.height;
   std::fill(s.traversable.begin(), s.traversable.end(), uint8_t{1});
-  const auto block_around = [&](int ix, int iy) {
-    for (const auto& d : s.dilation) {
+  const auto block_around = [&](int ix, int iy, const std::vector<Eigen::Vector2i>& disk) {
+    for (const auto& d : disk) {
       const int x = ix + d.x(), y = iy + d.y();
       if (x >= 0 && y >= 0 && x < w && y < h) s.traversable[static_cast<size_t>(y) * w + x] = 0;
     }
   };
   for (int iy = 0; iy < h; ++iy)
     for (int ix = 0; ix < w; ++ix)
-      if (obstacle[static_cast<size_t>(iy) * w + ix] > config_.obstacle_threshold) {
-        if (dilate_map)
-          block_around(ix, iy);
-        else
-          s.traversable[static_cast<size_t>(iy) * w + ix] = 0;
-      }
+      if (obstacle[static_cast<size_t>(iy) * w + ix] > config_.obstacle_threshold)
+        block_around(ix, iy, full ? s.dilation : s.half_dilation);
   const Eigen::Vector2i a = g.cell_of(T_map_agent.x, T_map_agent.y);
   for (const auto& d : s.clearance) {
     const int x = a.x() + d.x(), y = a.y() + d.y();
@@ -122,7 +119,7 @@ void Planner::build_traversable(PlannerState& s, std::span<const float> obstacle
   // the agent pressed on for hundreds of steps. Only its own 3 x 3 block stays free (as the reference keeps it).
   for (int iy = 0; iy < h; ++iy)
     for (int ix = 0; ix < w; ++ix)
-      if (s.collision.data[static_cast<size_t>(iy) * w + ix]) block_around(ix, iy);
+      if (s.collision.data[static_cast<size_t>(iy) * w + ix]) block_around(ix, iy, s.dilation);
   for (int dy = -1; dy <= 1; ++dy)
     for (int dx = -1; dx <= 1; ++dx)
       if (g.contains(a.x() + dx, a.y() + dy)) s.traversable[static_cast<size_t>(g.index(a.x() + dx, a.y() + dy))] = 1;
@@ -140,7 +137,7 @@ PlanResult Planner::plan(PlannerState& s, std::span<const float> obstacle, const
     os << "planner: agent position (" << agent.x() << ", " << agent.y() << ") is outside the map";
     throw Error(os.str());
   }
-  build_traversable(s, obstacle, T_map_agent, /*dilate_map=*/true);
+  build_traversable(s, obstacle, T_map_agent, /*full=*/true);
   const int64_t agent_index = g.index(a.x(), a.y());
 
   PlanResult r;
@@ -151,8 +148,8 @@ PlanResult Planner::plan(PlannerState& s, std::span<const float> obstacle, const
   s.to_goal.start(g, s.traversable);
   s.to_goal.add_source_cell(gc.x(), gc.y());
   s.to_goal.run(agent_index);
-  if (!(s.to_goal.at(a.x(), a.y()) < nav::FastMarching::kInf) && !s.dilation.empty()) {
-    build_traversable(s, obstacle, T_map_agent, /*dilate_map=*/false);
+  if (!(s.to_goal.at(a.x(), a.y()) < nav::FastMarching::kInf) && s.half_dilation.size() < s.dilation.size()) {
+    build_traversable(s, obstacle, T_map_agent, /*full=*/false);
     s.to_goal.start(g, s.traversable);
     s.to_goal.add_source_cell(gc.x(), gc.y());
     s.to_goal.run(agent_index);

@@ -7,8 +7,9 @@
 // the episode; the width grows by 2 (up to collision_width_max) while the agent stays within 5 cm. Traversable =
 // not within dilation_radius_m of a map obstacle, or within agent_clearance_m of the agent, or on the agent's
 // path so far; then not within dilation_radius_m of a collision cell; the agent's own 3 x 3 cells always. A goal
-// unreachable so is planned again with the map's obstacles undilated (a gap the dilation closed, or an obstacle
-// edge smeared by pose error) before the nearest reachable cell stands in for it.
+// unreachable so is planned again with the map's obstacles dilated by half (a gap the dilation closed, or an
+// obstacle edge smeared by pose error; half still closes one-cell holes in a thin mapped wall) before the nearest
+// reachable cell stands in for it.
 //
 // All positions are in the map frame of the grid (mapping/mapper.h); angles counter-clockwise, positive = left.
 #include <cstdint>
@@ -44,6 +45,7 @@ struct PlannerState {
   int collision_width = 1;
   int consecutive_collisions = 0;
   std::vector<Eigen::Vector2i> dilation, clearance;  // disk offsets in cells, for the map's cell size
+  std::vector<Eigen::Vector2i> half_dilation;        // the replan's, half the radius
 };
 
 struct PlanResult {
@@ -74,9 +76,9 @@ class Planner {
                   const Eigen::Vector2d& goal) const;
 
  private:
-  // dilate_map: grow the map's obstacles by dilation_radius_m (collision cells are grown either way).
+  // full: grow the map's obstacles by dilation_radius_m, else by half of it (collision cells fully either way).
   void build_traversable(PlannerState& state, std::span<const float> obstacle, const Pose2& T_map_agent,
-                         bool dilate_map) const;
+                         bool full) const;
 
   PlannerConfig config_;
 };

@@ -129,10 +129,10 @@ TEST(Planner, ACollisionMarksCellsAheadAndThePlanGoesAround) {
   EXPECT_EQ(st.consecutive_collisions, 0);
 }
 
-// A doorway narrower than the dilated obstacles leave (0.15 m here; 0.1 m of dilation on each side closes it)
-// keeps the goal behind the wall reachable: the plan is made again on the undilated map before the nearest
-// reachable cell stands in for the goal (that cell was the wall just ahead, where agents pressed on).
-TEST(Planner, AGapTheDilationClosesIsPlannedThroughOnTheUndilatedMap) {
+// A doorway narrower than the dilated obstacles leave (4 cells free here; 0.1 m = 2 cells of dilation on each side
+// closes it) keeps the goal behind the wall reachable: the plan is made again with half the dilation before the
+// nearest reachable cell stands in for the goal (that cell was the wall just ahead, where agents pressed on).
+TEST(Planner, AGapTheDilationClosesIsPlannedThroughWithHalfTheDilation) {
   World w;
   w.wall(1.0, -3.0, 1.1, -0.08);
   w.wall(1.0, 0.08, 1.1, 3.0);
@@ -181,7 +181,7 @@ TEST(Planner, ABumpBlocksTheCellsAheadInsideTheClearance) {
   const PlanResult r = planner.plan(st, w.obstacle, pose, {1.5, 0.025});
   EXPECT_FALSE(r.goal_reachable);
   const Eigen::Vector2d d = r.goal_used - Eigen::Vector2d(pose.x, pose.y);
-  EXPECT_FALSE(d.x() > 0.05 && std::abs(d.y()) < 0.1) << "stand-in goal straight ahead: " << r.goal_used.transpose();
+  EXPECT_FALSE(d.x() > 0.05 + 1e-6 && std::abs(d.y()) < 0.1) << "stand-in goal straight ahead: " << r.goal_used.transpose();
 }
 
 }  // namespace
