@@ -195,7 +195,8 @@ TEST(MechanismDiagnosis, TheLadderFindsTwoAndThreeSimultaneousCauses) {
       {mech::Mechanism::SurfaceSlip, mech::Mechanism::BatteryGain, mech::Mechanism::WrongTrackWidth},
   };
   for (const auto& hidden : compounds) {
-    const Diagnosis d = diagnose_mechanisms(hidden, 300, static_cast<int>(hidden.size()) + 1);
+    const Diagnosis d = diagnose_mechanisms(hidden, static_cast<uint64_t>(env_int("ANS_MECH_COMPOUND_SEED", 300)),
+                                            static_cast<int>(hidden.size()) + 1);
     int named = 0;
     std::vector<Claim> found;
     for (size_t k = d.fitted.effects.size() - (d.ladder.size() - 1); k < d.fitted.effects.size(); ++k)
@@ -211,7 +212,8 @@ TEST(MechanismDiagnosis, TheLadderFindsTwoAndThreeSimultaneousCauses) {
       if (!any) std::printf("%s: %s not in the ladder\n", names.c_str(), std::string(mech::name(m)).c_str());
     }
     // Two causes: both. Three: at least two so far; the known miss is the wrong track width, which the ladder
-    // names odometry / floor because the carpet slip of the turns, left by a forward-only slip term, joins it.
+    // names odometry / floor because the carpet slip of the turns, left by a forward-only slip term, joins it
+    // (the same on seeds 301 and 302: ANS_MECH_COMPOUND_SEED).
     EXPECT_GE(named, 2) << names << ": " << got;
     // Each rung lowers the held-out NLL.
     for (size_t r = 1; r < d.ladder.size(); ++r)
