@@ -45,7 +45,10 @@ void Planner::reset(PlannerState& s, const nav::GridSpec& map) const {
       std::fill(grid->data.begin(), grid->data.end(), uint8_t{0});
     }
   }
-  s.blocked.resize(static_cast<size_t>(map.size()));
+  for (std::vector<int64_t>* cells : {&s.collision_cells, &s.visited_cells}) {
+    cells->clear();
+    cells->reserve(4096);  // a 1000-step episode marks a few hundred of each
+  }
   s.traversable.resize(static_cast<size_t>(map.size()));
   s.collision_width = 1;
   s.consecutive_collisions = 0;
@@ -63,7 +66,10 @@ bool Planner::observe_motion(PlannerState& s, const Pose2& before, const Pose2& 
     for (int i = 0; i <= n; ++i) {
       const double t = static_cast<double>(i) / n;
       const Eigen::Vector2i c = g.cell_of(before.x + t * dx, before.y + t * dy);
-      if (g.contains(c.x(), c.y())) s.visited.at(c.x(), c.y()) = 1;
+      if (g.contains(c.x(), c.y()) && !s.visited.at(c.x(), c.y())) {
+        s.visited.at(c.x(), c.y()) = 1;
+        s.visited_cells.push_back(g.index(c.x(), c.y()));
+      }
     }
   }
   if (!forward) return false;
@@ -85,7 +91,10 @@ bool Planner::observe_motion(PlannerState& s, const Pose2& before, const Pose2& 
       // +0.5: aim at cell centres, so float rounding at cell borders cannot skip a cell.
       const double ahead = (i + config_.collision_buffer_cells + 0.5) * g.cell_m, right = (j - w / 2) * g.cell_m;
       const Eigen::Vector2i cell = g.cell_of(before.x + ahead * c + right * sn, before.y + ahead * sn - right * c);
-      if (g.contains(cell.x(), cell.y())) s.collision.at(cell.x(), cell.y()) = 1;
+      if (g.contains(cell.x(), cell.y()) && !s.collision.at(cell.x(), cell.y())) {
+        s.collision.at(cell.x(), cell.y()) = 1;
+        s.collision_cells.push_back(g.index(cell.x(), cell.y()));
+      }
     }
   }
   return true;
@@ -112,17 +121,16 @@ void Planner::build_traversable(PlannerState& s, std::span<const float> obstacle
     if (g.contains(x, y)) s.traversable[static_cast<size_t>(g.index(x, y))] = 1;
   }
   // Where the agent has been is free whatever the map says since: the way back out of a tight spot.
-  for (size_t k = 0; k < s.visited.data.size(); ++k)
-    if (s.visited.data[k]) s.traversable[k] = 1;
+  for (const int64_t k : s.visited_cells) s.traversable[static_cast<size_t>(k)] = 1;
   // Collision cells after the clearance: the clearance forgives mapping noise under the agent, but a bump is
   // certain. Cleared, the cells just ahead of a blocked agent kept a short-term goal 0.1 m into the obstacle and
   // the agent pressed on for hundreds of steps. Only its own 3 x 3 block stays free (as the reference keeps it).
-  for (int iy = 0; iy < h; ++iy)
-    for (int ix = 0; ix < w; ++ix)
-      if (s.collision.data[static_cast<size_t>(iy) * w + ix]) block_around(ix, iy, s.dilation);
+  for (const int64_t k : s.collision_cells)
+    block_around(static_cast<int>(k % w), static_cast<int>(k / w), s.dilation);
   for (int dy = -1; dy <= 1; ++dy)
     for (int dx = -1; dx <= 1; ++dx)
-      if (g.contains(a.x() + dx, a.y() + dy)) s.traversable[static_cast<size_t>(g.index(a.x() + dx, a.y() + dy))] = 1;
+      if (g.contains(a.x() + dx, a.y() + dy))
+        s.traversable[static_cast<size_t>(g.index(a.x() + dx, a.y() + dy))] = 1;
 }
 
 PlanResult Planner::plan(PlannerState& s, std::span<const float> obstacle, const Pose2& T_map_agent,

@@ -39,7 +39,8 @@ struct PlannerConfig {
 struct PlannerState {
   nav::Grid<uint8_t> collision;   // episode-long collision obstacles
   nav::Grid<uint8_t> visited;     // cells the agent's estimated path crossed: known free (as the reference)
-  std::vector<uint8_t> blocked;   // scratch: obstacle cells above threshold
+  // The cell indices set in collision / visited, so planning visits them without scanning the grid.
+  std::vector<int64_t> collision_cells, visited_cells;
   std::vector<uint8_t> traversable;
   nav::FastMarching to_goal, from_agent;
   int collision_width = 1;

@@ -143,7 +143,8 @@ void run_explore(const ExploreArgs& a) {
   const size_t envs = std::min(episodes.size(), static_cast<size_t>(a.envs > 0 ? a.envs : 4));
   LearnedAgent ans;
   if (a.policy == "ans") ans = make_learned_agent(a.learned, /*train=*/false, envs, config.mapper);
-  const std::unique_ptr<policies::Policy> classical = ans.policy ? nullptr : policies::make_policy(a.policy, envs, pointgoal_config(a.learned));
+  const std::unique_ptr<policies::Policy> classical =
+      ans.policy ? nullptr : policies::make_policy(a.policy, envs, pointgoal_config(a.learned));
   policies::Policy& policy = ans.policy ? *ans.policy : *classical;
   policies::Explorer explorer(config, model, policy, ans.perception);
 

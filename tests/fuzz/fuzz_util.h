@@ -9,12 +9,12 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <set>
 #include <span>
 #include <string>
 #include <system_error>
 
 #include "common/error.h"
+#include "tests/support/scratch.h"
 
 namespace ans::fuzz {
 
@@ -30,28 +30,11 @@ void accept_errors(F&& body) {
   }
 }
 
-// The scratch files this process made, removed when it exits (libFuzzer ends a timed run with exit(0)); a crash
-// leaves them beside libFuzzer's own crash artifact.
-struct ScratchFiles {
-  std::set<std::filesystem::path> paths;
-  ~ScratchFiles() {
-    for (const auto& p : paths) {
-      std::error_code ec;
-      std::filesystem::remove(p, ec);
-    }
-  }
-};
-
-inline ScratchFiles& scratch_files() {
-  static ScratchFiles files;
-  return files;
-}
-
 // A per-process scratch file with the given extension holding `bytes` (parsers that take paths).
 inline std::filesystem::path scratch_file(std::span<const std::uint8_t> bytes, const std::string& ext) {
   const auto path = std::filesystem::temp_directory_path() /
                     ("ans-fuzz-" + std::to_string(::getpid()) + ext);
-  scratch_files().paths.insert(path);
+  ans::testing::scratch_paths().add(path);  // removed at exit; a crash keeps it beside libFuzzer's artifact
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
   return path;

@@ -153,7 +153,8 @@ TEST(Planner, ThePathTakenStaysTraversable) {
   PlannerState st;
   planner.reset(st, w.spec);
   // The agent came along y = 0 from x = -1 to x = 0.
-  for (int k = 0; k < 4; ++k) planner.observe_motion(st, {-1.0 + 0.25 * k, 0.0, 0.0}, {-0.75 + 0.25 * k, 0.0, 0.0}, true);
+  for (int k = 0; k < 4; ++k)
+    planner.observe_motion(st, {-1.0 + 0.25 * k, 0.0, 0.0}, {-0.75 + 0.25 * k, 0.0, 0.0}, true);
   // Now the map closes it in: a box of obstacles around it with no way out but where it came from, which the map
   // also (wrongly) shows as an obstacle.
   w.wall(-2.0, 0.3, 0.6, 0.4);
@@ -181,7 +182,8 @@ TEST(Planner, ABumpBlocksTheCellsAheadInsideTheClearance) {
   const PlanResult r = planner.plan(st, w.obstacle, pose, {1.5, 0.025});
   EXPECT_FALSE(r.goal_reachable);
   const Eigen::Vector2d d = r.goal_used - Eigen::Vector2d(pose.x, pose.y);
-  EXPECT_FALSE(d.x() > 0.05 + 1e-6 && std::abs(d.y()) < 0.1) << "stand-in goal straight ahead: " << r.goal_used.transpose();
+  EXPECT_FALSE(d.x() > 0.05 + 1e-6 && std::abs(d.y()) < 0.1)
+      << "stand-in goal straight ahead: " << r.goal_used.transpose();
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #pragma once
-// Helpers for scene tests: a fresh temporary folder per test (removed when the test process exits) and tiny inline model files.
+// Helpers for scene tests: a fresh temporary folder per test (removed when the test process exits) and tiny
+// inline model files.
 #include <gtest/gtest.h>
 
 #include <unistd.h>
