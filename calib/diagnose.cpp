@@ -1,6 +1,7 @@
 #include "calib/diagnose.h"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <numeric>
@@ -13,6 +14,7 @@
 
 #include "calib/metrics.h"
 #include "calib/screen.h"
+#include "calib/refine.h"
 #include "common/error.h"
 #include "common/log.h"
 
@@ -25,6 +27,7 @@ using motion::Target;
 
 void DiagnoseOptions::validate() const {
   require(max_effects >= 0 && max_effects <= 10, "diagnose: max effects must be in [0, 10]");
+  require(refit_sweeps >= 1 && refit_sweeps <= 20, "diagnose: refit sweeps must be in [1, 20]");
   require(threads >= 1 && threads <= 64, "diagnose: threads must be in [1, 64]");
   require(indistinguishable_bic >= 0, "diagnose: indistinguishable BIC margin must be >= 0");
 }
@@ -121,18 +124,6 @@ std::vector<Effect> candidate_effects(const motion::MotionModel& model, const St
 }
 
 namespace {
-
-// The same change without what it depends on: one constant block.
-Effect without_dependence(const Effect& e) {
-  Effect flat = e;
-  flat.dependency = DependencyType::None;
-  flat.depends_on.clear();
-  flat.levels.clear();
-  flat.shape = motion::Shape::Linear;
-  flat.knot = flat.center = 0.0;
-  flat.values.assign(static_cast<size_t>(flat.params_per_block()), 0.0);
-  return flat;
-}
 
 // 1 + n_t / n_b for a change fitted on n_t train steps of actions whose base was fitted on n_b steps; 1 where any
 // of them is taken as exact.
@@ -280,6 +271,10 @@ Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, 
     return r;
   };
   d.ladder.push_back(ladder_row(current, "", 0.0));
+  const auto sum_ll = [&](const motion::MotionModel& m) {
+    const auto ll = step_log_likelihoods(m.bind(log.schema), train);
+    return std::accumulate(ll.begin(), ll.end(), 0.0);
+  };
   d.baseline_train_nll_per_step = d.ladder[0].train_nll_per_step;
   d.baseline_heldout_nll_per_step = d.ladder[0].heldout_nll_per_step;
   std::vector<std::string> added;
@@ -290,84 +285,31 @@ Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, 
     const motion::BoundModel bound = current.bind(log.schema);
     const auto base_train = step_log_likelihoods(bound, train);
     const auto base_held = step_log_likelihoods(bound, held);
-    // Simplest sufficient first: a mean change by level whose levels mostly share one value (two causes, one of them
-    // everywhere) gives way to the same change without the dependence when that order scores better by BIC two
-    // rungs ahead.
-    Candidate simpler;
-    if (pick && pick->fit.effect.kind == EffectKind::Term && mean_form(pick->fit.effect) &&
-        (pick->fit.effect.dependency == DependencyType::Categorical ||
-         pick->fit.effect.dependency == DependencyType::PreviousAction ||
-         pick->fit.effect.dependency == DependencyType::ActionPrevious)) {
-      const Effect flat = without_dependence(pick->fit.effect);
-      FittedEffect best;
-      best.delta_ll = -1e300;
-      // Flat in any channel; an offset also as a scale (turning left and right, a scale has opposite offsets).
-      for (bool scale : {false, true}) {
-        if (scale && flat.form != motion::Form::Offset) continue;
-        Effect f0 = flat;
-        if (scale) f0.form = motion::Form::Scale;
-        for (motion::Channel ch : {motion::Channel::Seen, motion::Channel::Unseen, motion::Channel::Odometry}) {
-          f0.channel = ch;
-          f0.target = ch == motion::Channel::Odometry ? Target::Odometry : Target::Actuation;
-          FittedEffect f = fit_effect(current, f0, train, base_train);
-          if (f.delta_ll > best.delta_ll) best = std::move(f);
-        }
-      }
-      simpler = score_fitted(current, best, train, held, base_train, base_held, opt);
-      // Two rungs ahead: the level change then the flat one, against the flat one then the level change, each
-      // sequence scored by BIC over the rungs that are significant (a second rung that adds nothing costs nothing).
-      if (simpler.significant && simpler.fit.delta_ll >= 0.25 * pick->fit.delta_ll) {
-        const double ln_n = std::log(static_cast<double>(std::max<size_t>(train.size(), 2)));
-        const auto score = [&](const FittedEffect& one, const Effect& two) {
-          motion::MotionModel m = current;
-          m.effects.push_back(one.effect);
-          Effect t = two;
-          std::fill(t.values.begin(), t.values.end(), 0.0);
-          const FittedEffect f = fit_effect(m, t, train, step_log_likelihoods(m.bind(log.schema), train));
-          double gain = one.delta_ll, params = one.num_params;
-          if (f.num_params * ln_n - 2.0 * f.delta_ll < opt.bic_threshold) gain += f.delta_ll, params += f.num_params;
-          return gain - 0.5 * params * ln_n;
-        };
-        if (score(simpler.fit, pick->fit.effect) > score(pick->fit, simpler.fit.effect)) pick = &simpler;
-      }
-    }
-    // The same change on more actions (a floor slips under turns too): the widest that is better by BIC.
-    Candidate wider;
-    if (pick && pick->fit.effect.kind == EffectKind::Term && pick->fit.effect.actions_mask != 7 &&
-        pick->fit.effect.dependency != DependencyType::ActionPrevious) {
-      const Candidate* best = pick;
-      // An offset of forward's x is a scale there (one step length); as a scale it can also cover the turns.
-      const Effect& p0 = pick->fit.effect;
-      const bool as_scale = p0.form == motion::Form::Offset && p0.component == 0 && p0.actions_mask == 1;
-      for (uint8_t mask : {uint8_t{6}, uint8_t{7}}) {
-        if ((mask & p0.actions_mask) != p0.actions_mask || mask == p0.actions_mask) continue;
-        for (bool scale : {false, true}) {
-          if (scale && !as_scale) continue;
-          Effect e = p0;
-          e.actions_mask = mask;
-          if (scale) {
-            e.form = motion::Form::Scale;
-            e.component = -1;
-          }
-          e.values.assign(static_cast<size_t>(e.blocks() * e.params_per_block()), 0.0);
-          Candidate c = score_fitted(current, fit_effect(current, e, train, base_train), train, held, base_train,
-                                     base_held, opt);
-          if (c.significant && c.delta_bic < best->delta_bic - 10.0) {
-            wider = std::move(c);
-            best = &wider;
-          }
-        }
-      }
-      pick = best;
-    }
+    // Simplest sufficient first (a constant change before a by-level one that mostly holds it).
+    std::optional<Candidate> simpler;
+    if (pick) simpler = simpler_first(current, *pick, cands, train, held, base_train, base_held, opt);
+    if (simpler) pick = &*simpler;
+    // The same change on more actions (a floor slips under turns too).
+    std::optional<Candidate> wider;
+    if (pick) wider = widen(current, *pick, train, held, base_train, base_held, opt);
+    if (wider) pick = &*wider;
     // The channel from the signature: the same change fitted in each channel; a clearly better one replaces it.
     ChannelEvidence ev;
     Candidate switched;
     if (pick && pick->fit.effect.kind == EffectKind::Term) {
       ev = channel_evidence(current, pick->fit.effect, train);
+      std::array<double, 3> gains{ev.delta_ll[0], ev.delta_ll[1], ev.delta_ll[2]};
+      if (current.effects.size() > first) {
+        gains = channel_gains_refitted(current, first, ev, train);
+        std::ostringstream os;
+        os.precision(5);
+        os << " With the effects added before it refitted beside it, the gains are seen " << gains[0] << ", unseen "
+           << gains[1] << ", odometry " << gains[2] << ".";
+        ev.summary += os.str();
+      }
       int best = static_cast<int>(pick->fit.effect.channel);
       for (int c = 0; c < 3; ++c)
-        if (ev.delta_ll[c] > ev.delta_ll[best] + 5.0) best = c;
+        if (gains[static_cast<size_t>(c)] > gains[static_cast<size_t>(best)] + 5.0) best = c;
       if (best != static_cast<int>(pick->fit.effect.channel)) {
         switched = score_fitted(current, ev.fits[best], train, held, base_train, base_held, opt);
         if (switched.significant) {
@@ -380,24 +322,33 @@ Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, 
     if (round == 0) {
       d.candidates = cands;
       if (pick) d.evidence = ev.effect.empty() ? channel_evidence(current, pick->fit.effect, train) : ev;
-      if (pick && pick != &cands[0] && pick != &switched && pick != &simpler && pick != &wider &&
-          mean_form(pick->fit.effect) && !mean_form(cands[0].fit.effect))
+      // A pick the reasoning steps made (not one of the scored candidates) leads the list.
+      const bool made = pick == &switched || (simpler && pick == &*simpler) || (wider && pick == &*wider);
+      if (pick && pick != &cands[0] && !made && mean_form(pick->fit.effect) && !mean_form(cands[0].fit.effect))
         d.preferred_mean_over = cands[0].fit.effect.label();
-      if (pick == &switched || pick == &simpler || pick == &wider) d.candidates.insert(d.candidates.begin(), *pick);
+      if (made) d.candidates.insert(d.candidates.begin(), *pick);
       if (pick) first_pick = *pick;
     }
     if (!pick || round >= opt.max_effects) break;
     current.effects.push_back(pick->fit.effect);
     added.push_back(describe(pick->fit.effect));
-    // Compound causes: refit every added effect given the others (one coordinate-ascent sweep).
-    if (current.effects.size() - first > 1)
-      for (size_t j = first; j < current.effects.size(); ++j) {
-        motion::MotionModel others = current;
-        const Effect e = others.effects[j];
-        others.effects.erase(others.effects.begin() + static_cast<long>(j));
-        const auto ll = step_log_likelihoods(others.bind(log.schema), train);
-        current.effects[j] = fit_effect(others, e, train, ll, true).effect;
+    // Compound causes: refit every added effect given the others, by coordinate ascent until a sweep gains less
+    // than one nat (effects that share a direction, a seen scale and an unseen one by floor, trade slowly).
+    if (current.effects.size() - first > 1) {
+      double last = sum_ll(current);
+      for (int sweep = 0; sweep < opt.refit_sweeps; ++sweep) {
+        for (size_t j = first; j < current.effects.size(); ++j) {
+          motion::MotionModel others = current;
+          const Effect e = others.effects[j];
+          others.effects.erase(others.effects.begin() + static_cast<long>(j));
+          const auto ll = step_log_likelihoods(others.bind(log.schema), train);
+          current.effects[j] = fit_effect(others, e, train, ll, true).effect;
+        }
+        const double now = sum_ll(current);
+        if (now - last < 1.0) break;
+        last = now;
       }
+    }
     d.ladder.push_back(ladder_row(current, pick->fit.effect.label(), pick->delta_bic));
   }
   d.fitted = current;

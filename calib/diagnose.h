@@ -15,6 +15,7 @@ struct DiagnoseOptions {
   double bic_threshold = -15.0;           // significant: delta BIC below this (-10, less 2 ln 10 for a grammar ten times the named list) ...
   double indistinguishable_bic = 10.0;    // ... and the runner-ups within this of the best are reported as ties
   int max_effects = 3;                    // ladder length
+  int refit_sweeps = 4;                   // joint refits of the ladder's effects after each rung (at most)
   int threads = 2;
   int screen_top = 40;                    // grammar candidates fitted in full after screening (plus the best of each dependence)
   // A base fitted on n_b steps (actions' fitted_on_steps) is off by its own sampling error, which a constant change

@@ -204,6 +204,7 @@ TEST(MechanismDiagnosis, TheLadderFindsTwoAndThreeSimultaneousCauses) {
     std::string names, got;
     for (const auto m : hidden) names += std::string(mech::name(m)) + " ";
     for (const auto& c : found) got += c.text() + "; ";
+    for (size_t r = 1; r < d.ladder.size(); ++r) got += "\n  rung " + std::to_string(r) + ": " + d.ladder[r].added;
     for (const auto m : hidden) {
       bool any = false;
       for (const auto& t : mech::truth(m))
@@ -211,10 +212,11 @@ TEST(MechanismDiagnosis, TheLadderFindsTwoAndThreeSimultaneousCauses) {
       named += any;
       if (!any) std::printf("%s: %s not in the ladder\n", names.c_str(), std::string(mech::name(m)).c_str());
     }
-    // Two causes: both. Three: at least two so far; the known miss is the wrong track width, which the ladder
-    // names odometry / floor because the carpet slip of the turns, left by a forward-only slip term, joins it
-    // (the same on seeds 301 and 302: ANS_MECH_COMPOUND_SEED).
-    EXPECT_GE(named, 2) << names << ": " << got;
+    // Two causes: both; three: all three (seed 300). Other seeds (ANS_MECH_COMPOUND_SEED) may lose one: on 301 the
+    // wrong track width is named unseen / none, with the battery's dependence found only after it
+    // (docs/CALIBRATION.md, Limits).
+    const bool default_seed = env_int("ANS_MECH_COMPOUND_SEED", 300) == 300;
+    EXPECT_GE(named, default_seed ? static_cast<int>(hidden.size()) : 2) << names << ": " << got;
     // Each rung lowers the held-out NLL.
     for (size_t r = 1; r < d.ladder.size(); ++r)
       EXPECT_LT(d.ladder[r].heldout_nll_per_step, d.ladder[r - 1].heldout_nll_per_step) << names << " rung " << r;
