@@ -337,13 +337,7 @@ Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, 
     if (current.effects.size() - first > 1) {
       double last = sum_ll(current);
       for (int sweep = 0; sweep < opt.refit_sweeps; ++sweep) {
-        for (size_t j = first; j < current.effects.size(); ++j) {
-          motion::MotionModel others = current;
-          const Effect e = others.effects[j];
-          others.effects.erase(others.effects.begin() + static_cast<long>(j));
-          const auto ll = step_log_likelihoods(others.bind(log.schema), train);
-          current.effects[j] = fit_effect(others, e, train, ll, true).effect;
-        }
+        refit_sweep(current, first, train);
         const double now = sum_ll(current);
         if (now - last < 1.0) break;
         last = now;

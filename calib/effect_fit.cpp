@@ -308,6 +308,19 @@ FittedEffect fit_effect(const motion::MotionModel& base, motion::Effect effect, 
 
 namespace ans::calib {
 
+std::vector<FittedEffect> refit_sweep(motion::MotionModel& model, size_t first, const StepSet& train) {
+  std::vector<FittedEffect> fits;
+  for (size_t j = first; j < model.effects.size(); ++j) {
+    motion::MotionModel others = model;
+    const motion::Effect e = others.effects[j];
+    others.effects.erase(others.effects.begin() + static_cast<long>(j));
+    const auto ll = step_log_likelihoods(others.bind(train.log->schema), train);
+    fits.push_back(fit_effect(others, e, train, ll, true));
+    model.effects[j] = fits.back().effect;
+  }
+  return fits;
+}
+
 FitReport fit_model(const motion::MotionModel& base, const std::vector<motion::Effect>& adds, const StepSet& train,
                     int sweeps) {
   FitReport r;
@@ -319,16 +332,7 @@ FitReport fit_model(const motion::MotionModel& base, const std::vector<motion::E
     r.model.effects.push_back(f.effect);
     r.fits.push_back(f);
   }
-  for (int s = 1; s < sweeps && adds.size() > 1; ++s)
-    for (size_t j = 0; j < adds.size(); ++j) {
-      motion::MotionModel others = r.model;
-      const motion::Effect e = others.effects[first + j];
-      others.effects.erase(others.effects.begin() + static_cast<long>(first + j));
-      const auto ll = step_log_likelihoods(others.bind(train.log->schema), train);
-      FittedEffect f = fit_effect(others, e, train, ll, true);
-      r.model.effects[first + j] = f.effect;
-      r.fits[j] = f;
-    }
+  for (int s = 1; s < sweeps && adds.size() > 1; ++s) r.fits = refit_sweep(r.model, first, train);
   r.model.validate();
   return r;
 }

@@ -39,6 +39,10 @@ FittedEffect fit_effect(const motion::MotionModel& base, motion::Effect effect, 
 
 namespace ans::calib {
 
+// One coordinate-ascent sweep: each effect of `model` from `first` on refitted given all the others (warm start).
+// Returns the fits in that order.
+std::vector<FittedEffect> refit_sweep(motion::MotionModel& model, size_t first, const StepSet& train);
+
 struct FitReport {
   motion::MotionModel model;        // base + the added effects, fitted
   std::vector<FittedEffect> fits;   // one per added effect (after the last sweep)

@@ -148,11 +148,9 @@ std::optional<Candidate> widen(const motion::MotionModel& model, const Candidate
   for (uint8_t mask : {uint8_t{6}, uint8_t{7}}) {
     if ((mask & p0.actions_mask) != p0.actions_mask || mask == p0.actions_mask) continue;
     const uint8_t added = mask & static_cast<uint8_t>(~p0.actions_mask);
-    // The narrow pick beside a constant change of the added actions, in each channel (computed once per mask).
-    double narrow_beside[3];
-    for (int ch = 0; ch < 3; ++ch)
-      narrow_beside[ch] = joint_bic(model, zeroed(p0), constant_scale(static_cast<Channel>(ch), added), train,
-                                    base_train);
+    // The narrow pick beside a constant change of the added actions, at its best channel (once per mask, when
+    // a wider version is significant at all).
+    std::optional<double> narrow;
     for (bool scale : {false, true}) {
       if (scale && !as_scale) continue;
       Effect e = p0;
@@ -166,14 +164,15 @@ std::optional<Candidate> widen(const motion::MotionModel& model, const Candidate
                                  opt);
       if (!c.significant) continue;
       bool better = c.delta_bic < best_bic - margin_bic;
-      // Beside a constant change of the added actions: wider wins when it is better in the channel where the
-      // narrow pick does best, and no worse than that in its own best channel.
-      double narrow = std::numeric_limits<double>::infinity(), wide = narrow;
-      for (int ch = 0; ch < 3; ++ch) {
-        narrow = std::min(narrow, narrow_beside[ch]);
-        wide = std::min(wide, joint_bic(model, e, constant_scale(static_cast<Channel>(ch), added), train, base_train));
-      }
-      better = better || wide < narrow - margin_bic;
+      // Beside a constant change of the added actions, each in its best channel: wider wins by the margin.
+      const auto best_beside = [&](const Effect& x) {
+        double b = std::numeric_limits<double>::infinity();
+        for (int ch = 0; ch < 3; ++ch)
+          b = std::min(b, joint_bic(model, x, constant_scale(static_cast<Channel>(ch), added), train, base_train));
+        return b;
+      };
+      if (!narrow) narrow = best_beside(zeroed(p0));
+      better = better || best_beside(e) < *narrow - margin_bic;
       if (better) {
         best_bic = std::min(best_bic, c.delta_bic);
         best = std::move(c);
@@ -195,13 +194,7 @@ std::array<double, 3> channel_gains_refitted(const motion::MotionModel& model, s
   for (int c = 0; c < 3; ++c) {
     motion::MotionModel m = model;
     m.effects.push_back(ev.fits[c].effect);
-    for (int s = 0; s < sweeps; ++s)
-      for (size_t j = first; j < m.effects.size(); ++j) {
-        motion::MotionModel others = m;
-        const Effect e = others.effects[j];
-        others.effects.erase(others.effects.begin() + static_cast<long>(j));
-        m.effects[j] = fit_effect(others, e, train, step_log_likelihoods(others.bind(schema), train), true).effect;
-      }
+    for (int s = 0; s < sweeps; ++s) refit_sweep(m, first, train);
     gains[static_cast<size_t>(c)] = total(m) - base;
   }
   return gains;
