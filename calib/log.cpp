@@ -68,9 +68,7 @@ MeasurementLog read_logs(const std::vector<std::string>& paths, bool skip_bad) {
   for (const auto& p : paths) {
     RawFile rf;
     rf.path = p;
-    // A gzipped log (`.gz`) is read as the CSV it holds.
-    const bool gz = p.size() > 3 && p.compare(p.size() - 3, 3, ".gz") == 0;
-    std::istringstream in(gz ? gunzip(read_text_file(p), p) : read_text_file(p));
+    std::istringstream in(read_text_or_gz_file(p));  // a gzipped log is read as the CSV it holds
     std::string line;
     int n = 0;
     while (std::getline(in, line)) {

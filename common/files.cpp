@@ -101,9 +101,13 @@ std::string gzip(const std::string& data) {
   return out;
 }
 
-nlohmann::json read_json_file(const fs::path& path) {
+std::string read_text_or_gz_file(const fs::path& path) {
   std::string text = read_text_file(path);
-  if (ends_with(path.string(), ".gz")) text = gunzip(text, path.string());
+  return ends_with(path.string(), ".gz") ? gunzip(text, path.string()) : text;
+}
+
+nlohmann::json read_json_file(const fs::path& path) {
+  const std::string text = read_text_or_gz_file(path);
   try {
     return nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a number like 1e999999

@@ -8,6 +8,8 @@
 namespace ans {
 
 std::string read_text_file(const std::filesystem::path& path);
+// The text a file holds; a name ending in .gz is gunzipped first (gzipped logs, datasets and JSON).
+std::string read_text_or_gz_file(const std::filesystem::path& path);
 void write_text_file(const std::filesystem::path& path, const std::string& text);  // creates parent folders
 nlohmann::json read_json_file(const std::filesystem::path& path);  // .json or .json.gz
 void write_json_file(const std::filesystem::path& path, const nlohmann::json& j, int indent = 1);  // .gz -> gzip

@@ -59,7 +59,7 @@ void print_ladder(const Diagnosis& d) {
 // Dataset 7 with two columns per episode, `floor` (tile / carpet) and the decoy `zone` (a / b / c), and a slip
 // planted on carpet: the base travels `slip` less on forward steps than it did, the commands unchanged (unseen).
 std::string with_planted_slip(double slip, uint32_t seed) {
-  std::istringstream in(gunzip(read_text_file(fixture("mrclam7.csv.gz")), "mrclam7"));
+  std::istringstream in(read_text_or_gz_file(fixture("mrclam7.csv.gz")));
   std::ostringstream out;
   std::mt19937 rng(seed);
   std::string line, episode, floor, zone;

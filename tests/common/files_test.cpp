@@ -31,6 +31,23 @@ TEST(Files, TruncatedGzipNamesTheFile) {
   }
 }
 
+TEST(Files, AGzNameIsGunzippedAndAnyOtherIsReadAsIs) {
+  const fs::path dir = fs::temp_directory_path() / "ans_files_gz_test";
+  const std::string csv = "t,x\n0,1\n";
+  write_text_file(dir / "log.csv.gz", gzip(csv));
+  write_text_file(dir / "log.csv", csv);
+  write_text_file(dir / "plain.csv.gz", csv);  // named .gz but not gzip data
+  EXPECT_EQ(read_text_or_gz_file(dir / "log.csv.gz"), csv);
+  EXPECT_EQ(read_text_or_gz_file(dir / "log.csv"), csv);
+  try {
+    read_text_or_gz_file(dir / "plain.csv.gz");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("plain.csv.gz"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
 TEST(Files, MissingFileNamesThePath) {
   EXPECT_THROW(read_text_file("/nonexistent/ans.json"), Error);
 }
