@@ -26,7 +26,10 @@ dir=build-$mode
 if [ "$mode" = asan ]; then
   flags="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
   # LibTorch and Fast DDS are not built with ASan: their allocators' leaks at exit are not ours to chase here.
-  export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=0:abort_on_error=1}
+  # Debian's Fast DDS 2.9 frees what its StatisticsReaderImpl / StatisticsWriterImpl constructors allocate with a
+  # smaller sized delete in ~RTPSReader / ~RTPSWriter, all inside libfastrtps, whenever an endpoint is deleted:
+  # new_delete_type_mismatch would abort every DDS test there (docs/RELIABILITY.md). Every other check stays on.
+  export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=0:abort_on_error=1:new_delete_type_mismatch=0}
   export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 else
   flags="-fsanitize=thread -fno-omit-frame-pointer"
