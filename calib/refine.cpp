@@ -126,7 +126,11 @@ std::optional<Candidate> simpler_first(const motion::MotionModel& model, const C
     if (rest)
       for (int ch = 0; ch < 3; ++ch) after.push_back(constant_scale(static_cast<Channel>(ch), rest));
     const double first = score(s.fit, after);
-    if (first > score(pick.fit, {s.fit.effect}) && first > chosen_score) {
+    // The two sequences end as nearly the same model; the level change first is ahead by the constant's one
+    // parameter whenever a level change remains after it. A constant that alone holds two thirds of the level
+    // change's gain is the simpler sufficient cause there (one track width, not a gain per previous action).
+    const double tie = s.fit.delta_ll >= 2.0 / 3.0 * pick.fit.delta_ll ? 0.5 * ln_n + 1.0 : 0.0;
+    if (first + tie > score(pick.fit, {s.fit.effect}) && first > chosen_score) {
       chosen_score = first;
       chosen = std::move(s);
     }

@@ -23,6 +23,10 @@ struct Probe {
   int component;
   double h;                  // finite-difference step (unseen noise: a variance)
   std::vector<double> g, c;  // per step: first and second derivative at zero
+  // Mean changes also at a few sizes far from zero (per size, per step: log-likelihood change): under a sharp
+  // mixture component the likelihood is flat at zero and a large change (6 % on every turn) rises only where its
+  // steps reach that component, which the derivatives cannot see. Gains of constant changes per level only.
+  std::vector<std::vector<double>> far;
 };
 
 Effect term(Channel ch, Form f, int comp, uint8_t mask, DependencyType d) {
@@ -66,7 +70,22 @@ struct Basis {
   std::vector<double> x;           // per step: centred covariate (numeric / time) or heading
 };
 
-// Gain of the best-fitting parameters under the quadratic model, over steps of `mask`.
+// Per level (block) of `b` over steps of `mask`: the best gain of the probe's far sizes, or none (empty).
+std::vector<double> far_gains(const Basis& b, const Probe& p, const StepSet& d, uint8_t mask, size_t L) {
+  if (p.far.empty()) return {};
+  std::vector<double> best(L, 0.0);
+  std::vector<double> sum(L);
+  for (const auto& f : p.far) {
+    std::fill(sum.begin(), sum.end(), 0.0);
+    for (size_t i = 0; i < d.size(); ++i)
+      if (b.block[i] >= 0 && ((mask >> motion::index_of(d.steps[i].action)) & 1u)) sum[static_cast<size_t>(b.block[i])] += f[i];
+    for (size_t l = 0; l < L; ++l) best[l] = std::max(best[l], sum[l]);
+  }
+  return best;
+}
+
+// Gain of the best-fitting parameters under the quadratic model, over steps of `mask`; for a constant change per
+// level, at least what one of the far sizes gains.
 double score(const Basis& b, const Probe& p, const StepSet& d, uint8_t mask, int min_steps, int& params) {
   params = 0;
   const bool one_sided = p.form == Form::Noise && p.channel == Channel::Unseen;
@@ -80,12 +99,13 @@ double score(const Basis& b, const Probe& p, const StepSet& d, uint8_t mask, int
       c[static_cast<size_t>(b.block[i])] += p.c[i];
       ++n[static_cast<size_t>(b.block[i])];
     }
+    const auto far = far_gains(b, p, d, mask, L);
     double gain = 0.0;
     for (size_t l = 0; l < L; ++l) {
       if (n[l] < min_steps || !(c[l] < 0.0)) continue;
       ++params;
       if (one_sided && g[l] <= 0.0) continue;
-      gain += 0.5 * g[l] * g[l] / -c[l];
+      gain += std::max(0.5 * g[l] * g[l] / -c[l], far.empty() ? 0.0 : far[l]);
     }
     return gain;
   }
@@ -117,7 +137,10 @@ double score(const Basis& b, const Probe& p, const StepSet& d, uint8_t mask, int
   const Eigen::VectorXd beta = llt.solve(g);
   if (one_sided && beta[0] <= 0.0 && K == 1) return 0.0;
   params = K + (b.shape != Shape::Linear ? 1 : 0);
-  return 0.5 * g.dot(beta);
+  const double quadratic = 0.5 * g.dot(beta);
+  if (b.type != DependencyType::None) return quadratic;
+  const auto far = far_gains(b, p, d, mask, 1);
+  return far.empty() ? quadratic : std::max(quadratic, far[0]);
 }
 
 }  // namespace
@@ -130,10 +153,13 @@ std::vector<ScreenedCandidate> screen_grammar(const motion::MotionModel& model, 
   // Probes along each elementary direction, on every step.
   std::vector<Probe> probes;
   for (Channel ch : {Channel::Seen, Channel::Unseen, Channel::Odometry}) {
-    for (int c = 0; c < 3; ++c) probes.push_back({ch, Form::Offset, c, 0, {}, {}});
-    probes.push_back({ch, Form::Scale, -1, 0, {}, {}});
-    for (int c = 0; c < 3; ++c) probes.push_back({ch, Form::Noise, c, 0, {}, {}});
-    probes.push_back({ch, Form::Noise, -1, 0, {}, {}});
+    for (int c = 0; c < 3; ++c) probes.push_back({ch, Form::Offset, c, 0, {}, {}, {}});
+    // A scale of the heading alone too: a gain on the turns (a wrong track width, a gyro's scale error) is + on
+    // turn_left and - on turn_right, which no single offset of both is, and a scale of all three components also
+    // moves x and y. (x alone is an offset where a step has one commanded length.)
+    for (int c : {-1, 2}) probes.push_back({ch, Form::Scale, c, 0, {}, {}, {}});
+    for (int c = 0; c < 3; ++c) probes.push_back({ch, Form::Noise, c, 0, {}, {}, {}});
+    probes.push_back({ch, Form::Noise, -1, 0, {}, {}, {}});
   }
   for (Probe& p : probes) {
     p.h = probe_step(p.channel, p.form, p.component);
@@ -153,6 +179,14 @@ std::vector<ScreenedCandidate> screen_grammar(const motion::MotionModel& model, 
         p.g[i] = (lp[i] - lm[i]) / (2 * p.h);
         p.c[i] = (lp[i] - 2 * base[i] + lm[i]) / (p.h * p.h);
       }
+    }
+    if (p.form == Form::Offset || p.form == Form::Scale) {
+      for (double k : {5.0, 10.0, 20.0, 40.0, 70.0, 100.0, 150.0})
+        for (double sign : {1.0, -1.0}) {
+          auto l = lls_with(model, e, sign * k * p.h, train);
+          for (size_t i = 0; i < N; ++i) l[i] = std::isfinite(l[i]) ? l[i] - base[i] : -1e6;
+          p.far.push_back(std::move(l));
+        }
     }
   }
   // Dependences.

@@ -2,7 +2,9 @@
 // Screening the effect grammar with score tests: the derivative of every step's log-likelihood along each
 // elementary change (channel x form x component) is taken once, by finite differences through the model's own
 // likelihood; any dependence is a basis over steps, so a candidate's likely gain is one Newton step's prediction,
-// 1/2 g^T (-H)^-1 g, without fitting it. The best ones are then fitted in full (diagnose.cpp).
+// 1/2 g^T (-H)^-1 g, without fitting it. A constant change (none, or per level) also counts what the best of a few
+// far sizes gains: a sharp base component makes the likelihood flat at zero. The best ones are then fitted in full
+// (diagnose.cpp).
 #include <vector>
 
 #include "calib/effect_fit.h"

@@ -4,13 +4,16 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <cstdio>
+#include <cstdlib>
 #include <random>
 #include <sstream>
 
 #include "calib/base_fit.h"
 #include "calib/diagnose.h"
 #include "common/files.h"
+#include "tests/calib/claims.h"
 #include "tests/support/scratch.h"
 
 using namespace ans;
@@ -56,43 +59,116 @@ void print_ladder(const Diagnosis& d) {
                 r.delta_bic, r.heldout_nll_per_step, r.drift50_m);
 }
 
-// Dataset 7 with two columns per episode, `floor` (tile / carpet) and the decoy `zone` (a / b / c), and a slip
-// planted on carpet: the base travels `slip` less on forward steps than it did, the commands unchanged (unseen).
-std::string with_planted_slip(double slip, uint32_t seed) {
+// Columns drawn per episode of dataset 7, so that a planted cause has a covariate and the others are decoys.
+struct EpisodeColumns {
+  std::string floor, zone;  // tile / carpet; a / b / c
+  double payload_kg = 0, battery_v = 12, humidity = 50;
+};
+
+// A cause planted in the real motion: it changes the window's truth increment `u` and, when the encoders would see
+// it, the odometry increment `v` (here the commands integrated) of one step; `truth` is what diagnose should name.
+struct Plant {
+  std::string name;
+  mech::Truth truth;
+  std::function<void(const EpisodeColumns&, const std::string& action, Pose2& u, Pose2& v)> apply;
+};
+
+std::vector<Plant> plants() {
+  return {
+      // 10 % less travel on carpet (29.5 mm of the mean forward step), the commands unchanged.
+      {"carpet_slip", {"unseen", "floor", "mean", "x", {"forward"}},
+       [](const EpisodeColumns& c, const std::string& a, Pose2& u, Pose2&) {
+         if (c.floor == "carpet" && a == "forward") u.x *= 0.9;
+       }},
+      // A load off centre yaws each forward step by 3 mrad per kg (0 to 4 kg), unseen by the commands.
+      {"payload_pull", {"unseen", "payload_kg", "mean", "theta", {"forward"}},
+       [](const EpisodeColumns& c, const std::string& a, Pose2& u, Pose2&) {
+         if (a == "forward") u.theta += 0.003 * c.payload_kg;
+       }},
+      // Motor gain with battery voltage, +-4 % over 11-13 V, which the encoders (the odometry) see.
+      {"battery_gain", {"seen", "battery_v", "mean", "", {}},
+       [](const EpisodeColumns& c, const std::string&, Pose2& u, Pose2& v) {
+         const double g = 1.0 + 0.04 * (c.battery_v - 12.0);
+         u = Pose2{u.x * g, u.y * g, u.theta * g};
+         v = Pose2{v.x * g, v.y * g, v.theta * g};
+       }},
+      // The odometry over-reports every turn by 6 % (a wrong track width), the motion unchanged.
+      {"odometry_turn_gain", {"odometry", "none", "mean", "theta", {"turn_left", "turn_right"}},
+       [](const EpisodeColumns&, const std::string& a, Pose2&, Pose2& v) {
+         if (a != "forward") v.theta *= 1.06;
+       }},
+      // Nothing planted: the drawn columns are all decoys, and no rung may depend on one.
+      {"null", {}, [](const EpisodeColumns&, const std::string&, Pose2&, Pose2&) {}},
+  };
+}
+
+const std::vector<std::string> kDrawnColumns = {"floor", "zone", "payload_kg", "battery_v", "humidity"};
+
+// Dataset 7 with the drawn columns and `plant` applied: the truth and the odometry re-integrated from their
+// changed increments.
+std::string with_plant(const Plant& plant, uint32_t seed) {
   std::istringstream in(read_text_or_gz_file(fixture("mrclam7.csv.gz")));
   std::ostringstream out;
+  out.precision(9);
   std::mt19937 rng(seed);
-  std::string line, episode, floor, zone;
-  Pose2 truth_before, planted;
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::string line, episode;
+  EpisodeColumns cols;
+  Pose2 truth_before, odom_before, truth_planted, odom_planted;
   bool header = true;
   while (std::getline(in, line)) {
     if (line.empty() || line[0] == '#') continue;
     if (header) {
-      out << line << ",floor,zone\n";
+      out << line;
+      for (const auto& c : kDrawnColumns) out << "," << c;
+      out << "\n";
       header = false;
       continue;
     }
     auto c = split(line);
     const Pose2 truth{std::stod(c[3]), std::stod(c[4]), std::stod(c[5])};
+    const Pose2 odom{std::stod(c[6]), std::stod(c[7]), std::stod(c[8])};
     if (c[0] != episode) {
       episode = c[0];
-      floor = rng() % 2 ? "carpet" : "tile";
-      zone = std::string(1, static_cast<char>('a' + rng() % 3));
-      planted = truth;
+      cols.floor = rng() % 2 ? "carpet" : "tile";
+      cols.zone = std::string(1, static_cast<char>('a' + rng() % 3));
+      cols.payload_kg = 4.0 * unit(rng);
+      cols.battery_v = 11.0 + 2.0 * unit(rng);
+      cols.humidity = 20.0 + 60.0 * unit(rng);
+      truth_planted = truth;
+      odom_planted = odom;
     } else {
-      Pose2 u = truth_before.between(truth);
-      if (floor == "carpet" && c[2] == "forward") u.x *= 1.0 - slip;
-      planted = planted * u;
+      Pose2 u = truth_before.between(truth), v = odom_before.between(odom);
+      plant.apply(cols, c[2], u, v);
+      truth_planted = truth_planted * u;
+      odom_planted = odom_planted * v;
     }
     truth_before = truth;
-    std::ostringstream pose;
-    pose.precision(9);
-    pose << planted.x << "," << planted.y << "," << planted.theta;
-    out << c[0] << "," << c[1] << "," << c[2] << "," << pose.str();
-    for (size_t k = 6; k < c.size(); ++k) out << "," << c[k];
-    out << "," << floor << "," << zone << "\n";
+    odom_before = odom;
+    out << c[0] << "," << c[1] << "," << c[2] << "," << truth_planted.x << "," << truth_planted.y << ","
+        << truth_planted.theta << "," << odom_planted.x << "," << odom_planted.y << "," << odom_planted.theta;
+    for (size_t k = 9; k < c.size(); ++k) out << "," << c[k];
+    out << "," << cols.floor << "," << cols.zone << "," << cols.payload_kg << "," << cols.battery_v << ","
+        << cols.humidity << "\n";
   }
   return out.str();
+}
+
+Diagnosis diagnose_planted(const Plant& plant, uint32_t seed, int max_effects) {
+  const auto path = ans::testing::scratch_path("mrclam7_" + plant.name + "_" + std::to_string(seed) + ".csv");
+  write_text_file(path, with_plant(plant, seed));
+  const MeasurementLog log = read_logs({path.string()}, false);
+  DiagnoseOptions opt;
+  opt.max_effects = max_effects;
+  return diagnose(base_from_dataset6(), log, every_third(log), opt);
+}
+
+// The effects the ladder added, first rung first.
+std::vector<const motion::Effect*> rungs(const Diagnosis& d) {
+  std::vector<const motion::Effect*> out;
+  for (size_t k = d.fitted.effects.size() - (d.ladder.size() - 1); k < d.fitted.effects.size(); ++k)
+    out.push_back(&d.fitted.effects[k]);
+  return out;
 }
 
 }  // namespace
@@ -115,20 +191,20 @@ TEST(RealLogs, TheLagAfterACommandReversalIsNamedUnseenAndItsFitLowersHeldOutNll
   print_ladder(d);
 }
 
-TEST(RealLogs, ASlipPlantedInRealMotionIsNamedOnItsFloorAndTheDecoyIsNot) {
-  const auto path = ans::testing::scratch_path("mrclam7_planted.csv");
-  write_text_file(path, with_planted_slip(0.1, 7));
-  const MeasurementLog log = read_logs({path.string()}, false);
-  DiagnoseOptions opt;
-  opt.max_effects = 1;  // the second rung is the real reversal lag (the test above); one keeps CI short
-  const Diagnosis d = diagnose(base_from_dataset6(), log, every_third(log), opt);
+TEST(RealLogs, ASlipPlantedInRealMotionIsNamedOnItsFloorAndTheDecoysAreNot) {
+  // The second rung is the real reversal lag (the test above); one rung keeps CI short.
+  const Diagnosis d = diagnose_planted(plants()[0], 7, 1);
   ASSERT_TRUE(d.missing_effect_found) << d.conclusion;
   bool floor = false;
   std::string ladder;
-  for (size_t k = d.fitted.effects.size() - (d.ladder.size() - 1); k < d.fitted.effects.size(); ++k) {
-    const motion::Effect& e = d.fitted.effects[k];
+  for (const motion::Effect* r : rungs(d)) {
+    const motion::Effect& e = *r;
     ladder += e.label() + "; ";
-    EXPECT_NE(e.depends_on, "zone") << ladder;
+    for (const auto& decoy : kDrawnColumns) {
+      if (decoy != "floor") {
+        EXPECT_NE(e.depends_on, decoy) << ladder;
+      }
+    }
     const bool offset = e.form == motion::Form::Offset && e.component == 0;
     const bool scale = e.form == motion::Form::Scale && e.component <= 0;
     if (e.depends_on != "floor" || e.channel != motion::Channel::Unseen || !(offset || scale)) continue;
@@ -143,4 +219,43 @@ TEST(RealLogs, ASlipPlantedInRealMotionIsNamedOnItsFloorAndTheDecoyIsNot) {
   print_ladder(d);
   for (size_t r = 1; r < d.ladder.size(); ++r)
     EXPECT_LT(d.ladder[r].heldout_nll_per_step, d.ladder[r - 1].heldout_nll_per_step) << "rung " << r;
+}
+
+// Causes planted in the real motion (plants()), each over ANS_REAL_SEEDS draws of the columns (default 1;
+// ANS_REAL_TABLE=1 prints the table of docs/CALIBRATION.md). Named right: a rung of the first ANS_REAL_RUNGS
+// (default 2; the real reversal lag and the windows' structure compete) claims the plant's channel, covariate and
+// form. No rung may depend on a drawn column that is not the plant's, and the null plant names none.
+// ANS_REAL_PLANTS (comma-separated names, or "all") picks the plants; by default the odometry's turn gain (an
+// odometry cause the seen channel once took) and the null plant, to keep CI short (carpet_slip has its own test).
+TEST(RealLogs, CausesPlantedInEachChannelAreNamedAndNoDecoyIs) {
+  const int seeds = env_int("ANS_REAL_SEEDS", 1), max_rungs = env_int("ANS_REAL_RUNGS", 2);
+  const bool table = env_int("ANS_REAL_TABLE", 0) != 0;
+  const char* pick = std::getenv("ANS_REAL_PLANTS");
+  const std::string chosen = "," + std::string(pick && *pick ? pick : "odometry_turn_gain,null") + ",";
+  int right = 0, runs = 0;
+  for (const Plant& plant : plants()) {
+    if (chosen != ",all," && chosen.find("," + plant.name + ",") == std::string::npos) continue;
+    for (int s = 0; s < seeds; ++s) {
+      const Diagnosis d = diagnose_planted(plant, 11 + static_cast<uint32_t>(s), max_rungs);
+      ++runs;
+      bool named = plant.truth.channel.empty(), decoy = false;
+      std::string got;
+      for (const motion::Effect* e : rungs(d)) {
+        const Claim c = claim_of(*e);
+        got += c.text() + "; ";
+        if (!plant.truth.channel.empty()) named |= matches(c, plant.truth);
+        for (const auto& col : kDrawnColumns) decoy |= c.covariate == col && col != plant.truth.covariate;
+      }
+      right += named && !decoy;
+      EXPECT_TRUE(named) << plant.name << " seed " << s << ": " << got;
+      EXPECT_FALSE(decoy) << plant.name << " seed " << s << ": a decoy in " << got;
+      for (size_t r = 1; r < d.ladder.size(); ++r)
+        EXPECT_LT(d.ladder[r].heldout_nll_per_step, d.ladder[r - 1].heldout_nll_per_step) << plant.name << " rung " << r;
+      if (table) {
+        std::printf("| %s | %d | %s | %s |\n", plant.name.c_str(), s, got.c_str(), named && !decoy ? "right" : "WRONG");
+        print_ladder(d);
+      }
+    }
+  }
+  std::printf("real logs, planted causes named right: %d / %d\n", right, runs);
 }
