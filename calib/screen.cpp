@@ -154,9 +154,9 @@ std::vector<ScreenedCandidate> screen_grammar(const motion::MotionModel& model, 
   std::vector<Probe> probes;
   for (Channel ch : {Channel::Seen, Channel::Unseen, Channel::Odometry}) {
     for (int c = 0; c < 3; ++c) probes.push_back({ch, Form::Offset, c, 0, {}, {}, {}});
-    // A scale of the heading alone too: a gain on the turns (a wrong track width, a gyro's scale error) is + on
-    // turn_left and - on turn_right, which no single offset of both is, and a scale of all three components also
-    // moves x and y. (x alone is an offset where a step has one commanded length.)
+    // A scale of the heading alone too, of the turns: a gain on the turns (a wrong track width, a gyro's scale
+    // error) is + on turn_left and - on turn_right, which no single offset of both is, and a scale of all three
+    // components also moves x and y. (x alone is an offset where a step has one commanded length.)
     for (int c : {-1, 2}) probes.push_back({ch, Form::Scale, c, 0, {}, {}, {}});
     for (int c = 0; c < 3; ++c) probes.push_back({ch, Form::Noise, c, 0, {}, {}, {}});
     probes.push_back({ch, Form::Noise, -1, 0, {}, {}, {}});
@@ -315,6 +315,9 @@ std::vector<ScreenedCandidate> screen_grammar(const motion::MotionModel& model, 
     for (const Basis& b : bases) {
       for (const Probe& p : probes) {
         if (b.type == DependencyType::Heading && p.form == Form::Noise) continue;
+        // A forward step's heading change is about zero: scaling it changes its spread, not its mean (such a
+        // "mean change" won over a hidden extra mode of forward steps). The heading scale is the turns'.
+        if (p.form == Form::Scale && p.component == 2 && (mask & 1u)) continue;
         const bool unseen_noise = p.form == Form::Noise && p.channel == Channel::Unseen;
         if (unseen_noise && (b.type == DependencyType::Heading ||
                              ((b.type == DependencyType::Numeric || b.type == DependencyType::Time) && b.shape != Shape::Step)))
