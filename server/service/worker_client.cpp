@@ -222,6 +222,9 @@ std::vector<EnvId> WorkerClient::join(std::size_t count, std::chrono::millisecon
   if (joined_) return send_join(next_request_id(), count, timeout);
   const auto deadline = Clock::now() + timeout;
   std::string reasons;
+  // One request id for every try: a server that granted it but whose answer was late (a loaded machine) answers a
+  // repeat with the same environments; a new id would be granted again, and the worker hold twice its share.
+  const std::uint64_t request_id = next_request_id();
   for (std::chrono::milliseconds backoff{250};; backoff = std::min<std::chrono::milliseconds>(backoff * 2, std::chrono::seconds(2))) {
     // Statuses arrive after matching (TRANSIENT_LOCAL, one per server): wait for a suitable one, then briefly for
     // the status of every server whose status writer has matched, so the choice sees them all.
@@ -260,7 +263,7 @@ std::vector<EnvId> WorkerClient::join(std::size_t count, std::chrono::millisecon
       impl_->watch(s.participant);
       const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
       try {
-        return send_join(next_request_id(), count, std::max(left, std::chrono::milliseconds(1000)));
+        return send_join(request_id, count, std::max(left, std::chrono::milliseconds(1000)));
       } catch (const Refused& e) {
         reasons += std::string(reasons.empty() ? "" : "; ") + s.name + ": " + e.reason;
       } catch (const NoAnswer&) {
