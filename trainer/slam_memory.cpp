@@ -132,8 +132,10 @@ void SlamMemory::push(const SlamSampleView& s) {
   for (size_t k = 0; k < s.gt_ego_prev.size(); ++k) {
     if (s.gt_ego_prev[k] > 0.5f) bits_prev[k >> 3] |= static_cast<uint8_t>(1u << (k & 7));
   }
-  std::memcpy(bits + 2 * bits_bytes_, prev.data(), prev.size());
-  std::memcpy(bits + 2 * bits_bytes_ + prev.size(), curr.data(), curr.size());
+  // A frameless memory stores no frames: an empty vector's data() may be null, which memcpy must not get even
+  // for 0 bytes (UBSan, in the whole-suite sanitizer run).
+  if (!prev.empty()) std::memcpy(bits + 2 * bits_bytes_, prev.data(), prev.size());
+  if (!curr.empty()) std::memcpy(bits + 2 * bits_bytes_ + prev.size(), curr.data(), curr.size());
   ring_[(head_ + count_) % ring_.size()] = {at, static_cast<uint32_t>(bytes), next_id_++};
   ++count_;
   live_bytes_ += bytes;
