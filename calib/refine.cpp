@@ -5,6 +5,8 @@
 #include <limits>
 #include <numeric>
 
+#include "calib/screen.h"
+
 namespace ans::calib {
 
 using motion::Channel;
@@ -151,8 +153,7 @@ std::optional<Candidate> widen(const motion::MotionModel& model, const Candidate
   double best_bic = pick.delta_bic;
   for (uint8_t mask : {uint8_t{6}, uint8_t{7}}) {
     if ((mask & p0.actions_mask) != p0.actions_mask || mask == p0.actions_mask) continue;
-    // A heading scale stays on the turns: on forward steps it would change the spread (screen.cpp).
-    if (p0.form == motion::Form::Scale && p0.component == 2 && (mask & 1u)) continue;
+    if (heading_scale_on_forward(p0.form, p0.component, mask)) continue;
     const uint8_t added = mask & static_cast<uint8_t>(~p0.actions_mask);
     // The narrow pick beside a constant change of the added actions, at its best channel (once per mask, when
     // a wider version is significant at all).

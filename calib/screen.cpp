@@ -315,9 +315,7 @@ std::vector<ScreenedCandidate> screen_grammar(const motion::MotionModel& model, 
     for (const Basis& b : bases) {
       for (const Probe& p : probes) {
         if (b.type == DependencyType::Heading && p.form == Form::Noise) continue;
-        // A forward step's heading change is about zero: scaling it changes its spread, not its mean (such a
-        // "mean change" won over a hidden extra mode of forward steps). The heading scale is the turns'.
-        if (p.form == Form::Scale && p.component == 2 && (mask & 1u)) continue;
+        if (heading_scale_on_forward(p.form, p.component, mask)) continue;
         const bool unseen_noise = p.form == Form::Noise && p.channel == Channel::Unseen;
         if (unseen_noise && (b.type == DependencyType::Heading ||
                              ((b.type == DependencyType::Numeric || b.type == DependencyType::Time) && b.shape != Shape::Step)))

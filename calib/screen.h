@@ -23,6 +23,12 @@ struct ScreenOptions {
   int min_block_steps = 8;
 };
 
+// A heading scale is searched on the turns only: a forward step's heading change is about zero, so scaling it
+// changes its spread, not its mean (such a "mean change" won over a hidden extra mode of forward steps).
+inline bool heading_scale_on_forward(motion::Form form, int component, uint8_t actions_mask) {
+  return form == motion::Form::Scale && component == 2 && (actions_mask & 1u) != 0;
+}
+
 // Every grammar candidate for these data, best first by approx_bic.
 std::vector<ScreenedCandidate> screen_grammar(const motion::MotionModel& model, const StepSet& train,
                                               const ScreenOptions& opt = {});

@@ -103,7 +103,8 @@ std::string gzip(const std::string& data) {
 
 std::string read_text_or_gz_file(const fs::path& path) {
   std::string text = read_text_file(path);
-  return ends_with(path.string(), ".gz") ? gunzip(text, path.string()) : text;
+  if (ends_with(path.string(), ".gz")) return gunzip(text, path.string());
+  return text;  // moved, not copied (a ternary with gunzip's result would copy it)
 }
 
 nlohmann::json read_json_file(const fs::path& path) {
