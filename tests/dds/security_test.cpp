@@ -85,7 +85,11 @@ TEST(Security, OnlyParticipantsWithValidCertificatesExchangeData) {
   std::set<std::string> senders;
   msg::StepRequest req;
   std::string sender;
-  ASSERT_TRUE(requests.take_wait(req, 20s, &sender)) << "no step request from the valid worker";
+  // Each pair of secure participants runs its own PKI-DH handshake (resent every 500 ms until answered), and on a
+  // loaded machine the one with the injector can finish long after the subscriber's: wait for that match, then
+  // time the data from it. 120 s only bounds a failure; a healthy run matches in well under a second.
+  ASSERT_TRUE(requests.wait_for_matched(1, 120s)) << "the request reader never matched the valid worker's writer";
+  ASSERT_TRUE(requests.take_wait(req, 20s, &sender)) << "no step request from the matched valid worker";
   senders.insert(sender);
   // Let the intruders try for a while longer while data flows both ways.
   const auto until = std::chrono::steady_clock::now() + 2s;
