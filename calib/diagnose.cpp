@@ -289,6 +289,16 @@ Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, 
     std::optional<Candidate> simpler;
     if (pick) simpler = simpler_first(current, *pick, cands, train, held, base_train, base_held, opt);
     if (simpler) pick = &*simpler;
+    // What it depends on must hold on the held-out episodes too.
+    std::optional<Candidate> flat;
+    std::string dropped;
+    if (pick) flat = flat_unless_dependence_holds(current, *pick, train, held, base_train, base_held, opt);
+    if (flat) {
+      dropped = pick->fit.effect.label();
+      log::info("calib", "round ", round, ": ", dropped, " gains no more on the held-out episodes than ",
+                flat->fit.effect.label(), " beyond its parameters; the dependence is dropped");
+      pick = &*flat;
+    }
     // The same change on more actions (a floor slips under turns too).
     std::optional<Candidate> wider;
     if (pick) wider = widen(current, *pick, train, held, base_train, base_held, opt);
@@ -324,10 +334,12 @@ Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, 
       d.candidates = cands;
       if (pick) d.evidence = ev.effect.empty() ? channel_evidence(current, pick->fit.effect, train) : ev;
       // A pick the reasoning steps made (not one of the scored candidates) leads the list.
-      const bool made = pick == &switched || (simpler && pick == &*simpler) || (wider && pick == &*wider);
+      const bool made = pick == &switched || (simpler && pick == &*simpler) || (flat && pick == &*flat) ||
+                        (wider && pick == &*wider);
       if (pick && pick != &cands[0] && !made && mean_form(pick->fit.effect) && !mean_form(cands[0].fit.effect))
         d.preferred_mean_over = cands[0].fit.effect.label();
       if (made) d.candidates.insert(d.candidates.begin(), *pick);
+      d.dependence_not_held = dropped;
       if (pick) first_pick = *pick;
     }
     if (!pick || round >= opt.max_effects) break;
@@ -379,6 +391,9 @@ Diagnosis diagnose(const motion::MotionModel& model, const MeasurementLog& log, 
     }
     if (!d.preferred_mean_over.empty())
       os << " A change of the mean is preferred over " << d.preferred_mean_over << " (a change of the spread).";
+    if (!d.dependence_not_held.empty())
+      os << " " << d.dependence_not_held
+         << " scored better on train, but its dependence gained nothing on the held-out episodes beyond its parameters.";
     if (!d.evidence.summary.empty()) os << " " << d.evidence.summary;
     if (added.size() > 1) {
       os << " Jointly fitted, the ladder adds:";
@@ -409,6 +424,7 @@ nlohmann::json Diagnosis::to_json(size_t max_candidates) const {
   j["base_fitted_on_steps"] = base_fitted_on_steps;
   if (!evidence.effect.empty()) j["channel_evidence"] = evidence.to_json();
   if (!preferred_mean_over.empty()) j["preferred_mean_over"] = preferred_mean_over;
+  if (!dependence_not_held.empty()) j["dependence_not_held"] = dependence_not_held;
   j["candidates"] = nlohmann::json::array();
   for (size_t i = 0; i < candidates.size() && i < max_candidates; ++i) j["candidates"].push_back(candidates[i].to_json());
   j["num_candidates"] = candidates.size();

@@ -48,6 +48,7 @@ struct Diagnosis {
   std::vector<std::string> indistinguishable_from;
   ChannelEvidence evidence;               // for the chosen effect
   std::string preferred_mean_over;        // a spread change the mean change was preferred over
+  std::string dependence_not_held;        // round 0's pick before its dependence failed on held-out episodes
   std::string conclusion;
   bool missing_effect_found = false;
   std::vector<LadderRow> ladder;

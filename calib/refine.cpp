@@ -140,6 +140,24 @@ std::optional<Candidate> simpler_first(const motion::MotionModel& model, const C
   return chosen;
 }
 
+std::optional<Candidate> flat_unless_dependence_holds(const motion::MotionModel& model, const Candidate& pick,
+                                                      const StepSet& train, const StepSet& heldout,
+                                                      const std::vector<double>& base_train,
+                                                      const std::vector<double>& base_held,
+                                                      const DiagnoseOptions& opt) {
+  const Effect& p = pick.fit.effect;
+  if (p.kind != motion::EffectKind::Term || p.dependency == DependencyType::None) return std::nullopt;
+  Candidate flat =
+      score_fitted(model, fit_effect(model, without_dependence(p), train, base_train), train, heldout, base_train,
+                   base_held, opt);
+  if (!flat.significant) return std::nullopt;
+  const double held_steps = static_cast<double>(heldout.size());
+  const double dependence_gain =
+      (flat.heldout_delta_nll_per_step - pick.heldout_delta_nll_per_step) * held_steps;
+  if (dependence_gain > pick.fit.num_params - flat.fit.num_params) return std::nullopt;
+  return flat;
+}
+
 std::optional<Candidate> widen(const motion::MotionModel& model, const Candidate& pick, const StepSet& train,
                                const StepSet& heldout, const std::vector<double>& base_train,
                                const std::vector<double>& base_held, const DiagnoseOptions& opt, double margin_bic) {

@@ -23,6 +23,18 @@ std::optional<Candidate> simpler_first(const motion::MotionModel& model, const C
                                        const StepSet& heldout, const std::vector<double>& base_train,
                                        const std::vector<double>& base_held, const DiagnoseOptions& opt);
 
+// A dependence must hold on the held-out episodes. A covariate that is constant within an episode (a floor, a
+// payload, a decoy zone) has as many independent values as there are episodes, not steps: by level it can fit the
+// train episodes' own differences (real robots differ from run to run), which the train BIC, counted over steps,
+// rewards. The same change without the dependence replaces `pick` when it is significant and the dependence gains
+// no more on the held-out steps than its extra parameters (the bar of significance, per parameter).
+// nullopt: keep `pick`.
+std::optional<Candidate> flat_unless_dependence_holds(const motion::MotionModel& model, const Candidate& pick,
+                                                      const StepSet& train, const StepSet& heldout,
+                                                      const std::vector<double>& base_train,
+                                                      const std::vector<double>& base_held,
+                                                      const DiagnoseOptions& opt);
+
 // The same change on more actions (a floor slips under the turns too). The added actions may carry a second,
 // constant change of their own (a wrong track width on every turn, seen only by the odometry): fitted alone, the
 // wider change must then also soak that up and loses to the narrow one. So each width is also compared with a

@@ -5,13 +5,17 @@
 
 #include <cmath>
 #include <functional>
+#include <optional>
 #include <cstdio>
 #include <cstdlib>
 #include <random>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "calib/base_fit.h"
 #include "calib/diagnose.h"
+#include "calib/refine.h"
 #include "common/files.h"
 #include "tests/calib/claims.h"
 #include "tests/support/scratch.h"
@@ -219,6 +223,47 @@ TEST(RealLogs, ASlipPlantedInRealMotionIsNamedOnItsFloorAndTheDecoysAreNot) {
   print_ladder(d);
   for (size_t r = 1; r < d.ladder.size(); ++r)
     EXPECT_LT(d.ladder[r].heldout_nll_per_step, d.ladder[r - 1].heldout_nll_per_step) << "rung " << r;
+}
+
+// A column drawn once per episode has as many independent values as there are episodes, and the real robots'
+// runs differ from one another: by level it can fit the train episodes' own differences. Found at the fourth rung
+// of a six-rung ladder on the payload plant: an extra unseen mode of x by the decoy `zone` (delta BIC -2835). Its
+// dependence must then gain nothing on the held-out episodes over the same mode without it, while the carpet's
+// slip by floor keeps its dependence.
+TEST(RealLogs, ADependenceOnADecoyDrawnPerEpisodeIsDroppedAndTheFloorIsKept) {
+  const auto candidate = [](const Plant& plant, const std::string& effect_json, std::optional<Candidate>& flat) {
+    const auto path = ans::testing::scratch_path("mrclam7_flat_" + plant.name + ".csv");
+    write_text_file(path, with_plant(plant, 11));
+    const MeasurementLog log = read_logs({path.string()}, false);
+    const auto held = every_third(log);
+    std::vector<bool> train_eps(held.size());
+    for (size_t e = 0; e < held.size(); ++e) train_eps[e] = !held[e];
+    const StepSet train = make_step_set(log, train_eps), heldout = make_step_set(log, held);
+    const motion::MotionModel& base = base_from_dataset6();
+    const motion::BoundModel b = base.bind(log.schema);
+    const auto base_train = step_log_likelihoods(b, train), base_held = step_log_likelihoods(b, heldout);
+    const DiagnoseOptions opt;
+    const Candidate pick = score_fitted(
+        base, fit_effect(base, motion::Effect::from_json(nlohmann::json::parse(effect_json)), train, base_train),
+        train, heldout, base_train, base_held, opt);
+    flat = flat_unless_dependence_holds(base, pick, train, heldout, base_train, base_held, opt);
+    std::printf("  %s: train dBIC %.1f, held-out dNLL/step %.5f%s\n", pick.fit.effect.label().c_str(), pick.delta_bic,
+                pick.heldout_delta_nll_per_step,
+                flat ? (", flat " + std::to_string(flat->heldout_delta_nll_per_step)).c_str() : "");
+    return pick;
+  };
+  std::optional<Candidate> flat;
+  const Candidate zone = candidate(plants()[4], R"({"effect": "term", "channel": "unseen", "form": "mode",
+      "component": "x", "actions": ["forward", "turn_left", "turn_right"], "depends_on": "zone",
+      "levels": ["a", "b", "c"], "values": [[0, 0], [0, 0], [0, 0]]})", flat);
+  ASSERT_TRUE(flat.has_value()) << "the mode by zone kept its dependence";
+  EXPECT_EQ(flat->fit.effect.dependency, motion::DependencyType::None) << flat->fit.effect.label();
+  EXPECT_EQ(flat->fit.effect.form, motion::Form::Mode);
+  const Candidate floor = candidate(plants()[0], R"({"effect": "term", "channel": "unseen", "form": "offset",
+      "component": "x", "actions": ["forward"], "depends_on": "floor", "levels": ["tile", "carpet"],
+      "values": [[0], [0]]})", flat);
+  EXPECT_TRUE(floor.significant);
+  EXPECT_FALSE(flat.has_value()) << "the slip by floor lost its dependence to " << flat->fit.effect.label();
 }
 
 // Causes planted in the real motion (plants()), each over ANS_REAL_SEEDS draws of the columns (default 1;

@@ -323,8 +323,12 @@ TEST(DdsService, StageTotalsAndStepTimingAccountForEachStep) {
   EXPECT_GE(st.request_transit_us, 0.0);
   EXPECT_GE(st.queued_us, 0.0);
   EXPECT_GE(st.publish_us, 0.0);
-  // Each stage lies inside its request's round trip (publishing the last batch may not be summed yet).
-  EXPECT_LE(st.request_transit_us + st.queued_us + st.step_us + st.publish_us, 1e6 * round_trips_s);
+  // Transit, queueing and the step lie inside their request's round trip. Publishing overlaps its end: write()
+  // hands the batch to the transport, which (data sharing) can wake the worker to take it before write() returns
+  // to the server's clock, so it is bounded on its own (seen once beside a loaded suite: the four summed 218 us
+  // over the 87 ms of round trips).
+  EXPECT_LE(st.request_transit_us + st.queued_us + st.step_us, 1e6 * round_trips_s);
+  EXPECT_LE(st.publish_us, 1e6 * round_trips_s);
   EXPECT_EQ(stats.step_rounds, static_cast<std::uint64_t>(kSteps));
 }
 
