@@ -123,11 +123,12 @@ if [ "$MODE" = "train" ]; then
   echo "demo: ans eval --policy fbe"
   "$ANS" --log-level warn eval --policy fbe --report "$OUT/eval-fbe" "${eval_args[@]}"
   # The shipped weights (models/ans-small, trained for about two hours by scripts/train.sh) on the same episodes:
-  # what a longer run gives, next to what this short one gave.
+  # what a longer run gives, next to what this short one gave. By folder, not by the shipped name: ans looks names
+  # up beside its own binary, and ANS may be a binary built or installed elsewhere.
   shipped=()
   if [ "$ARCH" = "small" ] && [ -f models/ans-small/slam.pt ]; then
-    echo "demo: ans eval --policy ans --arch small --weights ans-small (the shipped weights)"
-    "$ANS" --log-level warn eval --policy ans --arch small --weights ans-small --report "$OUT/eval-shipped" \
+    echo "demo: ans eval --policy ans --arch small --weights models/ans-small (the shipped weights)"
+    "$ANS" --log-level warn eval --policy ans --arch small --weights models/ans-small --report "$OUT/eval-shipped" \
       "${eval_args[@]}"
     shipped=(--eval "shipped ans-small=$OUT/eval-shipped")
   fi
