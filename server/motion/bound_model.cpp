@@ -428,12 +428,13 @@ StepLogLik BoundModel::likelihood(const StepContext& ctx, const Transforms& t, c
   const ActionModel& am = model_.action(ctx.action);
   StepLogLik ll;
   const Vec3 u = to_vec(true_increment);
-  double log_abs_det = 0.0;
+  double abs_det = 1.0;
   for (int i = 0; i < 3; ++i) {
     const double A = t.unseen_a[i] * t.seen_a[i];
     if (!(std::abs(A) > 1e-9) || !(std::abs(t.unseen_a[i]) > 1e-9)) return {-1e12, -1e12};
-    log_abs_det += std::log(std::abs(A));
+    abs_det *= std::abs(A);
   }
+  const double log_abs_det = std::log(abs_det);
   Vec3 u0, wheel;
   for (int i = 0; i < 3; ++i) {
     wheel[i] = (u[i] - t.unseen_m[i]) / t.unseen_a[i];

@@ -15,31 +15,6 @@ namespace {
 constexpr double kLog2Pi = 1.8378770664093453;
 }
 
-bool cholesky3(const Mat3& a, Mat3& l) {
-  l = {};
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j <= i; ++j) {
-      double s = a[i * 3 + j];
-      for (int k = 0; k < j; ++k) s -= l[i * 3 + k] * l[j * 3 + k];
-      if (i == j) {
-        if (!(s > 0.0)) return false;
-        l[i * 3 + i] = std::sqrt(s);
-      } else {
-        l[i * 3 + j] = s / l[j * 3 + j];
-      }
-    }
-  }
-  return true;
-}
-
-Vec3 solve_lower3(const Mat3& l, const Vec3& b) {
-  Vec3 x;
-  x[0] = b[0] / l[0];
-  x[1] = (b[1] - l[3] * x[0]) / l[4];
-  x[2] = (b[2] - l[6] * x[0] - l[7] * x[1]) / l[8];
-  return x;
-}
-
 bool inverse_spd3(const Mat3& a, Mat3& inv, double& log_det) {
   Mat3 l;
   if (!cholesky3(a, l)) return false;
@@ -57,7 +32,7 @@ bool inverse_spd3(const Mat3& a, Mat3& inv, double& log_det) {
   return true;
 }
 
-double log_det_from_chol3(const Mat3& l) { return 2.0 * (std::log(l[0]) + std::log(l[4]) + std::log(l[8])); }
+double log_det_from_chol3(const Mat3& l) { return 2.0 * std::log(l[0] * l[4] * l[8]); }
 
 double log_sum_exp(const double* v, size_t n) {
   double m = -std::numeric_limits<double>::infinity();
@@ -65,6 +40,17 @@ double log_sum_exp(const double* v, size_t n) {
   if (!std::isfinite(m)) return m;
   double s = 0.0;
   for (size_t i = 0; i < n; ++i) s += std::exp(v[i] - m);
+  return m + std::log(s);
+}
+
+double log_sum_exp_weighted(const double* v, const double* w, size_t n) {
+  double m = -std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < n; ++i)
+    if (w[i] > 0.0) m = std::max(m, v[i]);
+  if (!std::isfinite(m)) return m;
+  double s = 0.0;
+  for (size_t i = 0; i < n; ++i)
+    if (w[i] > 0.0) s += w[i] * std::exp(v[i] - m);
   return m + std::log(s);
 }
 
@@ -126,12 +112,24 @@ double Gmm3::log_pdf(const Vec3& y, double scale, const Gaussian3* extra, double
 }
 
 double Gmm3::log_pdf(const Vec3& y, const Vec3& scale, const Gaussian3* extra, double extra_w) const {
-  std::array<double, 17> terms;
+  // Each component's log N without the scales' shared log determinant, which is added once.
+  std::array<double, 17> terms, weights;
   const double keep = extra ? 1.0 - extra_w : 1.0;
+  const Vec3 inv{1.0 / scale[0], 1.0 / scale[1], 1.0 / scale[2]};
+  const auto term = [&](const Gaussian3& c) {
+    const Vec3 z = solve_lower3(c.chol, {(y[0] - c.mean[0]) * inv[0], (y[1] - c.mean[1]) * inv[1], (y[2] - c.mean[2]) * inv[2]});
+    return c.log_norm - 0.5 * (z[0] * z[0] + z[1] * z[1] + z[2] * z[2]);
+  };
   size_t n = 0;
-  for (const auto& c : components) terms[n++] = std::log(c.weight * keep) + c.log_pdf(y, scale);
-  if (extra && extra_w > 0.0) terms[n++] = std::log(extra_w) + extra->log_pdf(y, scale);
-  return log_sum_exp(terms.data(), n);
+  for (const auto& c : components) {
+    weights[n] = c.weight * keep;
+    terms[n++] = term(c);
+  }
+  if (extra && extra_w > 0.0) {
+    weights[n] = extra_w;
+    terms[n++] = term(*extra);
+  }
+  return log_sum_exp_weighted(terms.data(), weights.data(), n) - std::log(std::abs(scale[0] * scale[1] * scale[2]));
 }
 
 size_t Gmm3::draw_component(Rng& rng, double extra_w) const {

@@ -1,4 +1,5 @@
 #pragma once
+#include <cmath>
 // A Gaussian mixture over a planar increment (x forward m, y left m, theta ccw rad) with full covariances.
 // Evaluation and sampling never allocate; the Cholesky factors are computed once by finalize().
 #include <array>
@@ -52,11 +53,38 @@ class Gmm3 {
 };
 
 // Small dense helpers shared with calib.
-bool cholesky3(const Mat3& a, Mat3& l);                    // lower factor; false when not positive definite
-Vec3 solve_lower3(const Mat3& l, const Vec3& b);           // l x = b
+// Inline: the likelihoods call them per step and per mixture component.
+// Lower factor; false when not positive definite.
+inline bool cholesky3(const Mat3& a, Mat3& l) {
+  l = {};
+  for (size_t i = 0; i < 3; ++i) {
+    for (size_t j = 0; j <= i; ++j) {
+      double s = a[i * 3 + j];
+      for (size_t k = 0; k < j; ++k) s -= l[i * 3 + k] * l[j * 3 + k];
+      if (i == j) {
+        if (!(s > 0.0)) return false;
+        l[i * 3 + i] = std::sqrt(s);
+      } else {
+        l[i * 3 + j] = s / l[j * 3 + j];
+      }
+    }
+  }
+  return true;
+}
+// l x = b
+inline Vec3 solve_lower3(const Mat3& l, const Vec3& b) {
+  Vec3 x;
+  x[0] = b[0] / l[0];
+  x[1] = (b[1] - l[3] * x[0]) / l[4];
+  x[2] = (b[2] - l[6] * x[0] - l[7] * x[1]) / l[8];
+  return x;
+}
 double log_det_from_chol3(const Mat3& l);
 // Inverse and log determinant of a symmetric positive definite matrix; false when it is not positive definite.
 bool inverse_spd3(const Mat3& a, Mat3& inv, double& log_det);
 double log_sum_exp(const double* v, size_t n);
+// log sum_i w_i exp(v_i) for weights w_i >= 0 (a zero weight drops its term): one log for the whole sum, where
+// log_sum_exp of v_i + log w_i would take one per term.
+double log_sum_exp_weighted(const double* v, const double* w, size_t n);
 
 }  // namespace ans::motion

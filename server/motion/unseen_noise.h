@@ -27,10 +27,12 @@ JointLogLik unseen_noise_log_likelihood(const MixtureView& act, const MixtureVie
 // The odometry error y given x under the same model, as a mixture (one component per pair: the odometry-drift
 // filter scores it with the drift added). Returns the number of components written to out (room for 17 x 17)
 // and log p(x) in log_px.
+// Left uninitialised on purpose: callers keep 17 x 17 of them per step, and conditional_odometry writes each one
+// it counts.
 struct ConditionalComponent {
-  double log_w = 0.0;
-  Vec3 mean{};
-  Mat3 cov{};
+  double log_w;
+  Vec3 mean;
+  Mat3 cov;
 };
 int conditional_odometry(const MixtureView& act, const MixtureView& odo, const Vec3& x, const Vec3& d1, const Vec3& d2,
                          const Mat3& V, ConditionalComponent* out, double& log_px);

@@ -88,6 +88,98 @@ TEST(UnseenNoise, EqualsTheJointGaussianForOneComponentEach) {
   }
 }
 
+// Mixtures with per-component scales and an extra mode, against the 6-D Gaussians of every pair summed in Eigen.
+// Every fourth trial gives the odometry a covariance 1e4 times smaller than the unseen noise, where the blockwise
+// factorisation must stay as accurate as the 6-D one.
+TEST(UnseenNoise, EqualsTheSumOverPairsForScaledMixturesWithAnExtraMode) {
+  Rng rng = make_rng(11, 0);
+  std::normal_distribution<double> n01;
+  std::uniform_real_distribution<double> u01(0.2, 1.0);
+  for (int trial = 0; trial < 40; ++trial) {
+    const bool tiny = trial % 4 == 3;
+    Gmm3 a, b;
+    for (int k = 0; k < 1 + trial % 3; ++k) {
+      a.components.push_back(random_gaussian(rng, 0.01));
+      a.components.back().weight = u01(rng);
+    }
+    for (int k = 0; k < 1 + (trial / 3) % 3; ++k) {
+      b.components.push_back(random_gaussian(rng, tiny ? 4e-5 : 0.003));
+      b.components.back().weight = u01(rng);
+    }
+    for (Gmm3* g : {&a, &b}) {
+      double w = 0;
+      for (const auto& c : g->components) w += c.weight;
+      for (auto& c : g->components) c.weight /= w;
+      g->finalize("mixture");
+    }
+    const Gaussian3 extra = random_gaussian(rng, 0.02);
+    MixtureView va{&a}, vb{&b};
+    for (size_t i = 0; i < 3; ++i) {
+      va.scale[i] = 0.5 + u01(rng);
+      vb.scale[i] = 0.5 + u01(rng);
+    }
+    if (trial % 2 == 0) {
+      va.extra = &extra;
+      va.extra_w = 0.1;
+    }
+    Vec3 x, y, d1, d2;
+    Mat3 V{};
+    for (size_t i = 0; i < 3; ++i) {
+      x[i] = a.components[0].mean[i] + n01(rng) * 0.01;
+      y[i] = b.components[0].mean[i] + n01(rng) * (tiny ? 4e-5 : 0.003);
+      d1[i] = 1.0 + 0.1 * n01(rng);
+      d2[i] = 1.0 + 0.05 * n01(rng);
+      V[i * 4] = std::pow(0.004 * (1 + std::abs(n01(rng))), 2);
+    }
+    V[1] = V[3] = 0.4 * std::sqrt(V[0] * V[4]);
+    const JointLogLik got = unseen_noise_log_likelihood(va, vb, x, y, d1, d2, V);
+
+    // The components as the view scales them, then every pair's 6-D Gaussian.
+    const auto scaled = [](const MixtureView& m) {
+      std::vector<std::pair<double, Gaussian3>> out;
+      const double keep = m.extra ? 1.0 - m.extra_w : 1.0;
+      const auto add = [&](const Gaussian3& g, double w) {
+        Gaussian3 s = g;
+        for (size_t i = 0; i < 3; ++i)
+          for (size_t j = 0; j < 3; ++j) s.cov[i * 3 + j] *= m.scale[i] * m.scale[j];
+        out.push_back({w, s});
+      };
+      for (const auto& g : m.gmm->components) add(g, g.weight * keep);
+      if (m.extra) add(*m.extra, m.extra_w);
+      return out;
+    };
+    const auto ca = scaled(va), cb = scaled(vb);
+    std::vector<double> joint, marg;
+    for (const auto& [wa, ga] : ca) {
+      Eigen::MatrixXd C = Eigen::MatrixXd::Zero(6, 6);
+      Eigen::VectorXd m(6), v(6);
+      for (int i = 0; i < 3; ++i) {
+        v(i) = x[static_cast<size_t>(i)];
+        v(3 + i) = y[static_cast<size_t>(i)];
+        m(i) = ga.mean[static_cast<size_t>(i)];
+        for (int j = 0; j < 3; ++j) {
+          const size_t si = static_cast<size_t>(i), sj = static_cast<size_t>(j), k = si * 3 + sj;
+          C(i, j) = ga.cov[k] + d1[si] * d1[sj] * V[k];
+          C(i, 3 + j) = C(3 + j, i) = -d1[si] * d2[sj] * V[k];
+        }
+      }
+      marg.push_back(std::log(wa) + log_gauss(v.head(3), m.head(3), C.topLeftCorner(3, 3)));
+      for (const auto& [wb, gb] : cb) {
+        for (int i = 0; i < 3; ++i) {
+          m(3 + i) = gb.mean[static_cast<size_t>(i)];
+          for (int j = 0; j < 3; ++j) {
+            const size_t si = static_cast<size_t>(i), sj = static_cast<size_t>(j), k = si * 3 + sj;
+            C(3 + i, 3 + j) = gb.cov[k] + d2[si] * d2[sj] * V[k];
+          }
+        }
+        joint.push_back(std::log(wa) + std::log(wb) + log_gauss(v, m, C));
+      }
+    }
+    EXPECT_NEAR(got.total, log_sum_exp(joint.data(), joint.size()), 1e-6) << "trial " << trial;
+    EXPECT_NEAR(got.actuation, log_sum_exp(marg.data(), marg.size()), 1e-6) << "trial " << trial;
+  }
+}
+
 TEST(UnseenNoise, SampledStepsAreLikeliestUnderTheirOwnChannel) {
   // A grammar term of unseen heading noise: samples scored by the model that made them beat the same noise put in
   // the seen channel (the encoders would follow it) or in the odometry channel (the truth would not move).
