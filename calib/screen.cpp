@@ -1,6 +1,7 @@
 #include "calib/screen.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <set>
 
@@ -110,9 +111,9 @@ double score(const Basis& b, const Probe& p, const StepSet& d, uint8_t mask, int
     return gain;
   }
   const int K = b.k;
-  Eigen::VectorXd g = Eigen::VectorXd::Zero(K);
-  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(K, K);
-  Eigen::VectorXd phi(K);
+  assert(K >= 1 && K <= 3);
+  // Fixed-size sums: this runs per probe, dependence and action mask over every step.
+  double gs[3] = {}, Hs[3][3] = {}, phi[3] = {};
   int n = 0;
   for (size_t i = 0; i < d.size(); ++i) {
     if (b.block[i] < 0 || !((mask >> motion::index_of(d.steps[i].action)) & 1u)) continue;
@@ -120,18 +121,37 @@ double score(const Basis& b, const Probe& p, const StepSet& d, uint8_t mask, int
     switch (b.type) {
       case DependencyType::Numeric:
       case DependencyType::Time:
-        if (b.shape == Shape::Linear) phi << 1.0, x;
-        else if (b.shape == Shape::Step) phi << (x + b.center < b.knot ? 1.0 : 0.0), (x + b.center < b.knot ? 0.0 : 1.0);
-        else phi << 1.0, std::min(x + b.center - b.knot, 0.0), std::max(x + b.center - b.knot, 0.0);
+        if (b.shape == Shape::Linear) {
+          phi[0] = 1.0;
+          phi[1] = x;
+        } else if (b.shape == Shape::Step) {
+          phi[0] = x + b.center < b.knot ? 1.0 : 0.0;
+          phi[1] = 1.0 - phi[0];
+        } else {
+          phi[0] = 1.0;
+          phi[1] = std::min(x + b.center - b.knot, 0.0);
+          phi[2] = std::max(x + b.center - b.knot, 0.0);
+        }
         break;
-      case DependencyType::Heading: phi << std::cos(x), std::sin(x); break;
-      default: phi << 1.0; break;
+      case DependencyType::Heading:
+        phi[0] = std::cos(x);
+        phi[1] = std::sin(x);
+        break;
+      default: phi[0] = 1.0; break;
     }
-    g += phi * p.g[i];
-    H += phi * phi.transpose() * p.c[i];
+    for (int r = 0; r < K; ++r) {
+      gs[r] += phi[r] * p.g[i];
+      for (int c = 0; c <= r; ++c) Hs[r][c] += phi[r] * phi[c] * p.c[i];
+    }
     ++n;
   }
   if (n < min_steps * K) return 0.0;
+  Eigen::VectorXd g(K);
+  Eigen::MatrixXd H(K, K);
+  for (int r = 0; r < K; ++r) {
+    g[r] = gs[r];
+    for (int c = 0; c <= r; ++c) H(r, c) = H(c, r) = Hs[r][c];
+  }
   Eigen::LLT<Eigen::MatrixXd> llt(-H);
   if (llt.info() != Eigen::Success) return 0.0;
   const Eigen::VectorXd beta = llt.solve(g);
