@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <map>
 
 #include "calib/base_fit.h"
 #include "calib/diagnose.h"
@@ -21,13 +22,18 @@ namespace {
 Diagnosis diagnose_mechanisms(const std::vector<mech::Mechanism>& hidden, uint64_t seed, int max_effects,
                               bool base_uncertainty = true) {
   const mech::Robot robot;
-  mech::Scenario null_run;
-  null_run.episodes = 60;
-  null_run.seed = 5000 + seed;
-  const auto null_log = mech::generate(robot, null_run);
-  const auto base = refit_base(motion::MotionModel::builtin("ideal"),
-                               make_step_set(null_log, std::vector<bool>(null_log.episodes.size(), true)))
-                        .model;
+  // The base depends only on the seed: the mechanisms of one test share it, refitted once.
+  static std::map<uint64_t, motion::MotionModel> bases;
+  if (!bases.count(seed)) {
+    mech::Scenario null_run;
+    null_run.episodes = 60;
+    null_run.seed = 5000 + seed;
+    const auto null_log = mech::generate(robot, null_run);
+    bases.emplace(seed, refit_base(motion::MotionModel::builtin("ideal"),
+                                   make_step_set(null_log, std::vector<bool>(null_log.episodes.size(), true)))
+                            .model);
+  }
+  const motion::MotionModel& base = bases.at(seed);
   mech::Scenario s;
   s.hidden = hidden;
   s.episodes = 90;
