@@ -99,7 +99,10 @@ std::vector<Effect> candidate_effects(const motion::MotionModel& model, const St
     if (g == 1 || g == 2 || g == 4)
       for (Target t : {Target::Actuation, Target::Odometry}) out.push_back(make(EffectKind::Mixture, t, g, DependencyType::None));
   }
-  out.push_back(make(EffectKind::OdometryDrift, Target::Odometry, 7, DependencyType::None));
+  // A model holds at most one drift (MotionModel::validate): none is offered beside one already there.
+  const bool has_drift = std::any_of(model.effects.begin(), model.effects.end(),
+                                     [](const Effect& e) { return e.kind == EffectKind::OdometryDrift; });
+  if (!has_drift) out.push_back(make(EffectKind::OdometryDrift, Target::Odometry, 7, DependencyType::None));
   for (auto& e : out) e.values.assign(static_cast<size_t>(e.blocks() * e.params_per_block()), 0.0);
   // The grammar, screened by score tests: the best overall and the best mean and spread change of each dependence.
   const auto screened = screen_grammar(model, train);

@@ -218,3 +218,19 @@ TEST(Diagnose, SaysWhenTwoCovariatesCannotBeToldApart) {
   ASSERT_GE(d.ladder.size(), 2u);
   EXPECT_LT(d.ladder[1].heldout_nll_per_step, d.ladder[0].heldout_nll_per_step);
 }
+
+TEST(Diagnose, OffersNoSecondDriftBesideOneTheModelHas) {
+  // A model holds at most one odometry drift: offered beside one, the candidate could only fail to fit (it did,
+  // as a "candidate failed" warning on every rung after a drift on the real logs).
+  const auto like = synth::make_like({{"floor", true, {"tile", "carpet"}}}, 6, 50, 4);
+  const auto log = simulate(motion::MotionModel::builtin("locobot"), like, 4);
+  const StepSet train = make_step_set(log, std::vector<bool>(log.episodes.size(), true));
+  const auto drifts = [](const std::vector<motion::Effect>& c) {
+    return std::count_if(c.begin(), c.end(), [](const motion::Effect& e) { return e.kind == motion::EffectKind::OdometryDrift; });
+  };
+  motion::MotionModel model = motion::MotionModel::builtin("locobot");
+  EXPECT_EQ(drifts(candidate_effects(model, train, {})), 1);
+  model.effects.push_back(motion::Effect::from_json(J(R"({"effect":"odometry_drift","values":[[1e-4,1e-4,1e-4]]})")));
+  model.validate();
+  EXPECT_EQ(drifts(candidate_effects(model, train, {})), 0);
+}
