@@ -200,8 +200,14 @@ std::vector<Candidate> score_candidates(const motion::MotionModel& model, const 
   const auto work = [&] {
     for (size_t i = next++; i < templates.size(); i = next++) {
       try {
-        out[i] = score_fitted(model, fit_effect(model, templates[i], train, base_train), train, heldout, base_train,
-                              base_held, opt);
+        FittedEffect fit = fit_effect(model, templates[i], train, base_train);
+        // A template with values is a start the screen found far from zero (a slope under a sharp base
+        // component, screen.h), where Newton from zero stops at the nearest bump: the better of the two fits.
+        if (std::any_of(templates[i].values.begin(), templates[i].values.end(), [](double v) { return v != 0.0; })) {
+          FittedEffect from_start = fit_effect(model, templates[i], train, base_train, true);
+          if (from_start.delta_ll > fit.delta_ll) fit = std::move(from_start);
+        }
+        out[i] = score_fitted(model, std::move(fit), train, heldout, base_train, base_held, opt);
       } catch (const std::exception& e) {
         errors[i] = templates[i].label() + ": " + e.what();
         out[i].delta_bic = 1e300;

@@ -28,6 +28,7 @@ struct Probe {
   // mixture component the likelihood is flat at zero and a large change (6 % on every turn) rises only where its
   // steps reach that component, which the derivatives cannot see. Gains of constant changes per level only.
   std::vector<std::vector<double>> far;
+  std::vector<double> far_size;  // the change of each far entry
 };
 
 Effect term(Channel ch, Form f, int comp, uint8_t mask, DependencyType d) {
@@ -85,10 +86,61 @@ std::vector<double> far_gains(const Basis& b, const Probe& p, const StepSet& d, 
   return best;
 }
 
+// The best gain of a slope alone along a numeric column (zero at its centre, where the constant change is scored
+// on its own): each step's log-likelihood change at its own size beta x_i, interpolated between the probe's far
+// sizes (and zero), for slopes that take the farthest step to each far size. Under a sharp base component the
+// derivatives at zero see nothing of a gain of +-4 % along a battery's voltage, and -H need not even be definite.
+// beta: the best slope (0 when none gains).
+double far_slope_gain(const Basis& b, const Probe& p, const StepSet& d, uint8_t mask, double& beta_best) {
+  beta_best = 0.0;
+  if (p.far.empty()) return 0.0;
+  std::vector<size_t> order(p.far.size());
+  for (size_t j = 0; j < order.size(); ++j) order[j] = j;
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t c) { return p.far_size[a] < p.far_size[c]; });
+  // The grid: sorted sizes with zero (no change, no gain) in its place; row -1 stands for zero.
+  std::vector<double> size;
+  std::vector<int> row;
+  for (size_t j : order) {
+    if (p.far_size[j] > 0.0 && (size.empty() || size.back() < 0.0)) size.push_back(0.0), row.push_back(-1);
+    size.push_back(p.far_size[j]);
+    row.push_back(static_cast<int>(j));
+  }
+  double x_far = 0.0;
+  std::vector<size_t> steps;
+  for (size_t i = 0; i < d.size(); ++i) {
+    if (b.block[i] < 0 || !((mask >> motion::index_of(d.steps[i].action)) & 1u)) continue;
+    steps.push_back(i);
+    x_far = std::max(x_far, std::abs(b.x[i]));
+  }
+  if (!(x_far > 0.0)) return 0.0;
+  const auto value = [&](size_t k, size_t i) { return row[k] < 0 ? 0.0 : p.far[static_cast<size_t>(row[k])][i]; };
+  double best = 0.0;
+  for (size_t t = 0; t < size.size(); ++t) {
+    if (row[t] < 0) continue;
+    const double beta = size[t] / x_far;
+    double sum = 0.0;
+    for (size_t i : steps) {
+      const double delta = beta * b.x[i];
+      const size_t hi = static_cast<size_t>(std::upper_bound(size.begin(), size.end(), delta) - size.begin());
+      if (hi == 0) sum += value(0, i);
+      else if (hi == size.size()) sum += value(size.size() - 1, i);
+      else {
+        const double w = (delta - size[hi - 1]) / (size[hi] - size[hi - 1]);
+        sum += (1.0 - w) * value(hi - 1, i) + w * value(hi, i);
+      }
+    }
+    if (sum > best) best = sum, beta_best = beta;
+  }
+  return best;
+}
+
 // Gain of the best-fitting parameters under the quadratic model, over steps of `mask`; for a constant change per
 // level, at least what one of the far sizes gains.
-double score(const Basis& b, const Probe& p, const StepSet& d, uint8_t mask, int min_steps, int& params) {
+// slope_start: where the far slope beat the quadratic model, its slope, for the fit to start from (else 0).
+double score(const Basis& b, const Probe& p, const StepSet& d, uint8_t mask, int min_steps, int& params,
+             double& slope_start) {
   params = 0;
+  slope_start = 0.0;
   const bool one_sided = p.form == Form::Noise && p.channel == Channel::Unseen;
   if (b.diagonal) {
     const size_t L = b.levels.size();
@@ -152,12 +204,24 @@ double score(const Basis& b, const Probe& p, const StepSet& d, uint8_t mask, int
     g[r] = gs[r];
     for (int c = 0; c <= r; ++c) H(r, c) = H(c, r) = Hs[r][c];
   }
+  const bool slope = (b.type == DependencyType::Numeric || b.type == DependencyType::Time) && b.shape == Shape::Linear;
+  double far_beta = 0.0;
+  const double far_slope = slope ? far_slope_gain(b, p, d, mask, far_beta) : 0.0;
   Eigen::LLT<Eigen::MatrixXd> llt(-H);
-  if (llt.info() != Eigen::Success) return 0.0;
+  if (llt.info() != Eigen::Success) {
+    if (!(far_slope > 0.0)) return 0.0;
+    params = K;
+    slope_start = far_beta;
+    return far_slope;
+  }
   const Eigen::VectorXd beta = llt.solve(g);
   if (one_sided && beta[0] <= 0.0 && K == 1) return 0.0;
   params = K + (b.shape != Shape::Linear ? 1 : 0);
   const double quadratic = 0.5 * g.dot(beta);
+  if (slope) {
+    if (far_slope > quadratic) slope_start = far_beta;
+    return std::max(quadratic, far_slope);
+  }
   if (b.type != DependencyType::None) return quadratic;
   const auto far = far_gains(b, p, d, mask, 1);
   return far.empty() ? quadratic : std::max(quadratic, far[0]);
@@ -173,13 +237,13 @@ std::vector<ScreenedCandidate> screen_grammar(const motion::MotionModel& model, 
   // Probes along each elementary direction, on every step.
   std::vector<Probe> probes;
   for (Channel ch : {Channel::Seen, Channel::Unseen, Channel::Odometry}) {
-    for (int c = 0; c < 3; ++c) probes.push_back({ch, Form::Offset, c, 0, {}, {}, {}});
+    for (int c = 0; c < 3; ++c) probes.push_back({ch, Form::Offset, c, 0, {}, {}, {}, {}});
     // A scale of the heading alone too, of the turns: a gain on the turns (a wrong track width, a gyro's scale
     // error) is + on turn_left and - on turn_right, which no single offset of both is, and a scale of all three
     // components also moves x and y. (x alone is an offset where a step has one commanded length.)
-    for (int c : {-1, 2}) probes.push_back({ch, Form::Scale, c, 0, {}, {}, {}});
-    for (int c = 0; c < 3; ++c) probes.push_back({ch, Form::Noise, c, 0, {}, {}, {}});
-    probes.push_back({ch, Form::Noise, -1, 0, {}, {}, {}});
+    for (int c : {-1, 2}) probes.push_back({ch, Form::Scale, c, 0, {}, {}, {}, {}});
+    for (int c = 0; c < 3; ++c) probes.push_back({ch, Form::Noise, c, 0, {}, {}, {}, {}});
+    probes.push_back({ch, Form::Noise, -1, 0, {}, {}, {}, {}});
   }
   for (Probe& p : probes) {
     p.h = probe_step(p.channel, p.form, p.component);
@@ -206,6 +270,7 @@ std::vector<ScreenedCandidate> screen_grammar(const motion::MotionModel& model, 
           auto l = lls_with(model, e, sign * k * p.h, train);
           for (size_t i = 0; i < N; ++i) l[i] = std::isfinite(l[i]) ? l[i] - base[i] : -1e6;
           p.far.push_back(std::move(l));
+          p.far_size.push_back(sign * k * p.h);
         }
     }
   }
@@ -341,7 +406,8 @@ std::vector<ScreenedCandidate> screen_grammar(const motion::MotionModel& model, 
                              ((b.type == DependencyType::Numeric || b.type == DependencyType::Time) && b.shape != Shape::Step)))
           continue;  // an unseen noise sd varies by level or regime, not along a line
         int params = 0;
-        const double gain = score(b, p, train, mask, opt.min_block_steps, params);
+        double slope_start = 0.0;
+        const double gain = score(b, p, train, mask, opt.min_block_steps, params, slope_start);
         if (params == 0) continue;
         ScreenedCandidate c;
         c.effect = term(p.channel, p.form, p.component, mask, b.type);
@@ -360,6 +426,8 @@ std::vector<ScreenedCandidate> screen_grammar(const motion::MotionModel& model, 
         }
         c.effect.values.assign(static_cast<size_t>(c.effect.blocks() * c.effect.params_per_block()), 0.0);
         c.approx_gain = gain;
+        // A slope the derivatives missed: the fit also starts from it (score_candidates).
+        if (slope_start != 0.0) c.effect.values = {0.0, slope_start};
         c.num_params = params;
         c.approx_bic = params * ln_n - 2.0 * gain;
         out.push_back(std::move(c));
