@@ -158,9 +158,34 @@ std::string with_plant(const Plant& plant, uint32_t seed) {
   return out.str();
 }
 
+// ANS_REAL_KEEP=<folder>: the planted log split as the tests split it and the base, for `ans calib diagnose
+// --model <plant>_<seed>_base.json --log <plant>_<seed>_train.csv --heldout <plant>_<seed>_heldout.csv`.
+void keep_for_the_cli(const Plant& plant, uint32_t seed, const std::string& text) {
+  const char* dir = std::getenv("ANS_REAL_KEEP");
+  if (!dir || !*dir) return;
+  const std::string stem = std::string(dir) + "/" + plant.name + "_" + std::to_string(seed);
+  std::istringstream in(text);
+  std::string line, header, episode;
+  std::getline(in, header);
+  std::ostringstream train, held;
+  train << header << "\n";
+  held << header << "\n";
+  int index = -1;
+  while (std::getline(in, line)) {
+    const std::string ep = line.substr(0, line.find(','));
+    if (ep != episode) episode = ep, ++index;
+    (index % 3 == 0 ? held : train) << line << "\n";  // every_third()
+  }
+  write_text_file(stem + "_train.csv", train.str());
+  write_text_file(stem + "_heldout.csv", held.str());
+  base_from_dataset6().save(stem + "_base.json");
+}
+
 Diagnosis diagnose_planted(const Plant& plant, uint32_t seed, int max_effects) {
   const auto path = ans::testing::scratch_path("mrclam7_" + plant.name + "_" + std::to_string(seed) + ".csv");
-  write_text_file(path, with_plant(plant, seed));
+  const std::string text = with_plant(plant, seed);
+  keep_for_the_cli(plant, seed, text);
+  write_text_file(path, text);
   const MeasurementLog log = read_logs({path.string()}, false);
   DiagnoseOptions opt;
   opt.max_effects = max_effects;
@@ -264,6 +289,33 @@ TEST(RealLogs, ADependenceOnADecoyDrawnPerEpisodeIsDroppedAndTheFloorIsKept) {
       "values": [[0], [0]]})", flat);
   EXPECT_TRUE(floor.significant);
   EXPECT_FALSE(flat.has_value()) << "the slip by floor lost its dependence to " << flat->fit.effect.label();
+}
+
+// A motor gain of +-4 % along the battery's voltage, which the encoders see. On this draw of the columns (the
+// second of the table's) the derivatives at zero under the base's sharp forward component saw nothing of the
+// linear change (-H not even definite), the fit from zero stopped at -3989, and an odometry drift of every action
+// (-21975) came first. The screen now scores a slope at its far sizes too and the fit also starts from the best.
+TEST(RealLogs, AGainAlongTheBatteryVoltageUnderASharpBaseIsScreenedAtItsFarSlope) {
+  const Diagnosis d = diagnose_planted(plants()[2], 12, 1);
+  ASSERT_TRUE(d.missing_effect_found) << d.conclusion;
+  const motion::Effect& e = d.fitted.effects.back();
+  EXPECT_EQ(e.channel, motion::Channel::Seen) << e.label();
+  EXPECT_EQ(e.depends_on, "battery_v") << e.label();
+  EXPECT_EQ(e.shape, motion::Shape::Linear) << e.label();
+  EXPECT_TRUE(e.form == motion::Form::Offset || e.form == motion::Form::Scale) << e.label();
+  // 4 % per volt: of all three components as a scale, or of the mean 29.5 mm forward step (1.2 mm) as an offset.
+  if (e.form == motion::Form::Scale) {
+    EXPECT_NEAR(e.values[1], 0.04, 0.01) << e.label();
+  } else if (e.component == 0) {
+    EXPECT_NEAR(e.values[1], 0.0012, 0.0004) << e.label();
+  }
+  std::printf("  %s %s\n", e.label().c_str(), e.to_json()["values"].dump().c_str());
+  bool drift_candidate = false;
+  for (const auto& c : d.candidates)
+    if (c.fit.effect.kind == motion::EffectKind::OdometryDrift) drift_candidate = c.delta_bic > d.candidates[0].delta_bic;
+  EXPECT_TRUE(drift_candidate) << "the drift is still a candidate, behind the gain";
+  EXPECT_LT(d.ladder[1].heldout_nll_per_step, d.ladder[0].heldout_nll_per_step);
+  print_ladder(d);
 }
 
 // Causes planted in the real motion (plants()), each over ANS_REAL_SEEDS draws of the columns (default 1;
