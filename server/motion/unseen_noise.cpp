@@ -137,7 +137,8 @@ int conditional_odometry(const MixtureView& act, const MixtureView& odo, const V
                          const Mat3& V, ConditionalComponent* out, double& log_px) {
   Prepared pa[17], pb[17];
   const int na = prepare(act, pa), nb = prepare(odo, pb);
-  double marg[17];
+  double marg[17], log_wb[17];  // the odometry weights' logs, once, not per pair
+  for (int b = 0; b < nb; ++b) log_wb[b] = std::log(pb[b].w);
   Mat3 mi[17];
   Vec3 da[17];
   int ok[17];
@@ -172,7 +173,7 @@ int conditional_odometry(const MixtureView& act, const MixtureView& odo, const V
       }
     for (int b = 0; b < nb; ++b) {
       ConditionalComponent& c = out[n++];
-      c.log_w = marg[a] - log_px + std::log(pb[b].w);
+      c.log_w = marg[a] - log_px + log_wb[b];
       for (size_t i = 0; i < 3; ++i) {
         c.mean[i] = pb[b].mean[i] + shift[i];
         for (size_t k = 0; k < 3; ++k)
