@@ -75,10 +75,15 @@ double Gaussian3::log_pdf(const Vec3& y, double scale) const {
   return log_norm - 3.0 * std::log(scale) - 0.5 * mahalanobis2(y, scale);
 }
 
-double Gaussian3::log_pdf(const Vec3& y, const Vec3& scale) const {
+// log N(y; mean, D cov D) without the scales' log |det D| (which a mixture adds once for all its components).
+double Gaussian3::log_pdf_unscaled_det(const Vec3& y, const Vec3& scale) const {
   const Vec3 d{(y[0] - mean[0]) / scale[0], (y[1] - mean[1]) / scale[1], (y[2] - mean[2]) / scale[2]};
   const Vec3 z = solve_lower3(chol, d);
-  return log_norm - std::log(scale[0] * scale[1] * scale[2]) - 0.5 * (z[0] * z[0] + z[1] * z[1] + z[2] * z[2]);
+  return log_norm - 0.5 * (z[0] * z[0] + z[1] * z[1] + z[2] * z[2]);
+}
+
+double Gaussian3::log_pdf(const Vec3& y, const Vec3& scale) const {
+  return log_pdf_unscaled_det(y, scale) - std::log(scale[0] * scale[1] * scale[2]);
 }
 
 Vec3 Gaussian3::transform(const Vec3& z, const Vec3& scale) const {
@@ -112,22 +117,17 @@ double Gmm3::log_pdf(const Vec3& y, double scale, const Gaussian3* extra, double
 }
 
 double Gmm3::log_pdf(const Vec3& y, const Vec3& scale, const Gaussian3* extra, double extra_w) const {
-  // Each component's log N without the scales' shared log determinant, which is added once.
+  // The scales' shared log determinant is added once, not per component.
   std::array<double, 17> terms, weights;
   const double keep = extra ? 1.0 - extra_w : 1.0;
-  const Vec3 inv{1.0 / scale[0], 1.0 / scale[1], 1.0 / scale[2]};
-  const auto term = [&](const Gaussian3& c) {
-    const Vec3 z = solve_lower3(c.chol, {(y[0] - c.mean[0]) * inv[0], (y[1] - c.mean[1]) * inv[1], (y[2] - c.mean[2]) * inv[2]});
-    return c.log_norm - 0.5 * (z[0] * z[0] + z[1] * z[1] + z[2] * z[2]);
-  };
   size_t n = 0;
   for (const auto& c : components) {
     weights[n] = c.weight * keep;
-    terms[n++] = term(c);
+    terms[n++] = c.log_pdf_unscaled_det(y, scale);
   }
   if (extra && extra_w > 0.0) {
     weights[n] = extra_w;
-    terms[n++] = term(*extra);
+    terms[n++] = extra->log_pdf_unscaled_det(y, scale);
   }
   return log_sum_exp_weighted(terms.data(), weights.data(), n) - std::log(std::abs(scale[0] * scale[1] * scale[2]));
 }

@@ -30,6 +30,8 @@ struct Gaussian3 {
   double log_pdf(const Vec3& y, double scale) const;
   // log N(y; mean, D cov D) with D = diag(scale): a noise scale per component.
   double log_pdf(const Vec3& y, const Vec3& scale) const;
+  // The same without - log |scale_0 scale_1 scale_2|.
+  double log_pdf_unscaled_det(const Vec3& y, const Vec3& scale) const;
   // mean + scale * chol * z for standard normal z.
   Vec3 transform(const Vec3& z, double scale) const;
   Vec3 transform(const Vec3& z, const Vec3& scale) const;
