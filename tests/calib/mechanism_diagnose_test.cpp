@@ -180,10 +180,11 @@ TEST(MechanismDiagnosis, TheLadderFindsTwoAndThreeSimultaneousCauses) {
       named += any;
       if (!any) std::printf("%s: %s not in the ladder\n", names.c_str(), std::string(mech::name(m)).c_str());
     }
-    // Two causes: both; three: all three (seed 300). Other seeds (ANS_MECH_COMPOUND_SEED) may lose one: on 301 the
-    // wrong track width is named unseen / none, with the battery's dependence found only after it
-    // (docs/CALIBRATION.md, Limits).
-    const bool default_seed = env_int("ANS_MECH_COMPOUND_SEED", 300) == 300;
+    // Two causes: both; three: all three (seeds 300-302; ctest runs 300). On 301 the wrong track width was named
+    // unseen / none up to the eleventh session's code (docs/CALIBRATION.md, Limits). Other seeds
+    // (ANS_MECH_COMPOUND_SEED) may lose one.
+    const int seed = env_int("ANS_MECH_COMPOUND_SEED", 300);
+    const bool default_seed = seed >= 300 && seed <= 302;
     EXPECT_GE(named, default_seed ? static_cast<int>(hidden.size()) : 2) << names << ": " << got;
     // Each rung lowers the held-out NLL.
     for (size_t r = 1; r < d.ladder.size(); ++r)

@@ -13,43 +13,23 @@
 
 #include <nlohmann/json.hpp>
 
-#include "calib/base_fit.h"
 #include "calib/diagnose.h"
 #include "calib/refine.h"
 #include "common/files.h"
 #include "tests/calib/claims.h"
+#include "tests/calib/planted.h"
 #include "tests/support/scratch.h"
 
 using namespace ans;
 using namespace ans::calib;
+using namespace ans::calib::planted;
 
 namespace {
 
 std::string fixture(const std::string& name) { return std::string(ANS_SOURCE_DIR) + "/tests/calib/data/mrclam/" + name; }
 
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> out;
-  std::istringstream in(line);
-  for (std::string cell; std::getline(in, cell, ',');) out.push_back(cell);
-  return out;
-}
-
-// Every third episode held out.
-std::vector<bool> every_third(const MeasurementLog& log) {
-  std::vector<bool> held(log.episodes.size());
-  for (size_t e = 0; e < held.size(); ++e) held[e] = e % 3 == 0;
-  return held;
-}
-
 const motion::MotionModel& base_from_dataset6() {
-  static const motion::MotionModel base = [] {
-    const MeasurementLog log = read_logs({fixture("mrclam6.csv.gz")}, false);
-    BaseFitOptions opt;
-    opt.max_components = 2;  // keeps the tests quick (4 by default: the same findings, ~3x the time)
-    return refit_base(motion::MotionModel::builtin("ideal"),
-                      make_step_set(log, std::vector<bool>(log.episodes.size(), true)), opt)
-        .model;
-  }();
+  static const motion::MotionModel base = refit_base_of(fixture("mrclam6.csv.gz"));
   return base;
 }
 
@@ -57,147 +37,23 @@ bool depends_on_previous_action(const motion::Effect& e) {
   return e.dependency == motion::DependencyType::PreviousAction || e.dependency == motion::DependencyType::ActionPrevious;
 }
 
-void print_ladder(const Diagnosis& d) {
-  for (const auto& r : d.ladder)
-    std::printf("  %-70s dBIC %9.1f  held-out NLL/step %.4f  drift@50 %.3f m\n", r.added.empty() ? "(base)" : r.added.c_str(),
-                r.delta_bic, r.heldout_nll_per_step, r.drift50_m);
+// The robots' model as a user who calibrated them on dataset 6 holds it: the refitted base and the first rungs of
+// its own diagnosis (the windows' forward hinge on cmd_v, the reversal lag, an unseen mode of every action;
+// ANS_REAL_CAL_RUNGS, default 3). A change planted later is what that model lacks, ahead of the real structure
+// the bare base also lacks.
+const motion::MotionModel& calibrated_on_dataset6() {
+  static const motion::MotionModel model = [] {
+    const MeasurementLog log = read_logs({fixture("mrclam6.csv.gz")}, false);
+    DiagnoseOptions opt;
+    opt.max_effects = env_int("ANS_REAL_CAL_RUNGS", 3);
+    return diagnose(base_from_dataset6(), log, every_third(log), opt).fitted;
+  }();
+  return model;
 }
 
-// Columns drawn per episode of dataset 7, so that a planted cause has a covariate and the others are decoys.
-struct EpisodeColumns {
-  std::string floor, zone;  // tile / carpet; a / b / c
-  double payload_kg = 0, battery_v = 12, humidity = 50;
-};
-
-// A cause planted in the real motion: it changes the window's truth increment `u` and, when the encoders would see
-// it, the odometry increment `v` (here the commands integrated) of one step; `truth` is what diagnose should name.
-struct Plant {
-  std::string name;
-  mech::Truth truth;
-  std::function<void(const EpisodeColumns&, const std::string& action, Pose2& u, Pose2& v)> apply;
-};
-
-std::vector<Plant> plants() {
-  return {
-      // 10 % less travel on carpet (29.5 mm of the mean forward step), the commands unchanged.
-      {"carpet_slip", {"unseen", "floor", "mean", "x", {"forward"}},
-       [](const EpisodeColumns& c, const std::string& a, Pose2& u, Pose2&) {
-         if (c.floor == "carpet" && a == "forward") u.x *= 0.9;
-       }},
-      // A load off centre yaws each forward step by 3 mrad per kg (0 to 4 kg), unseen by the commands.
-      {"payload_pull", {"unseen", "payload_kg", "mean", "theta", {"forward"}},
-       [](const EpisodeColumns& c, const std::string& a, Pose2& u, Pose2&) {
-         if (a == "forward") u.theta += 0.003 * c.payload_kg;
-       }},
-      // Motor gain with battery voltage, +-4 % over 11-13 V, which the encoders (the odometry) see.
-      {"battery_gain", {"seen", "battery_v", "mean", "", {}},
-       [](const EpisodeColumns& c, const std::string&, Pose2& u, Pose2& v) {
-         const double g = 1.0 + 0.04 * (c.battery_v - 12.0);
-         u = Pose2{u.x * g, u.y * g, u.theta * g};
-         v = Pose2{v.x * g, v.y * g, v.theta * g};
-       }},
-      // The odometry over-reports every turn by 6 % (a wrong track width), the motion unchanged.
-      {"odometry_turn_gain", {"odometry", "none", "mean", "theta", {"turn_left", "turn_right"}},
-       [](const EpisodeColumns&, const std::string& a, Pose2&, Pose2& v) {
-         if (a != "forward") v.theta *= 1.06;
-       }},
-      // Nothing planted: the drawn columns are all decoys, and no rung may depend on one.
-      {"null", {}, [](const EpisodeColumns&, const std::string&, Pose2&, Pose2&) {}},
-  };
-}
-
-const std::vector<std::string> kDrawnColumns = {"floor", "zone", "payload_kg", "battery_v", "humidity"};
-
-// Dataset 7 with the drawn columns and `plant` applied: the truth and the odometry re-integrated from their
-// changed increments.
-std::string with_plant(const Plant& plant, uint32_t seed) {
-  std::istringstream in(read_text_or_gz_file(fixture("mrclam7.csv.gz")));
-  std::ostringstream out;
-  out.precision(9);
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
-  std::string line, episode;
-  EpisodeColumns cols;
-  Pose2 truth_before, odom_before, truth_planted, odom_planted;
-  bool header = true;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    if (header) {
-      out << line;
-      for (const auto& c : kDrawnColumns) out << "," << c;
-      out << "\n";
-      header = false;
-      continue;
-    }
-    auto c = split(line);
-    const Pose2 truth{std::stod(c[3]), std::stod(c[4]), std::stod(c[5])};
-    const Pose2 odom{std::stod(c[6]), std::stod(c[7]), std::stod(c[8])};
-    if (c[0] != episode) {
-      episode = c[0];
-      cols.floor = rng() % 2 ? "carpet" : "tile";
-      cols.zone = std::string(1, static_cast<char>('a' + rng() % 3));
-      cols.payload_kg = 4.0 * unit(rng);
-      cols.battery_v = 11.0 + 2.0 * unit(rng);
-      cols.humidity = 20.0 + 60.0 * unit(rng);
-      truth_planted = truth;
-      odom_planted = odom;
-    } else {
-      Pose2 u = truth_before.between(truth), v = odom_before.between(odom);
-      plant.apply(cols, c[2], u, v);
-      truth_planted = truth_planted * u;
-      odom_planted = odom_planted * v;
-    }
-    truth_before = truth;
-    odom_before = odom;
-    out << c[0] << "," << c[1] << "," << c[2] << "," << truth_planted.x << "," << truth_planted.y << ","
-        << truth_planted.theta << "," << odom_planted.x << "," << odom_planted.y << "," << odom_planted.theta;
-    for (size_t k = 9; k < c.size(); ++k) out << "," << c[k];
-    out << "," << cols.floor << "," << cols.zone << "," << cols.payload_kg << "," << cols.battery_v << ","
-        << cols.humidity << "\n";
-  }
-  return out.str();
-}
-
-// ANS_REAL_KEEP=<folder>: the planted log split as the tests split it and the base, for `ans calib diagnose
-// --model <plant>_<seed>_base.json --log <plant>_<seed>_train.csv --heldout <plant>_<seed>_heldout.csv`.
-void keep_for_the_cli(const Plant& plant, uint32_t seed, const std::string& text) {
-  const char* dir = std::getenv("ANS_REAL_KEEP");
-  if (!dir || !*dir) return;
-  const std::string stem = std::string(dir) + "/" + plant.name + "_" + std::to_string(seed);
-  std::istringstream in(text);
-  std::string line, header, episode;
-  std::getline(in, header);
-  std::ostringstream train, held;
-  train << header << "\n";
-  held << header << "\n";
-  int index = -1;
-  while (std::getline(in, line)) {
-    const std::string ep = line.substr(0, line.find(','));
-    if (ep != episode) episode = ep, ++index;
-    (index % 3 == 0 ? held : train) << line << "\n";  // every_third()
-  }
-  write_text_file(stem + "_train.csv", train.str());
-  write_text_file(stem + "_heldout.csv", held.str());
-  base_from_dataset6().save(stem + "_base.json");
-}
-
-Diagnosis diagnose_planted(const Plant& plant, uint32_t seed, int max_effects) {
-  const auto path = ans::testing::scratch_path("mrclam7_" + plant.name + "_" + std::to_string(seed) + ".csv");
-  const std::string text = with_plant(plant, seed);
-  keep_for_the_cli(plant, seed, text);
-  write_text_file(path, text);
-  const MeasurementLog log = read_logs({path.string()}, false);
-  DiagnoseOptions opt;
-  opt.max_effects = max_effects;
-  return diagnose(base_from_dataset6(), log, every_third(log), opt);
-}
-
-// The effects the ladder added, first rung first.
-std::vector<const motion::Effect*> rungs(const Diagnosis& d) {
-  std::vector<const motion::Effect*> out;
-  for (size_t k = d.fitted.effects.size() - (d.ladder.size() - 1); k < d.fitted.effects.size(); ++k)
-    out.push_back(&d.fitted.effects[k]);
-  return out;
+Diagnosis diagnose_planted(const Plant& plant, uint32_t seed, int max_effects, bool calibrated = false) {
+  return planted::diagnose_planted(plant, seed, max_effects, fixture("mrclam7.csv.gz"),
+                                   calibrated ? calibrated_on_dataset6() : base_from_dataset6());
 }
 
 }  // namespace
@@ -258,7 +114,7 @@ TEST(RealLogs, ASlipPlantedInRealMotionIsNamedOnItsFloorAndTheDecoysAreNot) {
 TEST(RealLogs, ADependenceOnADecoyDrawnPerEpisodeIsDroppedAndTheFloorIsKept) {
   const auto candidate = [](const Plant& plant, const std::string& effect_json, std::optional<Candidate>& flat) {
     const auto path = ans::testing::scratch_path("mrclam7_flat_" + plant.name + ".csv");
-    write_text_file(path, with_plant(plant, 11));
+    write_text_file(path, with_plant(plant, 11, fixture("mrclam7.csv.gz")));
     const MeasurementLog log = read_logs({path.string()}, false);
     const auto held = every_third(log);
     std::vector<bool> train_eps(held.size());
@@ -322,27 +178,21 @@ TEST(RealLogs, AGainAlongTheBatteryVoltageUnderASharpBaseIsScreenedAtItsFarSlope
 // ANS_REAL_TABLE=1 prints the table of docs/CALIBRATION.md). Named right: a rung of the first ANS_REAL_RUNGS
 // (default 2; the real reversal lag and the windows' structure compete) claims the plant's channel, covariate and
 // form. No rung may depend on a drawn column that is not the plant's, and the null plant names none.
+// ANS_REAL_BASE=calibrated diagnoses against calibrated_on_dataset6() instead of the bare refitted base.
 // ANS_REAL_PLANTS (comma-separated names, or "all") picks the plants; by default the odometry's turn gain (an
 // odometry cause the seen channel once took) and the null plant, to keep CI short (carpet_slip has its own test).
 TEST(RealLogs, CausesPlantedInEachChannelAreNamedAndNoDecoyIs) {
   const int seeds = env_int("ANS_REAL_SEEDS", 1), max_rungs = env_int("ANS_REAL_RUNGS", 2);
   const bool table = env_int("ANS_REAL_TABLE", 0) != 0;
-  const char* pick = std::getenv("ANS_REAL_PLANTS");
-  const std::string chosen = "," + std::string(pick && *pick ? pick : "odometry_turn_gain,null") + ",";
+  const char* base = std::getenv("ANS_REAL_BASE");
+  const bool calibrated = base && std::string(base) == "calibrated";
   int right = 0, runs = 0;
   for (const Plant& plant : plants()) {
-    if (chosen != ",all," && chosen.find("," + plant.name + ",") == std::string::npos) continue;
+    if (!chosen("ANS_REAL_PLANTS", "odometry_turn_gain,null", plant)) continue;
     for (int s = 0; s < seeds; ++s) {
-      const Diagnosis d = diagnose_planted(plant, 11 + static_cast<uint32_t>(s), max_rungs);
+      const Diagnosis d = diagnose_planted(plant, 11 + static_cast<uint32_t>(s), max_rungs, calibrated);
       ++runs;
-      bool named = plant.truth.channel.empty(), decoy = false;
-      std::string got;
-      for (const motion::Effect* e : rungs(d)) {
-        const Claim c = claim_of(*e);
-        got += c.text() + "; ";
-        if (!plant.truth.channel.empty()) named |= matches(c, plant.truth);
-        for (const auto& col : kDrawnColumns) decoy |= c.covariate == col && col != plant.truth.covariate;
-      }
+      const auto [named, decoy, got] = judge(plant, d);
       right += named && !decoy;
       EXPECT_TRUE(named) << plant.name << " seed " << s << ": " << got;
       EXPECT_FALSE(decoy) << plant.name << " seed " << s << ": a decoy in " << got;
@@ -355,4 +205,18 @@ TEST(RealLogs, CausesPlantedInEachChannelAreNamedAndNoDecoyIs) {
     }
   }
   std::printf("real logs, planted causes named right: %d / %d\n", right, runs);
+}
+
+// A load off centre that yaws each forward step by 3 mrad per kg. Against the bare base the real reversal lag takes
+// its mean and the real windows' structure keeps its slope out of ten rungs (docs/CALIBRATION.md); against the
+// model of a user who calibrated the robots first, it is the first rung, unseen, by payload_kg, a mean change.
+TEST(RealLogs, APayloadPullIsTheFirstRungAgainstTheRobotsCalibratedModel) {
+  const Plant pull = plants()[1];
+  ASSERT_EQ(pull.name, "payload_pull");
+  const Diagnosis d = diagnose_planted(pull, 11, 1, true);
+  ASSERT_TRUE(d.missing_effect_found) << d.conclusion;
+  const motion::Effect& e = d.fitted.effects.back();
+  EXPECT_TRUE(matches(claim_of(e), pull.truth)) << e.label();
+  EXPECT_LT(d.ladder[1].heldout_nll_per_step, d.ladder[0].heldout_nll_per_step);
+  print_ladder(d);
 }
