@@ -2,6 +2,8 @@
 // Causes planted in the motion of a real robot's log (its truth and odometry re-integrated from changed
 // increments), with per-episode columns drawn so that each plant has a covariate and the rest are decoys: shared by
 // the real-log tests (MRCLAM: commands as odometry; OptiOdom: wheel encoders).
+#include <gtest/gtest.h>
+
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -149,8 +151,12 @@ inline void print_ladder(const Diagnosis& d) {
 // Whether `plant` is among the comma-separated names in the environment variable `var` ("all": every plant).
 inline bool chosen(const char* var, const std::string& fallback, const Plant& plant) {
   const char* pick = std::getenv(var);
-  const std::string names = "," + std::string(pick && *pick ? pick : fallback) + ",";
-  return names == ",all," || names.find("," + plant.name + ",") != std::string::npos;
+  const std::string names = pick && *pick ? pick : fallback;
+  if (names == "all") return true;
+  std::istringstream in(names);
+  for (std::string name; std::getline(in, name, ',');)
+    if (name == plant.name) return true;
+  return false;
 }
 
 // The base a user would build from a real log: `fit --refit-base` from the ideal model, every episode.
@@ -219,6 +225,21 @@ inline Verdict judge(const Plant& plant, const Diagnosis& d) {
     for (const auto& col : kDrawnColumns) v.decoy |= c.covariate == col && col != plant.truth.covariate;
   }
   return v;
+}
+
+// Expects `plant` named right without a decoy and every rung to lower the held-out NLL; `table`: prints the row
+// and the ladder. 1 when named right.
+inline int expect_named_right(const Plant& plant, int seed, const Diagnosis& d, bool table) {
+  const auto [named, decoy, got] = judge(plant, d);
+  EXPECT_TRUE(named) << plant.name << " seed " << seed << ": " << got;
+  EXPECT_FALSE(decoy) << plant.name << " seed " << seed << ": a decoy in " << got;
+  for (size_t r = 1; r < d.ladder.size(); ++r)
+    EXPECT_LT(d.ladder[r].heldout_nll_per_step, d.ladder[r - 1].heldout_nll_per_step) << plant.name << " rung " << r;
+  if (table) {
+    std::printf("| %s | %d | %s | %s |\n", plant.name.c_str(), seed, got.c_str(), named && !decoy ? "right" : "WRONG");
+    print_ladder(d);
+  }
+  return named && !decoy;
 }
 
 }  // namespace ans::calib::planted

@@ -63,16 +63,7 @@ TEST(RealEncoderLogs, CausesPlantedInEachChannelAreNamedAndNoDecoyIs) {
     for (int s = 0; s < seeds; ++s) {
       const Diagnosis d = diagnose_planted(plant, 31 + static_cast<uint32_t>(s), max_rungs);
       ++runs;
-      const auto [named, decoy, got] = judge(plant, d);
-      right += named && !decoy;
-      EXPECT_TRUE(named) << plant.name << " seed " << s << ": " << got;
-      EXPECT_FALSE(decoy) << plant.name << " seed " << s << ": a decoy in " << got;
-      for (size_t r = 1; r < d.ladder.size(); ++r)
-        EXPECT_LT(d.ladder[r].heldout_nll_per_step, d.ladder[r - 1].heldout_nll_per_step) << plant.name << " rung " << r;
-      if (table) {
-        std::printf("| %s | %d | %s | %s |\n", plant.name.c_str(), s, got.c_str(), named && !decoy ? "right" : "WRONG");
-        print_ladder(d);
-      }
+      right += expect_named_right(plant, s, d, table);
     }
   }
   std::printf("real encoder logs, planted causes named right: %d / %d\n", right, runs);
