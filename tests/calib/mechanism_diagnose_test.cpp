@@ -162,8 +162,9 @@ TEST(MechanismDiagnosis, TheLadderFindsTwoAndThreeSimultaneousCauses) {
       {mech::Mechanism::Backlash, mech::Mechanism::WrongWheelRadius},
       {mech::Mechanism::SurfaceSlip, mech::Mechanism::BatteryGain, mech::Mechanism::WrongTrackWidth},
   };
+  const int seed = env_int("ANS_MECH_COMPOUND_SEED", 300);
   for (const auto& hidden : compounds) {
-    const Diagnosis d = diagnose_mechanisms(hidden, static_cast<uint64_t>(env_int("ANS_MECH_COMPOUND_SEED", 300)),
+    const Diagnosis d = diagnose_mechanisms(hidden, static_cast<uint64_t>(seed),
                                             static_cast<int>(hidden.size()) + 1);
     int named = 0;
     std::vector<Claim> found;
@@ -183,9 +184,8 @@ TEST(MechanismDiagnosis, TheLadderFindsTwoAndThreeSimultaneousCauses) {
     // Two causes: both; three: all three (seeds 300-302; ctest runs 300). On 301 the wrong track width was named
     // unseen / none up to the eleventh session's code (docs/CALIBRATION.md, Limits). Other seeds
     // (ANS_MECH_COMPOUND_SEED) may lose one.
-    const int seed = env_int("ANS_MECH_COMPOUND_SEED", 300);
-    const bool default_seed = seed >= 300 && seed <= 302;
-    EXPECT_GE(named, default_seed ? static_cast<int>(hidden.size()) : 2) << names << ": " << got;
+    const bool all_expected = seed >= 300 && seed <= 302;
+    EXPECT_GE(named, all_expected ? static_cast<int>(hidden.size()) : 2) << names << ": " << got;
     // Each rung lowers the held-out NLL.
     for (size_t r = 1; r < d.ladder.size(); ++r)
       EXPECT_LT(d.ladder[r].heldout_nll_per_step, d.ladder[r - 1].heldout_nll_per_step) << names << " rung " << r;

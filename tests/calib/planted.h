@@ -134,7 +134,6 @@ inline std::vector<const motion::Effect*> rungs(const Diagnosis& d) {
   return out;
 }
 
-
 // Every third episode held out.
 inline std::vector<bool> every_third(const MeasurementLog& log) {
   std::vector<bool> held(log.episodes.size());

@@ -34,8 +34,8 @@ Diagnosis diagnose_planted(const Plant& plant, uint32_t seed, int max_effects) {
 
 }  // namespace
 
-// Without a plant, what the odd sessions hold that the even ones' per-action base does not is the speed each path
-// was driven at: a change the encoders measured (seen), by their own speed, never by a drawn decoy column.
+// Without a plant, what the odd sessions hold that the even ones' per-action base does not is the speed each
+// session was driven at: a change the encoders measured (seen), by session, never by a drawn decoy column.
 TEST(RealEncoderLogs, TheOtherSessionsDifferInWhatTheEncodersSawAndNoDecoyIsNamed) {
   const Plant null = plants().back();
   ASSERT_EQ(null.name, "null");

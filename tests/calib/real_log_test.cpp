@@ -3,13 +3,9 @@
 // refitted from one run (dataset 6), the diagnosis runs on another (dataset 7), as a user would calibrate.
 #include <gtest/gtest.h>
 
-#include <cmath>
-#include <functional>
-#include <optional>
 #include <cstdio>
 #include <cstdlib>
-#include <random>
-#include <sstream>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 
