@@ -90,7 +90,7 @@ void DdsService::Impl::run() {
     if (inbox_size > 0 && config.coalesce_window.count() > 0) wait_for_other_workers(seen);
     serve_requests();
     // Periodically, and soon after the free envs changed, so workers choosing a server see the pool as it is.
-    const std::size_t free_now = draining ? 0 : pool.num_free();
+    const std::size_t free_now = draining ? 0 : sessions.available(reserved_by_pending());
     if (Clock::now() >= next_status || (free_now != last_status_free && Clock::now() >= last_status + kStatusMinGap)) {
       publish_status();
       next_status = Clock::now() + config.status_period;
@@ -139,7 +139,7 @@ void DdsService::Impl::publish_status() {
   msg::ServerStatus st;
   st.server(config.name.substr(0, 63));
   st.envs_total(static_cast<std::uint32_t>(pool.num_envs()));
-  last_status_free = draining ? 0 : pool.num_free();
+  last_status_free = draining ? 0 : sessions.available(reserved_by_pending());  // less what pending joins hold
   st.envs_free(static_cast<std::uint32_t>(last_status_free));
   st.draining(draining);
   st.envs_assigned(static_cast<std::uint32_t>(pool.num_assigned()));

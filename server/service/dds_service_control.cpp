@@ -29,8 +29,13 @@ void DdsService::Impl::handle_control() {
       if (std::any_of(pending_joins.begin(), pending_joins.end(),
                       [&](const PendingJoin& j) { return j.worker == sender && j.request_id == rid; }))
         return;
-      // A join that would be refused now is refused at once, with no writer made (and deleted) for it.
-      if (auto rej = sessions.check_join(sender, c.count())) return reject(sender, rid, *rej);
+      // A new request id from a worker whose join is still pending here: it gave up on that one (no answer in its
+      // time) and asks again; the new one replaces it, so the worker is never granted both.
+      std::erase_if(pending_joins, [&](const PendingJoin& j) { return j.worker == sender; });
+      // A join that would be refused now is refused at once, with no writer made (and deleted) for it. The envs
+      // promised to joins still pending are not free for it: two joins are never both accepted for one env.
+      const std::size_t others = reserved_by_pending();
+      if (auto rej = sessions.check_join(sender, c.count(), c.min_count(), others)) return reject(sender, rid, *rej);
       // Its observation topic's writer, then hold the join until it and the answer writers have matched the
       // newcomer's readers (an answer written before is lost: VOLATILE), or the deadline passes.
       if (observations.find(sender) == observations.end()) {
@@ -40,7 +45,8 @@ void DdsService::Impl::handle_control() {
                                          observation_data_sharing ? dds::DataSharingUse::kProfile
                                                                   : dds::DataSharingUse::kParticipant));
       }
-      pending_joins.push_back({sender, rid, c.count(), Clock::now() + kJoinMatchWait});
+      const std::size_t promised = std::min<std::size_t>(c.count(), sessions.available(others));
+      pending_joins.push_back({sender, rid, c.count(), c.min_count(), promised, Clock::now() + kJoinMatchWait});
       return;
     }
     case msg::CONTROL_RESET: return handle_reset();
@@ -48,12 +54,20 @@ void DdsService::Impl::handle_control() {
       for (std::uint32_t env : c.env_ids()) sessions.release(sender, env);  // validated: all owned
       return;
     case msg::CONTROL_GOODBYE:
+      // Also a worker that gave up on a join here and went elsewhere: its pending join is cancelled.
+      std::erase_if(pending_joins, [&](const PendingJoin& j) { return j.worker == sender; });
       sessions.leave(sender, LeaveReason::kGoodbye);
       observations.erase(sender);
       joined.erase(sender);
       return;
     case msg::CONTROL_ASSIGN: break;  // refused by validate_control
   }
+}
+
+std::size_t DdsService::Impl::reserved_by_pending() const {
+  std::size_t n = 0;
+  for (const PendingJoin& j : pending_joins) n += j.promised;
+  return n;
 }
 
 bool DdsService::Impl::answers_reach(const std::string& worker) const {
@@ -92,7 +106,9 @@ bool DdsService::Impl::primed_acknowledged(const std::string& worker) {
 }
 
 void DdsService::Impl::join(const PendingJoin& j) {
-  const SessionManager::JoinResult r = sessions.join(j.worker, j.count);
+  // Still in pending_joins: what the others were promised is the total less its own promise.
+  const SessionManager::JoinResult r =
+      sessions.join(j.worker, j.count, j.min_count, reserved_by_pending() - j.promised);
   if (r.rejection) {
     if (sessions.find(j.worker) == nullptr) observations.erase(j.worker);
     return reject(j.worker, j.request_id, *r.rejection);

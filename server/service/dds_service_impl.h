@@ -39,6 +39,8 @@ struct DdsService::Impl {
     std::string worker;
     std::uint64_t request_id = 0;
     std::uint32_t count = 0;
+    std::uint32_t min_count = 0;  // fewer is refused (EpisodeControl.min_count)
+    std::size_t promised = 0;     // free envs held for it until it is granted (not free for other joins)
     Clock::time_point deadline;
     bool primed = false;  // the observation writer's priming sample is out
     Clock::time_point primed_at{};
@@ -60,6 +62,8 @@ struct DdsService::Impl {
 
   // dds_service_control.cpp
   void handle_control();
+  // The free envs promised to pending joins (not free for new ones, nor in the status).
+  std::size_t reserved_by_pending() const;
   bool answers_reach(const std::string& worker) const;
   // A pending join is answered in two steps once the newcomer's readers are matched: the observation writer's
   // priming sample (prime()), then, when the worker's reader has acknowledged it (or after kPrimeWait), the ASSIGN.

@@ -41,7 +41,8 @@ SessionManager::SessionManager(EnvPool& pool, SessionConfig config) : pool_(pool
   config_.validate();
 }
 
-std::optional<Rejection> SessionManager::check_join(const WorkerId& worker, std::size_t count) const {
+std::optional<Rejection> SessionManager::check_join(const WorkerId& worker, std::size_t count, std::size_t min_count,
+                                                    std::size_t reserved) const {
   const std::string who = "join from worker " + worker;
   if (worker.empty()) return Rejection{RejectCode::kMalformed, "join with an empty worker id"};
   const Session* s = find(worker);
@@ -51,27 +52,41 @@ std::optional<Rejection> SessionManager::check_join(const WorkerId& worker, std:
                                                 std::to_string(have) + ", at most " +
                                                 std::to_string(config_.max_envs_per_worker) + " per worker)"};
   }
+  if (min_count > count) {
+    return Rejection{RejectCode::kMalformed, who + ": asks for at least " + std::to_string(min_count) + " of " +
+                                                 std::to_string(count) + " environments"};
+  }
   if (s == nullptr && sessions_.size() >= config_.max_workers) {
     return Rejection{RejectCode::kNoCapacity,
                      who + ": the server already has " + std::to_string(sessions_.size()) + " workers"};
   }
+  const std::size_t free = available(reserved);
   if (pool_.num_free() == 0) {
     return Rejection{RejectCode::kNoCapacity,
                      who + ": no free environment (" + std::to_string(pool_.num_envs()) + " all assigned)"};
   }
+  if (free < std::max<std::size_t>(min_count, 1)) {
+    return Rejection{RejectCode::kNoCapacity,
+                     who + ": asks for " + (min_count > 1 ? "at least " + std::to_string(min_count) : "1") +
+                         " environment" + (min_count > 1 ? "s" : "") + ", " + std::to_string(free) + " of " +
+                         std::to_string(pool_.num_envs()) + " free" +
+                         (reserved > 0 ? " (" + std::to_string(reserved) + " more promised to joins in progress)"
+                                       : "")};
+  }
   return std::nullopt;
 }
 
-SessionManager::JoinResult SessionManager::join(const WorkerId& worker, std::size_t count) {
+SessionManager::JoinResult SessionManager::join(const WorkerId& worker, std::size_t count, std::size_t min_count,
+                                                std::size_t reserved) {
   JoinResult r;
-  r.rejection = check_join(worker, count);
+  r.rejection = check_join(worker, count, min_count, reserved);
   if (r.rejection) return r;
   Session* s = find(worker);
   if (s == nullptr) {
     s = &sessions_[worker];
     s->worker = worker;
   }
-  r.assigned = pool_.assign(worker, count);
+  r.assigned = pool_.assign(worker, std::min(count, available(reserved)));
   s->envs.insert(s->envs.end(), r.assigned.begin(), r.assigned.end());
   log::info("service", "worker ", worker, " joined: ", r.assigned.size(), " of ", count, " environments, ",
             pool_.num_free(), " free");

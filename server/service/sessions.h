@@ -33,15 +33,23 @@ class SessionManager {
  public:
   SessionManager(EnvPool& pool, SessionConfig config);
 
-  // A worker asks for `count` environments. A second join adds to its session. Rejected when the worker table
-  // is full, count is 0 or over the per-worker cap, or no environment is free (nothing is assigned then).
+  // A worker asks for `count` environments, and takes no fewer than `min_count` (0: any number from 1). A second
+  // join adds to its session. `reserved` of the free environments are promised to other joins still being granted
+  // (DdsService holds a join until the newcomer's readers match): they are not free for this one. Rejected when
+  // the worker table is full, count is 0 or over the per-worker cap, min_count is over count, or fewer than
+  // max(min_count, 1) environments are free (nothing is assigned then); the reason gives the free count.
   struct JoinResult {
     std::vector<EnvId> assigned;  // the newly assigned ones
     std::optional<Rejection> rejection;
   };
-  JoinResult join(const WorkerId& worker, std::size_t count);
+  JoinResult join(const WorkerId& worker, std::size_t count, std::size_t min_count = 0, std::size_t reserved = 0);
   // What join() would refuse now, without changing anything.
-  std::optional<Rejection> check_join(const WorkerId& worker, std::size_t count) const;
+  std::optional<Rejection> check_join(const WorkerId& worker, std::size_t count, std::size_t min_count = 0,
+                                      std::size_t reserved = 0) const;
+  // Free environments not promised to `reserved` others.
+  std::size_t available(std::size_t reserved) const {
+    return pool_.num_free() > reserved ? pool_.num_free() - reserved : 0;
+  }
 
   // Ends the session and frees its environments (idempotent: an unknown worker frees nothing).
   std::vector<EnvId> leave(const WorkerId& worker, LeaveReason reason);

@@ -59,5 +59,34 @@ TEST_F(SessionsFixture, ReleaseOne) {
   EXPECT_EQ(sessions.find("w1")->envs, (std::vector<EnvId>{1}));
 }
 
+// All or nothing (min_count = count): a server short of envs refuses, naming its free envs, and assigns nothing;
+// without it a join takes what is there (a first join).
+TEST_F(SessionsFixture, MinCountRefusesAPartialGrant) {
+  sessions.join("w1", 3);
+  const auto r = sessions.join("w2", 2, /*min_count=*/2);
+  ASSERT_TRUE(r.rejection);
+  EXPECT_EQ(r.rejection->code, RejectCode::kNoCapacity);
+  EXPECT_NE(r.rejection->reason.find("asks for at least 2 environments, 1 of 4 free"), std::string::npos)
+      << r.rejection->reason;
+  EXPECT_EQ(sessions.find("w2"), nullptr);
+  EXPECT_EQ(pool.num_free(), 1u);
+  EXPECT_EQ(sessions.join("w2", 2).assigned, (std::vector<EnvId>{3}));
+  EXPECT_EQ(sessions.join("w3", 2, 3).rejection->code, RejectCode::kMalformed);  // at least 3 of 2
+}
+
+// Envs promised to joins still being granted are not free for another: it is refused (saying so) or given the
+// rest, never one of those.
+TEST_F(SessionsFixture, ReservedEnvsAreNotFree) {
+  const auto r = sessions.join("w1", 2, 0, /*reserved=*/4);
+  ASSERT_TRUE(r.rejection);
+  EXPECT_EQ(r.rejection->code, RejectCode::kNoCapacity);
+  EXPECT_NE(r.rejection->reason.find("0 of 4 free (4 more promised to joins in progress)"), std::string::npos)
+      << r.rejection->reason;
+  EXPECT_EQ(sessions.join("w1", 2, 2, 3).rejection->code, RejectCode::kNoCapacity);  // 1 left, at least 2 asked
+  EXPECT_EQ(sessions.join("w1", 3, 0, 3).assigned.size(), 1u);
+  EXPECT_EQ(sessions.available(2), 1u);
+  EXPECT_EQ(sessions.available(5), 0u);
+}
+
 }  // namespace
 }  // namespace ans::service
