@@ -75,7 +75,9 @@ inline void apply_pose_correction(const std::string& value, const std::string& p
 }
 
 // Waits for a server that suits `choice` (a name, the scenes needed), joins the one with the most free envs with
-// `envs` environments; `info` gets its status. Throws ans::Error naming the domain and each server's reason.
+// all `envs` environments (never part of them: the run would silently be smaller than asked), trying again until
+// `wait` (at least 10 s) is over; `info` gets its status. Throws ans::Error naming the domain and each server's
+// reason and free envs.
 inline std::vector<service::EnvId> join_server(service::WorkerClient& client, int domain, std::size_t envs,
                                                const service::ServerChoice& choice, service::ServerInfo& info,
                                                std::chrono::seconds wait) {
@@ -83,7 +85,8 @@ inline std::vector<service::EnvId> join_server(service::WorkerClient& client, in
           "no ans server answered on DDS domain " + std::to_string(domain) + " within " +
               std::to_string(wait.count()) + " s");
   client.set_choice(choice);
-  std::vector<service::EnvId> got = client.join(envs, std::chrono::milliseconds(10000));
+  const auto join_wait = std::max<std::chrono::milliseconds>(wait, std::chrono::seconds(10));
+  std::vector<service::EnvId> got = client.join(envs, join_wait, /*min_count=*/envs);
   const auto status = client.status(std::chrono::milliseconds(3000));
   require(status.has_value(), "server " + client.server() + " on domain " + std::to_string(domain) +
                                   " published no status in 3 s");

@@ -32,12 +32,13 @@ bool WorkerClient::wait_for_server(std::chrono::milliseconds timeout) {
 std::vector<ServerInfo> WorkerClient::servers() { return impl_->alive_servers(); }
 
 std::vector<EnvId> WorkerClient::send_join(std::uint64_t request_id, std::size_t count,
-                                           std::chrono::milliseconds timeout) {
+                                           std::chrono::milliseconds timeout, std::size_t min_count) {
   msg::EpisodeControl c;
   c.worker(id());
   c.request_id(request_id);
   c.kind(msg::CONTROL_JOIN);
   c.count(static_cast<std::uint32_t>(count));
+  c.min_count(static_cast<std::uint32_t>(min_count));
   c.server(server_);
   msg::EpisodeControl assignment;
   // Matching is not symmetric in time: our writer may know the server's control reader before that reader knows

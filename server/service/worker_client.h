@@ -78,16 +78,24 @@ class WorkerClient {
   // The servers whose status has arrived and whose participant is still in the domain.
   std::vector<ServerInfo> servers();
   // Asks for `count` environments from one server: the joined one when already joined (a second join adds envs),
-  // else the choice's best (most free envs; the next one when refused). Waits up to `timeout` for a server's
-  // status. Throws ans::Error naming each server's reason (or the timeout) when none gives them.
-  std::vector<EnvId> join(std::size_t count, std::chrono::milliseconds timeout);
+  // else the choice's best (most free envs; the next one when refused). A server short of envs gives fewer, down
+  // to `min_count` (0: any number from 1). Waits up to `timeout` for a server's status. Throws ans::Error naming
+  // each server's reason and free envs (or the timeout) when none gives them. A server that did not answer in time
+  // is told to forget the join (a GOODBYE), and a grant that still comes from it is given back.
+  std::vector<EnvId> join(std::size_t count, std::chrono::milliseconds timeout, std::size_t min_count = 0);
   // join() with a given request id, to the joined (or else the chosen) server: a repeat of the same id is answered
   // with the same environments (the server keeps each worker's last granted join), which is what lets join() send
   // its request again safely.
-  std::vector<EnvId> send_join(std::uint64_t request_id, std::size_t count, std::chrono::milliseconds timeout);
-  // After ServerLost: leaves the old session (a goodbye, in case that server still lives) and joins again for
-  // `count` envs with backoff (0.25 s doubling to 4 s): the same server when it is back (a new participant under
-  // the same name), else the best other one. Logs each try. Throws ans::Error when `stop()` says so.
+  std::vector<EnvId> send_join(std::uint64_t request_id, std::size_t count, std::chrono::milliseconds timeout,
+                               std::size_t min_count = 0);
+  // Waits for a place: all `count` envs from one server (all or nothing), asking the servers whose status shows
+  // room (`previous` first when it is one of them, else the most free), again each time a status shows room (or
+  // after 0.25 s doubling to 2 s). When none has room it says so once (a warning naming each server's free envs)
+  // and keeps trying until `stop()` says so (then ans::Error). Not joined before.
+  std::vector<EnvId> place(std::size_t count, const std::function<bool()>& stop, const std::string& previous = "");
+  // After ServerLost: leaves the old session (a goodbye, in case that server still lives) and place()s `count`
+  // envs again: the same server when it is back with room (a new participant under the same name), else the best
+  // other one. Throws ans::Error when `stop()` says so.
   std::vector<EnvId> rejoin(std::size_t count, const std::function<bool()>& stop);
   // The server joined ("" before the first join).
   const std::string& server() const { return server_; }
@@ -113,6 +121,13 @@ class WorkerClient {
   const StepTiming& last_step_timing() const;
 
  private:
+  // One join request (one id) to each candidate in turn until one grants it; a refusal or silence is added to
+  // `reasons`. Each server's answer is waited for until `deadline`, and at least `at_least`.
+  std::optional<std::vector<EnvId>> ask_servers(const std::vector<ServerInfo>& candidates, std::size_t count,
+                                                std::size_t min_count, std::uint64_t request_id,
+                                                std::chrono::steady_clock::time_point deadline,
+                                                std::chrono::milliseconds at_least, std::string& reasons);
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
   std::uint64_t last_request_id_ = 0;

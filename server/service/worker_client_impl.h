@@ -34,6 +34,9 @@ struct Refused : Error {
 
 // A status older than this (its server stopped publishing) is not a server to choose: 5 status periods.
 constexpr std::chrono::seconds kStatusStale{5};
+// How long one server's answer to a join is waited for at least: a server holds a join until the newcomer's
+// readers match (up to 2 s) and its priming sample is acknowledged (up to 0.5 s), then grants it anyway.
+constexpr std::chrono::milliseconds kJoinAnswerWait{4000};
 }  // namespace worker_detail
 using worker_detail::NoAnswer;
 using worker_detail::Refused;
@@ -148,7 +151,13 @@ struct WorkerClient::Impl {
         }
       }
       while (assignments.take(control_in)) {
-        if (control_in.worker() != me || !from_server(control_in.server().to_string())) continue;
+        if (control_in.worker() != me) continue;
+        if (const std::string from = control_in.server().to_string(); !from_server(from)) {
+          // A grant from a server this worker is not asking: a join it gave up on there (no answer in time) was
+          // granted after all. Its envs go back at once; a worker's envs come from one server.
+          if (control_in.kind() == msg::CONTROL_ASSIGN) cancel(from, me);
+          continue;
+        }
         if (control_in.kind() == msg::CONTROL_RELEASE && joined) {
           throw ServerLost("server " + server + " took its environments back (it is shutting down)");
         }
@@ -164,6 +173,20 @@ struct WorkerClient::Impl {
       }
       // peer_event() notifies too, so a lost server ends the wait at once.
       seen = wakeup.wait_for(seen, std::chrono::duration_cast<std::chrono::microseconds>(deadline - now));
+    }
+  }
+
+  // A GOODBYE to `server_name`, which this worker is not joined to: ends whatever it holds or is granting there.
+  void cancel(const std::string& server_name, const std::string& me) {
+    msg::EpisodeControl c;
+    c.worker(me);
+    c.request_id(0);
+    c.kind(msg::CONTROL_GOODBYE);
+    c.server(server_name);
+    if (controls.write(c)) {
+      log::info("worker", me, ": gave up on a join at ", server_name, "; told it so");
+    } else {
+      log::warn("worker", me, ": could not cancel a join at ", server_name);
     }
   }
 
