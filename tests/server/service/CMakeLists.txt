@@ -1,4 +1,5 @@
-# server/service tests: plain session/pool/validator logic, and the DDS adapter on domain ids 110-113, 174-182, 190.
+# server/service tests: plain session/pool/validator logic, and the DDS adapter on domain ids 110-113, 174-182, 190,
+# 214-216 (placement, late grants).
 add_executable(service_worker_peer worker_peer.cpp)
 target_compile_options(service_worker_peer PRIVATE ${ANS_WARNINGS})
 target_link_libraries(service_worker_peer PRIVATE ans_service)
@@ -16,3 +17,12 @@ ans_add_test(sim_host_test
   SOURCES sim_host_test.cpp coalesced_dds_test.cpp
   DEPS ans_sim_host
   TIMEOUT 60)
+
+# Placement under failover as a property: real `ans server` processes killed, stopped and restarted, eight clients
+# of 1-3 envs (domains 214, 215).
+ans_add_test(placement_test
+  SOURCES placement_test.cpp
+  DEPS ans_service
+  TIMEOUT 300)
+target_compile_definitions(placement_test PRIVATE ANS_BIN="$<TARGET_FILE:ans>")
+add_dependencies(placement_test ans)

@@ -1,4 +1,4 @@
-// Several servers on one domain (domains 190, 183 and 184, one per test: ctest runs them at once; docs/DDS.md "Several
+// Several servers on one domain (domains 190, 183, 184 and 216, one per test: ctest runs them at once; docs/DDS.md "Several
 // servers"): a join is addressed to one server and
 // only that one assigns; steps go to it alone; the others ignore the traffic (no error replies to another server's
 // worker); a worker that asks for more than any server has free gets a clear error naming each server.
@@ -157,6 +157,39 @@ TEST(AddressedJoin, ADrainingServerHandsItsWorkerOffToAnother) {
   ASSERT_EQ(w.step(envs, std::vector<std::uint8_t>{1, 2}, batch, 5s), std::nullopt);
   EXPECT_EQ(batch.envs().size(), 2u);
   a.reset();
+}
+
+// A worker is granted envs by a server it is not asking (here: a JOIN addressed to any server in a domain of two,
+// which both grant; in a cluster: a join it gave up on after no answer came in time, granted late). It gives them
+// back when the grant arrives: no server keeps envs for a worker that is elsewhere (issue 30: such leaks filled a
+// server, and a moved worker found no room).
+TEST(AddressedJoin, AGrantFromAServerTheWorkerIsNotOnIsGivenBack) {
+  StampingSeam seam_a, seam_b;
+  DdsService a(named("srv_a", 2, 216), &seam_a);
+  DdsService b(named("srv_b", 2, 216), &seam_b);
+  a.start();
+  b.start();
+  WorkerClient w(fixtures::worker_config(216));
+  ASSERT_TRUE(w.wait_for_server(10s));
+  ASSERT_TRUE(sees_servers(w, 2));
+  const std::vector<EnvId> envs = w.send_join(w.next_request_id(), 1, 5s);  // addressed to "": both grant it
+  ASSERT_EQ(envs.size(), 1u);
+  const std::string mine = w.server();
+  ASSERT_TRUE(mine == "srv_a" || mine == "srv_b") << mine;
+  DdsService& other = mine == "srv_a" ? b : a;
+  EXPECT_TRUE(eventually([&] { return other.stats().envs_assigned == 1; })) << "the other server granted nothing";
+  // The other's ASSIGN reaches the worker while it steps on its own server: it says goodbye there.
+  msg::ObservationBatch batch;
+  bool given_back = false;
+  for (int i = 0; i < 300 && !given_back; ++i) {
+    ASSERT_EQ(w.step(envs, std::vector<std::uint8_t>{1}, batch, 5s), std::nullopt);
+    given_back = other.stats().envs_assigned == 0 && other.stats().workers == 0;
+    std::this_thread::sleep_for(10ms);
+  }
+  EXPECT_TRUE(given_back) << "the other server still holds " << other.stats().envs_assigned << " envs";
+  DdsService& own = mine == "srv_a" ? a : b;
+  EXPECT_EQ(own.stats().envs_assigned, 1u);
+  EXPECT_EQ(w.server(), mine);
 }
 
 // Each server's status names its camera (workers project depth with it) and every scene it serves, also past the
