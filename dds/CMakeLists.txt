@@ -2,6 +2,7 @@
 # signal handling. Depends only on common/ and the generated idl/ code.
 ans_add_library(ans_dds
   SOURCES config.cpp qos.cpp participant.cpp endpoint.cpp discovery_server.cpp shutdown.cpp worker_filter.cpp
+    shm_cleanup.cpp
   DEPS ans_common ans_idl fastrtps fastcdr)
 
 # The QoS profiles travel next to the binaries (build/ans_profiles.xml); dds/qos.cpp finds them there.

@@ -22,6 +22,7 @@
 #include "common/log.h"
 #include "dds/participant_qos.h"
 #include "dds/qos.h"
+#include "dds/shm_cleanup.h"
 #include "dds/topics.h"
 #include "dds/worker_filter.h"
 
@@ -129,6 +130,8 @@ struct Participant::Impl {
 
 Participant::Participant(const DdsConfig& config) : impl_(std::make_unique<Impl>()) {
   config.validate();
+  // What killed processes left in /dev/shm goes before this process adds its own (once per process).
+  sweep_dead_shm_once();
   impl_->config = config;
   load_qos_profiles(find_qos_profiles_file(config.qos_profiles_file));
   const fdds::DomainParticipantQos qos = detail::participant_qos(config);

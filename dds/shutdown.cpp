@@ -18,6 +18,7 @@ std::atomic<bool> g_installed{false};
 int g_pipe[2] = {-1, -1};
 struct sigaction g_old_int {};
 struct sigaction g_old_term {};
+struct sigaction g_old_hup {};
 
 // Async-signal-safe: an atomic store and a write() to a non-blocking pipe.
 void on_signal(int sig) {
@@ -40,11 +41,13 @@ ShutdownSignal::ShutdownSignal() {
   sa.sa_flags = SA_RESTART;
   ::sigaction(SIGINT, &sa, &g_old_int);
   ::sigaction(SIGTERM, &sa, &g_old_term);
+  ::sigaction(SIGHUP, &sa, &g_old_hup);  // the terminal or ssh session went away: leave as cleanly
 }
 
 ShutdownSignal::~ShutdownSignal() {
   ::sigaction(SIGINT, &g_old_int, nullptr);
   ::sigaction(SIGTERM, &g_old_term, nullptr);
+  ::sigaction(SIGHUP, &g_old_hup, nullptr);
   ::close(g_pipe[0]);
   ::close(g_pipe[1]);
   g_pipe[0] = g_pipe[1] = -1;

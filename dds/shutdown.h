@@ -1,5 +1,5 @@
 #pragma once
-// SIGINT/SIGTERM -> a flag the main loop polls, so destructors run and participants leave the DDS graph cleanly
+// SIGINT/SIGTERM/SIGHUP -> a flag the main loop polls, so destructors run and participants leave the DDS graph cleanly
 // (a killed participant leaves fastrtps_* / fast_datasharing_* files in /dev/shm).
 #include <chrono>
 

@@ -8,8 +8,8 @@
 # malformed publisher (undecodable and invalid requests, 15 s). Any other exit is a failure.
 # Pass, else exit 1: RSS of every process that lived through the run grew < 5% from the end of the warm-up to the
 # end; its open files did not grow by more than 8; every eval report is complete; the resumed trainer lost at
-# most one checkpoint interval of updates; no /dev/shm entry is left after the run (after `fastdds shm clean`,
-# which reclaims the segments of kill -9ed processes; the count before it is reported too).
+# most one checkpoint interval of updates; no Fast DDS /dev/shm entry is left after the run (after `ans shm clean`,
+# which removes what kill -9ed processes left; the count before it is reported too).
 # Knobs: OUT=out/soak DOMAIN=62 SEED=1 EVAL_EVERY=60 ANS=build/ans PEER=build/tests/dds/dds_peer
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -38,7 +38,7 @@ warm_s=$((total_s / 3))
 
 rm -rf "$OUT"
 mkdir -p "$OUT/logs"
-shm_count() { find /dev/shm -maxdepth 1 -name 'fast*' 2>/dev/null | wc -l; }
+shm_count() { find /dev/shm -maxdepth 1 \( -name 'fast*' -o -name 'sem.fast*' \) 2>/dev/null | wc -l; }
 shm_before=$(shm_count)
 [ -f "$OUT/data/val/manifest.json" ] || "$ANS" scenes generate --split val --count 3 --seed 5 --out "$OUT/data" >/dev/null
 common=(--domain "$DOMAIN")
@@ -216,9 +216,12 @@ done <<<"$growth"
 [ -n "$growth" ] || failures+=("no process was sampled both before the warm-up ended and at the end")
 
 shm_after_exit=$(shm_count)
-command -v fastdds >/dev/null && fastdds shm clean >/dev/null 2>&1 || true
+# What kill -9 left is swept by every ans process at its first participant (the restarted ones, each eval); what
+# the last faults left, by the operator's command (docs/RELIABILITY.md "Shared memory"). Fast DDS's own
+# `fastdds shm clean` keeps port segments and data-sharing pools.
+"$ANS" shm clean | tail -1 | sed 's/^/soak: /'
 shm_after_clean=$(shm_count)
-echo "soak: /dev/shm entries before $shm_before, after the run $shm_after_exit, after fastdds shm clean $shm_after_clean"
+echo "soak: /dev/shm entries before $shm_before, after the run $shm_after_exit, after ans shm clean $shm_after_clean"
 [ "$shm_after_clean" -le "$shm_before" ] || failures+=("/dev/shm: $((shm_after_clean - shm_before)) entries left")
 
 # The plot: RSS (MB) of each process against time, one polyline per process.

@@ -6,6 +6,7 @@ add_executable(ans
   cmd_bench.cpp
   cmd_bench_render.cpp
   cmd_discovery.cpp
+  cmd_shm.cpp
   cmd_explore.cpp
   cmd_bench_sim.cpp
   cmd_calib.cpp

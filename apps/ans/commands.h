@@ -11,6 +11,7 @@ void add_bench_render_command(CLI::App& app);
 void add_scenes_command(CLI::App& app);  // cmd_scenes.cpp: scenes generate|info
 void add_scenes_episodes_command(CLI::App& scenes);  // cmd_scenes_dataset.cpp: scenes episodes|check
 void add_discovery_command(CLI::App& app);  // cmd_discovery.cpp: DDS discovery server
+void add_shm_command(CLI::App& app);        // cmd_shm.cpp: shm clean (Fast DDS files of dead processes)
 void add_calib_command(CLI::App& app);  // cmd_calib.cpp: calib compare|diagnose|fit|simulate
 
 void add_explore_command(CLI::App& app);     // cmd_explore.cpp: explore (FBE / random / PointGoal episodes)

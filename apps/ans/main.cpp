@@ -8,6 +8,7 @@
 #include "common/error.h"
 #include "common/log.h"
 #include "common/process.h"
+#include "dds/shm_cleanup.h"
 
 namespace ans::cli {
 
@@ -32,6 +33,8 @@ bool runs_networks(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   if (ans::cli::runs_networks(argc, argv)) ans::reexec_with_passive_omp(argv);
+  // An exception nobody caught skips every destructor: its shared memory goes first (dds/shm_cleanup.h).
+  ans::dds::install_terminate_sweep();
   CLI::App app{"ans: headless simulation-plus-training server for embodied exploration and navigation"};
   app.require_subcommand(1);
   std::string log_level = "info";
@@ -42,6 +45,7 @@ int main(int argc, char** argv) {
   ans::cli::add_scenes_command(app);
   ans::cli::add_bench_render_command(app);
   ans::cli::add_discovery_command(app);
+  ans::cli::add_shm_command(app);
   ans::cli::add_explore_command(app);
   ans::cli::add_bench_sim_command(app);
   ans::cli::add_calib_command(app);

@@ -5,7 +5,7 @@ target_link_libraries(dds_peer PRIVATE ans_dds)
 
 ans_add_test(dds_test
   SOURCES config_test.cpp participant_test.cpp roundtrip_test.cpp shutdown_test.cpp discovery_server_test.cpp
-    security_test.cpp worker_filter_test.cpp two_hosts_test.cpp
+    security_test.cpp worker_filter_test.cpp two_hosts_test.cpp shm_cleanup_test.cpp
   DEPS ans_dds
   TIMEOUT 180)  # a failure bound: the security handshakes can take tens of seconds on a loaded machine
 target_compile_definitions(dds_test PRIVATE ANS_DDS_PEER="$<TARGET_FILE:dds_peer>"
