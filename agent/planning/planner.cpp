@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <sstream>
 
 #include "common/error.h"
@@ -50,6 +51,9 @@ void Planner::reset(PlannerState& s, const nav::GridSpec& map) const {
     cells->reserve(4096);  // a 1000-step episode marks a few hundred of each
   }
   s.traversable.resize(static_cast<size_t>(map.size()));
+  s.field_mask.resize(static_cast<size_t>(map.size()));
+  s.field_goal = -1;
+  s.fields_reused = s.fields_marched = 0;
   s.collision_width = 1;
   s.consecutive_collisions = 0;
   s.dilation = disk_offsets(config_.dilation_radius_m / map.cell_m);
@@ -133,6 +137,38 @@ void Planner::build_traversable(PlannerState& s, std::span<const float> obstacle
         s.traversable[static_cast<size_t>(g.index(a.x() + dx, a.y() + dy))] = 1;
 }
 
+bool Planner::field_still_exact(const PlannerState& s, int64_t goal_cell, int64_t agent_cell) const {
+  if (!config_.reuse_field || s.field_goal != goal_cell || !s.to_goal.is_final(agent_cell)) return false;
+  const std::vector<float>& d = s.to_goal.distances();
+  const float T = d[static_cast<size_t>(agent_cell)];
+  if (!(T < nav::FastMarching::kInf)) return false;
+  // Below T means final: a cell the march did not fix has a distance >= the agent's then, which is >= T.
+  const auto below = [&](int64_t k) { return s.to_goal.is_final(k) && d[static_cast<size_t>(k)] <= T; };
+  const int w = s.collision.spec.width, h = s.collision.spec.height;
+  const std::size_t n = s.traversable.size();
+  const uint8_t* now = s.traversable.data();
+  const uint8_t* then = s.field_mask.data();
+  constexpr std::size_t kBlock = 64;  // equal blocks are skipped with one memcmp: most of the grid is unchanged
+  for (std::size_t b = 0; b < n; b += kBlock) {
+    const std::size_t e = std::min(n, b + kBlock);
+    if (std::memcmp(now + b, then + b, e - b) == 0) continue;
+    for (std::size_t k = b; k < e; ++k) {
+      if (now[k] == then[k]) continue;
+      const auto idx = static_cast<int64_t>(k);
+      if (!now[k]) {  // newly blocked: harmless only above T
+        if (below(idx)) return false;
+        continue;
+      }
+      // Newly free: its distance now exceeds its smallest neighbour's, so it stays above T if they all are.
+      const int ix = static_cast<int>(idx % w), iy = static_cast<int>(idx / w);
+      if ((ix > 0 && below(idx - 1)) || (ix + 1 < w && below(idx + 1)) || (iy > 0 && below(idx - w)) ||
+          (iy + 1 < h && below(idx + w)))
+        return false;
+    }
+  }
+  return true;
+}
+
 PlanResult Planner::plan(PlannerState& s, std::span<const float> obstacle, const Pose2& T_map_agent,
                          const Eigen::Vector2d& goal) const {
   const nav::GridSpec& g = s.collision.spec;
@@ -153,9 +189,20 @@ PlanResult Planner::plan(PlannerState& s, std::span<const float> obstacle, const
   gc = gc.cwiseMax(0).cwiseMin(Eigen::Vector2i(g.width - 1, g.height - 1));
   r.goal_used = g.contains(g.cell_of(goal.x(), goal.y()).x(), g.cell_of(goal.x(), goal.y()).y()) ? goal
                                                                                                    : g.center_of(gc.x(), gc.y());
-  s.to_goal.start(g, s.traversable);
-  s.to_goal.add_source_cell(gc.x(), gc.y());
-  s.to_goal.run(agent_index);
+  const int64_t goal_index = g.index(gc.x(), gc.y());
+  if (field_still_exact(s, goal_index, agent_index)) {
+    ++s.fields_reused;
+  } else {
+    s.to_goal.start(g, s.traversable);
+    s.to_goal.add_source_cell(gc.x(), gc.y());
+    s.to_goal.run(agent_index);
+    ++s.fields_marched;
+    s.field_goal = -1;
+    if (s.to_goal.at(a.x(), a.y()) < nav::FastMarching::kInf) {  // only a plain march is kept (not the fallbacks)
+      std::copy(s.traversable.begin(), s.traversable.end(), s.field_mask.begin());
+      s.field_goal = goal_index;
+    }
+  }
   if (!(s.to_goal.at(a.x(), a.y()) < nav::FastMarching::kInf) && s.half_dilation.size() < s.dilation.size()) {
     build_traversable(s, obstacle, T_map_agent, /*full=*/false);
     s.to_goal.start(g, s.traversable);

@@ -11,6 +11,13 @@
 // obstacle edge smeared by pose error; half still closes one-cell holes in a thin mapped wall) before the nearest
 // reachable cell stands in for it.
 //
+// The goal's distance field is reused from the previous step when it is still exact where the plan reads it: a
+// Fast Marching value depends only on the cells below it (upwind), so a field marched until the agent's cell stays
+// the exact field below the agent's distance T as long as no cell that changed traversability since reaches below
+// T (a newly blocked cell's distance is > T, a newly freed cell's neighbours are all > T). The plan is then the
+// one a new march gives (tests/agent/policies/field_reuse_test.cpp: FBE episodes step for step), without the
+// march.
+//
 // All positions are in the map frame of the grid (mapping/mapper.h); angles counter-clockwise, positive = left.
 #include <cstdint>
 #include <span>
@@ -32,6 +39,7 @@ struct PlannerConfig {
   int collision_length_cells = 2, collision_buffer_cells = 3, collision_width_max = 9;
   int stuck_steps = 8;               // consecutive collisions after which the result says stuck
   double turn_threshold_deg = 15.0;  // deterministic local policy
+  bool reuse_field = true;           // keep the goal's distance field while it stays exact (false: march each plan)
   void validate() const;
 };
 
@@ -47,6 +55,11 @@ struct PlannerState {
   int consecutive_collisions = 0;
   std::vector<Eigen::Vector2i> dilation, clearance;  // disk offsets in cells, for the map's cell size
   std::vector<Eigen::Vector2i> half_dilation;        // the replan's, half the radius
+  // The goal's distance field (to_goal) is kept across steps while it stays exact where the plan reads it
+  // (Planner::plan): field_mask is the traversable grid it was marched on, field_goal its goal cell (-1: none).
+  std::vector<uint8_t> field_mask;
+  int64_t field_goal = -1;
+  std::uint64_t fields_reused = 0, fields_marched = 0;  // this episode's plans that reused it / marched anew
 };
 
 struct PlanResult {
@@ -77,6 +90,9 @@ class Planner {
                   const Eigen::Vector2d& goal) const;
 
  private:
+  // Whether state.to_goal, marched from `goal_cell` on state.field_mask, is exact on the new traversable grid
+  // below the agent's distance (all the plan reads).
+  bool field_still_exact(const PlannerState& state, int64_t goal_cell, int64_t agent_cell) const;
   // full: grow the map's obstacles by dilation_radius_m, else by half of it (collision cells fully either way).
   void build_traversable(PlannerState& state, std::span<const float> obstacle, const Pose2& T_map_agent,
                          bool full) const;

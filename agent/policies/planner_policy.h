@@ -42,6 +42,8 @@ class FbePolicy final : public Policy {
   std::optional<Eigen::Vector2d> long_term_goal(size_t env) const override;
   // Goals chosen so far in this episode (map frame), for pictures. Capacity reserved at reset.
   const std::vector<Eigen::Vector2d>& goal_history(size_t env) const { return envs_.at(env).history; }
+  // The planner's state of env (its field reuse counts, for tests and benchmarks).
+  const planning::PlannerState& planner_state(size_t env) const { return envs_.at(env).planner; }
 
  private:
   struct Env {

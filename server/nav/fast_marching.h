@@ -35,6 +35,9 @@ class FastMarching {
   const GridSpec& spec() const { return spec_; }
   const std::vector<float>& distances() const { return dist_; }
   float at(int ix, int iy) const { return spec_.contains(ix, iy) ? dist_[spec_.index(ix, iy)] : kInf; }
+  // Whether the march has fixed cell `index` (its distance is exact); after run(stop_at), every cell below the stop
+  // cell's distance is, and the others are not (their distance is only an upper bound, or +inf).
+  bool is_final(int64_t index) const { return known_[static_cast<size_t>(index)] == kFinal; }
   // Bilinear over the four surrounding cell centres when all are finite, else the best finite neighbour (of the
   // containing cell's 3x3) plus the straight distance to it; +inf when none.
   double at_point(const Eigen::Vector2d& xy) const;

@@ -2,9 +2,18 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <map>
+
+#include <memory>
+#include <vector>
 
 #include "agent/mapping/mapper.h"
 #include "agent/planning/planner.h"
+#include "agent/policies/explorer.h"
+#include "agent/policies/planner_policy.h"
+#include "common/rng.h"
+#include "server/scene/generator.h"
+#include "server/sim/scene_set.h"
 #include "server/nav/fast_marching.h"
 #include "server/nav/projection.h"
 
@@ -96,6 +105,81 @@ void BM_PlanOnMap(benchmark::State& st) {
   }
 }
 BENCHMARK(BM_PlanOnMap)->Arg(480)->Arg(960)->Unit(benchmark::kMillisecond);
+
+// What the planner saw in an FBE episode on a generated large home (its map, pose estimate and goal after each
+// step, and each step's motion), recorded once per map size, so a plan can be timed on a real sequence of maps.
+struct RecordedEpisode {
+  nav::GridSpec spec;
+  struct Step {
+    std::vector<float> obstacle;
+    Pose2 before, after;
+    bool forward = false;
+    Eigen::Vector2d goal{0, 0};
+  };
+  std::vector<Step> steps;
+};
+
+const RecordedEpisode& recorded(int map_size) {
+  static std::map<int, std::unique_ptr<RecordedEpisode>> cache;
+  auto& slot = cache[map_size];
+  if (slot) return *slot;
+  slot = std::make_unique<RecordedEpisode>();
+  scene::GeneratorConfig g;
+  g.size = scene::SizeClass::Large;
+  g.textures = false;
+  g.target_triangles = 20000;
+  const auto model = sim::SceneModel::build(scene::generate_scene(g, 11, "home11").mesh);
+  Rng rng(7);
+  sim::EpisodeSpec e;
+  e.scene = model;
+  e.T_world_start = sim::random_start(*model, rng);
+  e.seed = 110;
+  e.id = "home11:0";
+  policies::ExploreConfig c;
+  c.sim.max_steps = 250;
+  c.mapper.map_size = map_size;
+  c.threads = 1;
+  policies::FbePolicy policy(1);
+  policies::Explorer explorer(c, motion::MotionModel::builtin("locobot"), policy);
+  Pose2 last{};
+  explorer.on_step([&](const policies::Explorer& x, size_t env) {
+    RecordedEpisode::Step st;
+    st.obstacle = x.map(env).obstacle.data;
+    st.before = last;
+    st.after = last = x.T_map_agent(env);
+    st.forward = std::hypot(st.after.x - st.before.x, st.after.y - st.before.y) > 0.01;
+    st.goal = x.policy().long_term_goal(env).value_or(Eigen::Vector2d(st.after.x, st.after.y));
+    slot->spec = x.map(env).obstacle.spec;
+    slot->steps.push_back(std::move(st));
+  });
+  explorer.run(std::span<const sim::EpisodeSpec>(&e, 1));
+  return *slot;
+}
+
+// One plan per recorded step, in order (with the motion marked as FBE does), reusing the goal's distance field
+// where it stays exact (arg 1) or marching it at every plan (0, as before issue 31). Counter: the share of plans
+// that reused it.
+void BM_PlanEpisode(benchmark::State& st) {
+  const RecordedEpisode& ep = recorded(static_cast<int>(st.range(0)));
+  planning::PlannerConfig cfg;
+  cfg.reuse_field = st.range(1) != 0;
+  const planning::Planner planner(cfg);
+  planning::PlannerState ps;
+  std::uint64_t reused = 0, plans = 0;
+  for (auto _ : st) {
+    planner.reset(ps, ep.spec);
+    for (const auto& s : ep.steps) {
+      planner.observe_motion(ps, s.before, s.after, s.forward);
+      auto r = planner.plan(ps, s.obstacle, s.after, s.goal);
+      benchmark::DoNotOptimize(r);
+    }
+    reused += ps.fields_reused;
+    plans += ep.steps.size();
+  }
+  st.counters["plans/s"] = benchmark::Counter(static_cast<double>(plans), benchmark::Counter::kIsRate);
+  st.counters["reused"] = static_cast<double>(reused) / static_cast<double>(std::max<std::uint64_t>(plans, 1));
+}
+BENCHMARK(BM_PlanEpisode)->Args({480, 0})->Args({480, 1})->Args({960, 0})->Args({960, 1})->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
