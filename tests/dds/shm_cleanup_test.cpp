@@ -89,11 +89,16 @@ TEST(ShmCleanup, TheKilledPeersFilesGoTheLiveOnesStayAndStillWork) {
     }
   }
 
-  // The live publisher still delivers to a newcomer on this host.
+  // The live publisher still delivers to a newcomer on this host. A first newcomer takes the dead one's
+  // participant id and so its port numbers (Fast DDS 2.9.1 reuses a dead listener's SHM port unreliably: its
+  // v2.9.2 reworked that, "Refactor of regenerate_port"); the one checked listens on ports of its own.
+  test::ChildProcess keeper({ANS_DDS_PEER, "idle", "domain=217"});
+  ASSERT_EQ(keeper.line(), "ready");
   test::ChildProcess newcomer({ANS_DDS_PEER, "subscribe", "domain=217", "timeout_ms=10000"});
   EXPECT_EQ(newcomer.line(), "ready");
   EXPECT_EQ(newcomer.line(), "received 1");
   EXPECT_EQ(newcomer.wait(), 0);
+  EXPECT_EQ(keeper.stop(SIGTERM), 0);
   EXPECT_EQ(live.stop(SIGTERM), 0);
 }
 

@@ -177,7 +177,13 @@ TEST(AddressedJoin, AGrantFromAServerTheWorkerIsNotOnIsGivenBack) {
   const std::string mine = w.server();
   ASSERT_TRUE(mine == "srv_a" || mine == "srv_b") << mine;
   DdsService& other = mine == "srv_a" ? b : a;
-  EXPECT_TRUE(eventually([&] { return other.stats().envs_assigned == 1; })) << "the other server granted nothing";
+  // It grants once the worker's readers have matched its writers (up to 2.5 s, longer on a loaded machine).
+  bool granted = false;
+  for (int i = 0; i < 1000 && !granted; ++i) {
+    granted = other.stats().envs_assigned == 1;
+    if (!granted) std::this_thread::sleep_for(10ms);
+  }
+  ASSERT_TRUE(granted) << "the other server granted nothing in 10 s";
   // The other's ASSIGN reaches the worker while it steps on its own server: it says goodbye there.
   msg::ObservationBatch batch;
   bool given_back = false;
