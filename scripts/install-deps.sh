@@ -16,6 +16,8 @@ PKGS=(
   chromium
   # tests/dds/cyclone: a client of a second DDS vendor (Eclipse Cyclone DDS, C types from its idlc).
   cyclonedds-dev cyclonedds-tools
+  # tests/slurm: a one-node Slurm (slurmctld, slurmd, sbatch) with munge, for scripts/slurm/ans-train.sbatch.
+  slurm-wlm munge
   # scripts/fuzz.sh: clang with libFuzzer and the sanitizer runtimes, llvm-symbolizer for their reports.
   clang libclang-rt-14-dev llvm-14
   libtorch-dev
