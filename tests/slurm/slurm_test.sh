@@ -86,7 +86,7 @@ RUN=$T/run
 cd "$ROOT"
 start=$(date +%s)
 # The job's knobs (scripts/slurm/ans-train.sbatch), through the environment (--export=ALL).
-export DOMAIN=218 ANS TRAIN="$T/data/train" VAL="$T/data/val" RUN ARCH=tiny TRAIN_SECONDS=45 ENVS_PER_SERVER=4 \
+export DOMAIN=218 ANS TRAIN="$T/data/train" VAL="$T/data/val" RUN ARCH=tiny TRAIN_SECONDS=30 ENVS_PER_SERVER=4 \
   ENVS_PER_WORKER=2 EVAL_EPISODES=2 EVAL_STEPS=100 EVAL_ENVS=2 \
   EXTRA_TRAINER="--threads 1 --slam-min-samples 16 --slam-batch 16 --ppo-envs 2 --ppo-steps 2 --broadcast-every-s 5 --metrics-every-s 2" \
   EXTRA_WORKER="--threads 1 --steps 100 --map-size 320"

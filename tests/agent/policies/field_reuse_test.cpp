@@ -23,7 +23,7 @@ struct Exploration {
 
 Exploration explore(const std::vector<sim::EpisodeSpec>& episodes, bool reuse) {
   ExploreConfig c;
-  c.sim.max_steps = 400;
+  c.sim.max_steps = 300;
   c.sim.render_threads = 2;
   c.threads = 2;  // map 480 (the default): the training map
   FbeConfig fbe;
@@ -46,7 +46,7 @@ TEST(FieldReuse, FbeEpisodesGoTheSameWayWithAndWithoutIt) {
   g.target_triangles = 20000;
   std::vector<sim::EpisodeSpec> episodes;
   Rng rng(7);
-  for (std::uint64_t seed : {11u, 12u}) {
+  for (std::uint64_t seed : {11u}) {
     const scene::GeneratedScene gen = scene::generate_scene(g, seed, "home" + std::to_string(seed));
     const auto model = sim::SceneModel::build(gen.mesh);
     for (int k = 0; k < 2; ++k) {

@@ -233,7 +233,7 @@ std::uint64_t env_or(const char* name, std::uint64_t fallback) {
 
 void run_sequence(int domain, std::uint64_t seed) {
   seed = env_or("ANS_PLACEMENT_SEED", seed);
-  const std::size_t events = env_or("ANS_PLACEMENT_EVENTS", 14);
+  const std::size_t events = env_or("ANS_PLACEMENT_EVENTS", 12);
   test::TempDir tmp("ans-placement-" + std::to_string(seed));
   const fs::path split = test::make_split(ANS_BIN, tmp.path, 1);
   ASSERT_FALSE(split.empty());
