@@ -6,6 +6,8 @@
 #include "dds/shm_cleanup.h"
 
 #include <gtest/gtest.h>
+#include <fcntl.h>
+#include <semaphore.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -127,6 +129,32 @@ TEST(ShmCleanup, KeepsAFileBeingCreatedAndWhatIsNotFastDds) {
   EXPECT_TRUE(is_fast_dds_shm_name("sem.fastrtps_port7411_mutex"));
   EXPECT_TRUE(is_fast_dds_shm_name("fast_datasharing_01.0f.78_0.0.3.4"));
   fs::remove("/dev/shm/" + other);
+}
+
+// Fast DDS opens a port only while it holds the port's named mutex (a POSIX semaphore): while another holds it,
+// the sweep keeps the whole group, and takes it once it is free.
+TEST(ShmCleanup, AHeldPortMutexKeepsItsDeadPort) {
+  const std::string port = "fastrtps_port9" + std::to_string(::getpid());
+  const std::string mutex = "sem." + port + "_mutex";
+  std::ofstream("/dev/shm/" + port) << "x";
+  std::ofstream("/dev/shm/" + port + "_el");
+  sem_t* sem = ::sem_open(("/" + port + "_mutex").c_str(), O_CREAT | O_EXCL, 0644, 1);
+  ASSERT_NE(sem, SEM_FAILED);
+  ASSERT_EQ(::sem_wait(sem), 0);  // as a process opening the port holds it
+  ShmSweepOptions o;
+  o.min_age = std::chrono::seconds(0);
+  o.only = {port, port + "_el", mutex};
+  // This process maps the semaphore (it holds it): so that the mapping alone does not keep the group, the holder
+  // is taken to be another process here by looking only at the lock.
+  o.ignore_self = true;
+  ShmSweep s = sweep_dead_shm(o);
+  EXPECT_TRUE(s.removed.empty()) << s.removed.size() << " removed while the port's mutex was held";
+  EXPECT_TRUE(exists(port) && exists(port + "_el") && exists(mutex));
+  ASSERT_EQ(::sem_post(sem), 0);
+  ::sem_close(sem);
+  s = sweep_dead_shm(o);
+  EXPECT_EQ(s.removed.size(), 3u);
+  EXPECT_FALSE(exists(port) || exists(port + "_el") || exists(mutex));
 }
 
 }  // namespace
