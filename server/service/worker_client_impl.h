@@ -155,7 +155,7 @@ struct WorkerClient::Impl {
         if (const std::string from = control_in.server().to_string(); !from_server(from)) {
           // A grant from a server this worker is not asking: a join it gave up on there (no answer in time) was
           // granted after all. Its envs go back at once; a worker's envs come from one server.
-          if (control_in.kind() == msg::CONTROL_ASSIGN) cancel(from, me);
+          if (control_in.kind() == msg::CONTROL_ASSIGN) cancel(from);
           continue;
         }
         if (control_in.kind() == msg::CONTROL_RELEASE && joined) {
@@ -177,7 +177,8 @@ struct WorkerClient::Impl {
   }
 
   // A GOODBYE to `server_name`, which this worker is not joined to: ends whatever it holds or is granting there.
-  void cancel(const std::string& server_name, const std::string& me) {
+  void cancel(const std::string& server_name) {
+    const std::string& me = participant.guid_prefix();
     msg::EpisodeControl c;
     c.worker(me);
     c.request_id(0);

@@ -56,7 +56,7 @@ std::optional<std::vector<EnvId>> WorkerClient::ask_servers(const std::vector<Se
       reasons += std::string(reasons.empty() ? "" : "; ") + s.name + ": no answer";
       // It may still grant this join after we moved on: cancel it there (a grant already on its way is given
       // back when it arrives, Impl::await), so no server keeps envs for a worker that is elsewhere.
-      impl_->cancel(s.name, id());
+      impl_->cancel(s.name);
     }
   }
   server_.clear();
@@ -115,6 +115,7 @@ std::vector<EnvId> WorkerClient::place(std::size_t count, const std::function<bo
                                        const std::string& previous) {
   require(!joined_, "worker " + id() + ": place() while joined to " + server_);
   const auto t0 = Clock::now();
+  const auto fits = [count](const ServerInfo& s) { return s.envs_free >= count; };  // by its status
   bool said = false;
   std::size_t rounds_without_room = 0;
   for (std::chrono::milliseconds wait{250};; wait = std::min<std::chrono::milliseconds>(wait * 2, kPlaceRetryMax)) {
@@ -123,7 +124,7 @@ std::vector<EnvId> WorkerClient::place(std::size_t count, const std::function<bo
     for (const ServerInfo& s : impl_->alive_servers()) {
       if (!choice_.suits(s)) continue;
       suitable.push_back(s);
-      if (s.envs_free >= count) roomy.push_back(s);
+      if (fits(s)) roomy.push_back(s);
     }
     // Only servers whose status shows room (a refusal is certain elsewhere); now and then all of them, in case a
     // status is late.
@@ -161,7 +162,7 @@ std::vector<EnvId> WorkerClient::place(std::size_t count, const std::function<bo
     while (Clock::now() < until && !(stop && stop())) {
       seen = impl_->wakeup.wait_for(seen, std::chrono::milliseconds(50));
       bool room = false;
-      for (const ServerInfo& s : impl_->alive_servers()) room = room || (choice_.suits(s) && s.envs_free >= count);
+      for (const ServerInfo& s : impl_->alive_servers()) room = room || (choice_.suits(s) && fits(s));
       if (room) break;
     }
   }
