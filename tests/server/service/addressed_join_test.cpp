@@ -4,6 +4,7 @@
 // worker); a worker that asks for more than any server has free gets a clear error naming each server.
 #include <gtest/gtest.h>
 
+#include <memory>
 #include <thread>
 
 #include "common/error.h"
@@ -169,33 +170,45 @@ TEST(AddressedJoin, AGrantFromAServerTheWorkerIsNotOnIsGivenBack) {
   DdsService b(named("srv_b", 2, 216), &seam_b);
   a.start();
   b.start();
-  WorkerClient w(fixtures::worker_config(216));
-  ASSERT_TRUE(w.wait_for_server(10s));
-  ASSERT_TRUE(sees_servers(w, 2));
-  const std::vector<EnvId> envs = w.send_join(w.next_request_id(), 1, 5s);  // addressed to "": both grant it
-  ASSERT_EQ(envs.size(), 1u);
-  const std::string mine = w.server();
-  ASSERT_TRUE(mine == "srv_a" || mine == "srv_b") << mine;
-  DdsService& other = mine == "srv_a" ? b : a;
-  // It grants once the worker's readers have matched its writers (up to 2.5 s, longer on a loaded machine).
-  bool granted = false;
-  for (int i = 0; i < 1000 && !granted; ++i) {
-    granted = other.stats().envs_assigned == 1;
-    if (!granted) std::this_thread::sleep_for(10ms);
+  // The setting: both servers granted one JOIN. Not always so: a server whose control reader had not yet matched
+  // the worker's writer drops the JOIN (VOLATILE), and the worker stops re-sending once the first one answers. Then
+  // that worker leaves and a new one tries (up to 5 times); what is tested comes after.
+  std::unique_ptr<WorkerClient> w;
+  std::vector<EnvId> envs;
+  std::string mine;
+  DdsService* other = nullptr;
+  for (int attempt = 0; attempt < 5 && other == nullptr; ++attempt) {
+    w = std::make_unique<WorkerClient>(fixtures::worker_config(216));
+    ASSERT_TRUE(w->wait_for_server(10s));
+    ASSERT_TRUE(sees_servers(*w, 2));
+    envs = w->send_join(w->next_request_id(), 1, 5s);  // addressed to "": both may grant it
+    ASSERT_EQ(envs.size(), 1u);
+    mine = w->server();
+    ASSERT_TRUE(mine == "srv_a" || mine == "srv_b") << mine;
+    DdsService& candidate = mine == "srv_a" ? b : a;
+    // It grants once the worker's readers have matched its writers (up to 2.5 s, longer on a loaded machine).
+    for (int i = 0; i < 500 && other == nullptr; ++i) {
+      if (candidate.stats().envs_assigned == 1) other = &candidate;
+      else std::this_thread::sleep_for(10ms);
+    }
+    if (other == nullptr) {
+      w.reset();  // its goodbye frees its own server's env
+      ASSERT_TRUE(eventually([&] { return a.stats().envs_assigned + b.stats().envs_assigned == 0; }));
+    }
   }
-  ASSERT_TRUE(granted) << "the other server granted nothing in 10 s";
+  ASSERT_NE(other, nullptr) << "in 5 tries, the other server never got the JOIN";
   // The other's ASSIGN reaches the worker while it steps on its own server: it says goodbye there.
   msg::ObservationBatch batch;
   bool given_back = false;
   for (int i = 0; i < 300 && !given_back; ++i) {
-    ASSERT_EQ(w.step(envs, std::vector<std::uint8_t>{1}, batch, 5s), std::nullopt);
-    given_back = other.stats().envs_assigned == 0 && other.stats().workers == 0;
+    ASSERT_EQ(w->step(envs, std::vector<std::uint8_t>{1}, batch, 5s), std::nullopt);
+    given_back = other->stats().envs_assigned == 0 && other->stats().workers == 0;
     std::this_thread::sleep_for(10ms);
   }
-  EXPECT_TRUE(given_back) << "the other server still holds " << other.stats().envs_assigned << " envs";
+  EXPECT_TRUE(given_back) << "the other server still holds " << other->stats().envs_assigned << " envs";
   DdsService& own = mine == "srv_a" ? a : b;
   EXPECT_EQ(own.stats().envs_assigned, 1u);
-  EXPECT_EQ(w.server(), mine);
+  EXPECT_EQ(w->server(), mine);
 }
 
 // Each server's status names its camera (workers project depth with it) and every scene it serves, also past the
