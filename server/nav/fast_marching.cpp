@@ -13,14 +13,27 @@ void FastMarching::start(const GridSpec& spec, std::span<const uint8_t> traversa
           "fast marching: mask has " + std::to_string(traversable.size()) + " cells, grid has " +
               std::to_string(spec.size()));
   require(spec.size() < (int64_t{1} << 31), "fast marching: grid too large");
+  const auto n = static_cast<size_t>(spec.size());
+  if (dist_.size() != n) {
+    dist_.assign(n, kInf);
+    known_.assign(n, 0);
+    heap_pos_.assign(n, -1);
+    touched_.clear();
+    touched_.reserve(n);
+    heap_.reserve(n);
+  } else {
+    for (const int32_t c : touched_) {
+      dist_[c] = kInf;
+      known_[c] = 0;
+    }
+    for (const Entry& e : heap_) heap_pos_[e.cell] = -1;
+    touched_.clear();
+  }
   spec_ = spec;
   mask_ = traversable;
-  const auto n = static_cast<size_t>(spec.size());
-  dist_.assign(n, kInf);  // no reallocation when the size is unchanged
-  known_.assign(n, 0);
-  heap_pos_.assign(n, -1);
   heap_.clear();
-  heap_.reserve(n);
+  weight_ = 0.0f;
+  marched_ = 0;
 }
 
 void FastMarching::add_source_cell(int ix, int iy, float distance_m) {
@@ -60,47 +73,55 @@ void FastMarching::add_source_point(const Eigen::Vector2d& xy) {
   }
 }
 
+float FastMarching::key_of(int32_t cell, float value) const {
+  if (weight_ == 0.0f) return value;
+  const int w = spec_.width;
+  const float dx = static_cast<float>(cell % w) - target_x_, dy = static_cast<float>(cell / w) - target_y_;
+  return value + weight_ * static_cast<float>(spec_.cell_m) * std::sqrt(dx * dx + dy * dy);
+}
+
 void FastMarching::push_or_decrease(int32_t cell, float value) {
   if (!(value < dist_[cell])) return;
+  if (dist_[cell] == kInf && known_[cell] == 0) touched_.push_back(cell);
   dist_[cell] = value;
+  const float key = key_of(cell, value);
   int32_t i = heap_pos_[cell];
   if (i < 0) {
     i = static_cast<int32_t>(heap_.size());
-    heap_.push_back(cell);
+    heap_.push_back({key, cell});
   }
   // Sift up.
   while (i > 0) {
     const int32_t parent = (i - 1) >> 1;
-    const int32_t pc = heap_[parent];
-    if (!(dist_[pc] > value)) break;
-    heap_[i] = pc;
-    heap_pos_[pc] = i;
+    const Entry pe = heap_[parent];
+    if (!(pe.key > key)) break;
+    heap_[i] = pe;
+    heap_pos_[pe.cell] = i;
     i = parent;
   }
-  heap_[i] = cell;
+  heap_[i] = {key, cell};
   heap_pos_[cell] = i;
 }
 
 int32_t FastMarching::pop() {
-  const int32_t top = heap_[0];
+  const int32_t top = heap_[0].cell;
   heap_pos_[top] = -1;
-  const int32_t last = heap_.back();
+  const Entry last = heap_.back();
   heap_.pop_back();
   const auto n = static_cast<int32_t>(heap_.size());
   if (n > 0) {
-    const float v = dist_[last];
     int32_t i = 0;
     while (true) {
       int32_t child = 2 * i + 1;
       if (child >= n) break;
-      if (child + 1 < n && dist_[heap_[child + 1]] < dist_[heap_[child]]) ++child;
-      if (!(dist_[heap_[child]] < v)) break;
+      if (child + 1 < n && heap_[child + 1].key < heap_[child].key) ++child;
+      if (!(heap_[child].key < last.key)) break;
       heap_[i] = heap_[child];
-      heap_pos_[heap_[i]] = i;
+      heap_pos_[heap_[i].cell] = i;
       i = child;
     }
     heap_[i] = last;
-    heap_pos_[last] = i;
+    heap_pos_[last.cell] = i;
   }
   return top;
 }
@@ -163,21 +184,72 @@ float FastMarching::solve(int32_t cell, int ix, int iy) const {
   return static_cast<float>(beta[axis] + step / std::sqrt(alpha[axis]));
 }
 
-void FastMarching::run(int64_t stop_at) {
+int32_t FastMarching::step() {
   const int w = spec_.width, h = spec_.height;
-  while (!heap_.empty()) {
-    const int32_t c = pop();
-    known_[c] = kFinal;
-    if (c == stop_at) return;
-    const int ix = c % w, iy = c / w;
-    const int32_t nb[4] = {ix > 0 ? c - 1 : -1, ix + 1 < w ? c + 1 : -1, iy > 0 ? c - w : -1, iy + 1 < h ? c + w : -1};
-    const int nx[4] = {ix - 1, ix + 1, ix, ix}, ny[4] = {iy, iy, iy - 1, iy + 1};
-    for (int k = 0; k < 4; ++k) {
-      const int32_t n = nb[k];
-      if (n < 0 || known_[n] || !mask_[n]) continue;
-      push_or_decrease(n, solve(n, nx[k], ny[k]));
+  const int32_t c = pop();
+  known_[c] = kFinal;
+  ++marched_;
+  const int ix = c % w, iy = c / w;
+  const int32_t nb[4] = {ix > 0 ? c - 1 : -1, ix + 1 < w ? c + 1 : -1, iy > 0 ? c - w : -1, iy + 1 < h ? c + w : -1};
+  const int nx[4] = {ix - 1, ix + 1, ix, ix}, ny[4] = {iy, iy, iy - 1, iy + 1};
+  for (int k = 0; k < 4; ++k) {
+    const int32_t n = nb[k];
+    if (n < 0 || !mask_[n]) continue;
+    if (known_[n] == kFinal && weight_ > 0.0f) {
+      // Guided order: n may have been fixed before c, one of its upwind neighbours; take it again if c lowers it
+      // enough (label correcting), so the band stays close to the plain march's values.
+      const float v = solve(n, nx[k], ny[k]);
+      if (v < dist_[n] - kReopenTolerance * dist_[n]) {
+        known_[n] = 0;
+        push_or_decrease(n, v);
+      }
+      continue;
     }
+    if (known_[n]) continue;
+    push_or_decrease(n, solve(n, nx[k], ny[k]));
   }
+  return c;
+}
+
+void FastMarching::run(int64_t stop_at) {
+  require(weight_ == 0.0f, "fast marching: run() after run_toward() on the same march");
+  while (!heap_.empty()) {
+    if (step() == stop_at) return;
+  }
+}
+
+void FastMarching::run_until(float max_distance_m) {
+  require(weight_ == 0.0f, "fast marching: run_until() after run_toward() on the same march");
+  while (!heap_.empty() && heap_[0].key <= max_distance_m) step();
+}
+
+bool FastMarching::run_toward(int64_t target, float margin_m, float weight, int64_t max_cells) {
+  require(target >= 0 && target < spec_.size(), "fast marching: run_toward target outside the grid");
+  require(weight >= 0.0f && weight <= 1.0f, "fast marching: run_toward weight must be in [0, 1]");
+  const auto tx = static_cast<float>(target % spec_.width), ty = static_cast<float>(target / spec_.width);
+  if (marched_ > 0) {
+    require(weight == weight_ && tx == target_x_ && ty == target_y_,
+            "fast marching: run_toward's weight or target changed in the middle of a march");
+  } else {  // re-key the heap (only sources are in it) for this weight and target
+    weight_ = weight;
+    target_x_ = tx;
+    target_y_ = ty;
+    for (Entry& e : heap_) e.key = key_of(e.cell, dist_[e.cell]);
+    std::sort(heap_.begin(), heap_.end(), [](const Entry& x, const Entry& y) { return x.key < y.key; });
+    for (size_t i = 0; i < heap_.size(); ++i) heap_pos_[heap_[i].cell] = static_cast<int32_t>(i);  // sorted = a heap
+  }
+  const int64_t stop = max_cells < 0 ? std::numeric_limits<int64_t>::max() : marched_ + max_cells;
+  while (!heap_.empty() && !is_final(target)) {
+    if (marched_ >= stop) return false;
+    step();
+  }
+  if (!is_final(target)) return true;  // unreachable: every reachable cell is fixed
+  const float bound = dist_[static_cast<size_t>(target)] + margin_m;
+  while (!heap_.empty() && heap_[0].key <= bound) {
+    if (marched_ >= stop) return false;
+    step();
+  }
+  return true;
 }
 
 double FastMarching::at_point(const Eigen::Vector2d& xy) const {

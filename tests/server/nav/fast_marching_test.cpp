@@ -101,5 +101,122 @@ TEST(FastMarching, EarlyStopAndReuseGiveTheSameDistances) {
   }
 }
 
+// A room-like grid: random wall segments with gaps, so paths bend around corners (where a guided order fixes cells
+// before their upwind neighbours).
+std::vector<uint8_t> cluttered(const GridSpec& s, std::uint32_t seed) {
+  std::vector<uint8_t> mask(static_cast<size_t>(s.size()), 1);
+  std::uint32_t x = seed;
+  const auto next = [&](int n) {
+    x = x * 1664525u + 1013904223u;
+    return static_cast<int>((x >> 8) % static_cast<std::uint32_t>(n));
+  };
+  for (int k = 0; k < 40; ++k) {
+    const int x0 = next(s.width), y0 = next(s.height), len = 10 + next(40);
+    const bool horizontal = next(2) == 0;
+    for (int t = 0; t < len; ++t) {
+      const int ix = horizontal ? x0 + t : x0, iy = horizontal ? y0 : y0 + t;
+      if (s.contains(ix, iy)) mask[static_cast<size_t>(s.index(ix, iy))] = 0;
+    }
+  }
+  return mask;
+}
+
+TEST(FastMarching, AGuidedMarchAgreesWithThePlainOneAndTakesFewerCells) {
+  const GridSpec s = grid(240, 240);
+  int compared = 0;
+  for (std::uint32_t seed = 1; seed <= 12; ++seed) {
+    std::vector<uint8_t> mask = cluttered(s, seed);
+    const int gx = 20 + static_cast<int>(seed) * 3, gy = 30, ax = 200, ay = 190 - static_cast<int>(seed) * 5;
+    mask[static_cast<size_t>(s.index(gx, gy))] = mask[static_cast<size_t>(s.index(ax, ay))] = 1;
+    const int64_t target = s.index(ax, ay);
+    FastMarching plain, guided;
+    plain.start(s, mask);
+    plain.add_source_cell(gx, gy);
+    plain.run(target);
+    const float margin = 0.35f;
+    guided.start(s, mask);
+    guided.add_source_cell(gx, gy);
+    ASSERT_TRUE(guided.run_toward(target, margin, 0.7f));
+    const float T = plain.distances()[static_cast<size_t>(target)];
+    if (!(T < FastMarching::kInf)) {
+      EXPECT_FALSE(guided.distances()[static_cast<size_t>(target)] < FastMarching::kInf) << "seed " << seed;
+      continue;
+    }
+    ++compared;
+    EXPECT_LT(guided.cells_marched(), plain.cells_marched() * 3 / 4) << "seed " << seed;
+    // Fixed cells carry values close to the plain ones: mostly above (a first-order value kept), never much below.
+    for (int64_t k = 0; k < s.size(); ++k) {
+      const float p = plain.distances()[static_cast<size_t>(k)];
+      if (!guided.is_final(k) || !plain.is_final(k) || p < 0.5f) continue;
+      const float q = guided.distances()[static_cast<size_t>(k)];
+      ASSERT_GE(q, p * (1.0f - 1e-2f)) << "seed " << seed << " cell " << k;
+      ASSERT_LE(q, p * 1.08f) << "seed " << seed << " cell " << k;
+    }
+    EXPECT_NEAR(guided.distances()[static_cast<size_t>(target)], T, 0.05f * T) << "seed " << seed;
+    // The cells around the target below its distance, which a planner reads, are fixed.
+    for (int dy = -5; dy <= 5; ++dy)
+      for (int dx = -5; dx <= 5; ++dx) {
+        const int64_t k = s.index(ax + dx, ay + dy);
+        if (std::hypot(dx, dy) * s.cell_m * 0.7 + 1e-6 > margin) continue;
+        if (plain.distances()[static_cast<size_t>(k)] < T) {
+          EXPECT_TRUE(guided.is_final(k)) << "seed " << seed;
+        }
+      }
+  }
+  EXPECT_GE(compared, 8);  // most layouts connect the two corners
+}
+
+TEST(FastMarching, AGuidedMarchWithABudgetStopsAndGoesOnToTheSameResult) {
+  const GridSpec s = grid(200, 200);
+  const std::vector<uint8_t> mask = cluttered(s, 5);
+  const int64_t target = s.index(180, 170);
+  FastMarching whole, parts;
+  for (FastMarching* fm : {&whole, &parts}) {
+    fm->start(s, mask);
+    fm->add_source_cell(15, 20);
+  }
+  ASSERT_TRUE(whole.run_toward(target, 0.3f, 0.7f));
+  int calls = 1;
+  while (!parts.run_toward(target, 0.3f, 0.7f, 500)) ++calls;
+  EXPECT_GT(calls, 3);
+  EXPECT_EQ(parts.cells_marched(), whole.cells_marched());
+  EXPECT_EQ(parts.distances(), whole.distances());
+  EXPECT_THROW(parts.run_toward(s.index(10, 10), 0.3f, 0.7f), Error);  // another target mid-march
+  // start() resets only what the march touched: a new march on the same workspace is a fresh one.
+  parts.start(s, mask);
+  parts.add_source_cell(15, 20);
+  parts.run();
+  whole.start(s, mask);
+  whole.add_source_cell(15, 20);
+  whole.run();
+  FastMarching fresh;
+  fresh.start(s, mask);
+  fresh.add_source_cell(15, 20);
+  fresh.run();
+  EXPECT_EQ(parts.distances(), fresh.distances());
+  EXPECT_EQ(whole.distances(), fresh.distances());
+}
+
+TEST(FastMarching, RunUntilFixesEveryCellUpToTheBoundAndGoesOn) {
+  const GridSpec s = grid(100, 100);
+  const std::vector<uint8_t> mask = cluttered(s, 9);
+  FastMarching full, bounded;
+  full.start(s, mask);
+  full.add_source_cell(50, 50);
+  full.run();
+  bounded.start(s, mask);
+  bounded.add_source_cell(50, 50);
+  bounded.run_until(1.0f);
+  for (int64_t k = 0; k < s.size(); ++k) {
+    const float d = full.distances()[static_cast<size_t>(k)];
+    EXPECT_EQ(bounded.is_final(k), d <= 1.0f) << k;
+    if (d <= 1.0f) {
+      EXPECT_EQ(bounded.distances()[static_cast<size_t>(k)], d);
+    }
+  }
+  bounded.run_until(FastMarching::kInf);
+  EXPECT_EQ(bounded.distances(), full.distances());
+}
+
 }  // namespace
 }  // namespace ans::nav
