@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <sstream>
 
 #include "common/error.h"
@@ -20,6 +19,7 @@ void PlannerConfig::validate() const {
           "planner: collision block sizes must be positive");
   require(stuck_steps > 0, "planner: stuck_steps must be > 0");
   require(turn_threshold_deg > 0.0 && turn_threshold_deg < 180.0, "planner: turn_threshold_deg must be in (0, 180)");
+  require(guide_weight >= 0.0f && guide_weight <= 1.0f, "planner: guide_weight must be in [0, 1]");
 }
 
 namespace {
@@ -51,9 +51,8 @@ void Planner::reset(PlannerState& s, const nav::GridSpec& map) const {
     cells->reserve(4096);  // a 1000-step episode marks a few hundred of each
   }
   s.traversable.resize(static_cast<size_t>(map.size()));
-  s.field_mask.resize(static_cast<size_t>(map.size()));
-  s.field_goal = -1;
-  s.fields_reused = s.fields_marched = 0;
+  s.flooded.resize(static_cast<size_t>(map.size()));
+  s.flood_queue.reserve(static_cast<size_t>(map.size()));
   s.collision_width = 1;
   s.consecutive_collisions = 0;
   s.dilation = disk_offsets(config_.dilation_radius_m / map.cell_m);
@@ -115,10 +114,20 @@ void Planner::build_traversable(PlannerState& s, std::span<const float> obstacle
       if (x >= 0 && y >= 0 && x < w && y < h) s.traversable[static_cast<size_t>(y) * w + x] = 0;
     }
   };
-  for (int iy = 0; iy < h; ++iy)
-    for (int ix = 0; ix < w; ++ix)
-      if (obstacle[static_cast<size_t>(iy) * w + ix] > config_.obstacle_threshold)
-        block_around(ix, iy, full ? s.dilation : s.half_dilation);
+  // Obstacles lie only where the robot has looked: blocks of cells with none are skipped by a compare the compiler
+  // vectorises, so the scan costs what was seen, not the grid.
+  const float t = config_.obstacle_threshold;
+  const std::vector<Eigen::Vector2i>& disk = full ? s.dilation : s.half_dilation;
+  const size_t n = obstacle.size();
+  constexpr size_t kBlock = 32;
+  for (size_t b = 0; b < n; b += kBlock) {
+    const size_t end = std::min(n, b + kBlock);
+    bool any = false;
+    for (size_t k = b; k < end; ++k) any |= obstacle[k] > t;
+    if (!any) continue;
+    for (size_t k = b; k < end; ++k)
+      if (obstacle[k] > t) block_around(static_cast<int>(k % w), static_cast<int>(k / w), disk);
+  }
   const Eigen::Vector2i a = g.cell_of(T_map_agent.x, T_map_agent.y);
   for (const auto& d : s.clearance) {
     const int x = a.x() + d.x(), y = a.y() + d.y();
@@ -137,36 +146,47 @@ void Planner::build_traversable(PlannerState& s, std::span<const float> obstacle
         s.traversable[static_cast<size_t>(g.index(a.x() + dx, a.y() + dy))] = 1;
 }
 
-bool Planner::field_still_exact(const PlannerState& s, int64_t goal_cell, int64_t agent_cell) const {
-  if (!config_.reuse_field || s.field_goal != goal_cell || !s.to_goal.is_final(agent_cell)) return false;
-  const std::vector<float>& d = s.to_goal.distances();
-  const float T = d[static_cast<size_t>(agent_cell)];
-  if (!(T < nav::FastMarching::kInf)) return false;
-  // Below T means final: a cell the march did not fix has a distance >= the agent's then, which is >= T.
-  const auto below = [&](int64_t k) { return s.to_goal.is_final(k) && d[static_cast<size_t>(k)] <= T; };
+void Planner::flood_from(PlannerState& s, int64_t start) const {
   const int w = s.collision.spec.width, h = s.collision.spec.height;
-  const std::size_t n = s.traversable.size();
-  const uint8_t* now = s.traversable.data();
-  const uint8_t* then = s.field_mask.data();
-  constexpr std::size_t kBlock = 64;  // equal blocks are skipped with one memcmp: most of the grid is unchanged
-  for (std::size_t b = 0; b < n; b += kBlock) {
-    const std::size_t e = std::min(n, b + kBlock);
-    if (std::memcmp(now + b, then + b, e - b) == 0) continue;
-    for (std::size_t k = b; k < e; ++k) {
-      if (now[k] == then[k]) continue;
-      const auto idx = static_cast<int64_t>(k);
-      if (!now[k]) {  // newly blocked: harmless only above T
-        if (below(idx)) return false;
-        continue;
-      }
-      // Newly free: its distance now exceeds its smallest neighbour's, so it stays above T if they all are.
-      const int ix = static_cast<int>(idx % w), iy = static_cast<int>(idx / w);
-      if ((ix > 0 && below(idx - 1)) || (ix + 1 < w && below(idx + 1)) || (iy > 0 && below(idx - w)) ||
-          (iy + 1 < h && below(idx + w)))
-        return false;
+  std::fill(s.flooded.begin(), s.flooded.end(), uint8_t{0});
+  s.flood_queue.clear();
+  if (!s.traversable[static_cast<size_t>(start)]) return;
+  s.flooded[static_cast<size_t>(start)] = 1;
+  s.flood_queue.push_back(static_cast<int32_t>(start));
+  for (size_t head = 0; head < s.flood_queue.size(); ++head) {
+    const int32_t c = s.flood_queue[head];
+    const int x = c % w, y = c / w;
+    const int32_t nb[4] = {x > 0 ? c - 1 : -1, x + 1 < w ? c + 1 : -1, y > 0 ? c - w : -1, y + 1 < h ? c + w : -1};
+    for (const int32_t n : nb) {
+      if (n < 0 || s.flooded[static_cast<size_t>(n)] || !s.traversable[static_cast<size_t>(n)]) continue;
+      s.flooded[static_cast<size_t>(n)] = 1;
+      s.flood_queue.push_back(n);
     }
   }
-  return true;
+}
+
+int Planner::window_cells(double cell_m) const { return static_cast<int>(std::ceil(config_.step_m / cell_m)) + 1; }
+
+void Planner::march_to_agent(PlannerState& s, int gx, int gy, int64_t agent_index) const {
+  s.to_goal.start(s.collision.spec, s.traversable);
+  s.to_goal.add_source_cell(gx, gy);
+  if (config_.guide_weight > 0.0f) {
+    // Every cell of the plan's window below the agent's distance has a key below the agent's + this.
+    const float margin = config_.guide_weight * static_cast<float>((window_cells(s.collision.spec.cell_m) + 1) *
+                                                                   s.collision.spec.cell_m);
+    // A goal cut off from the agent would have the march flood the goal's whole side of the map; past a budget a
+    // flood fill from the agent (~50x cheaper per cell) tells whether the goal can be reached at all.
+    constexpr int64_t kBudgetCells = 8192;
+    if (s.to_goal.run_toward(agent_index, margin, config_.guide_weight, kBudgetCells)) return;
+    flood_from(s, agent_index);
+    if (!s.flooded[static_cast<size_t>(s.collision.spec.index(gx, gy))]) {
+      s.to_goal.start(s.collision.spec, s.traversable);  // no field: the agent's distance stays +inf
+      return;
+    }
+    s.to_goal.run_toward(agent_index, margin, config_.guide_weight);
+  } else {
+    s.to_goal.run(agent_index);
+  }
 }
 
 PlanResult Planner::plan(PlannerState& s, std::span<const float> obstacle, const Pose2& T_map_agent,
@@ -189,48 +209,27 @@ PlanResult Planner::plan(PlannerState& s, std::span<const float> obstacle, const
   gc = gc.cwiseMax(0).cwiseMin(Eigen::Vector2i(g.width - 1, g.height - 1));
   r.goal_used = g.contains(g.cell_of(goal.x(), goal.y()).x(), g.cell_of(goal.x(), goal.y()).y()) ? goal
                                                                                                    : g.center_of(gc.x(), gc.y());
-  const int64_t goal_index = g.index(gc.x(), gc.y());
-  if (field_still_exact(s, goal_index, agent_index)) {
-    ++s.fields_reused;
-  } else {
-    s.to_goal.start(g, s.traversable);
-    s.to_goal.add_source_cell(gc.x(), gc.y());
-    s.to_goal.run(agent_index);
-    ++s.fields_marched;
-    s.field_goal = -1;
-    if (s.to_goal.at(a.x(), a.y()) < nav::FastMarching::kInf) {  // only a plain march is kept (not the fallbacks)
-      std::copy(s.traversable.begin(), s.traversable.end(), s.field_mask.begin());
-      s.field_goal = goal_index;
-    }
-  }
+  march_to_agent(s, gc.x(), gc.y(), agent_index);
   if (!(s.to_goal.at(a.x(), a.y()) < nav::FastMarching::kInf) && s.half_dilation.size() < s.dilation.size()) {
     build_traversable(s, obstacle, T_map_agent, /*full=*/false);
-    s.to_goal.start(g, s.traversable);
-    s.to_goal.add_source_cell(gc.x(), gc.y());
-    s.to_goal.run(agent_index);
+    march_to_agent(s, gc.x(), gc.y(), agent_index);
   }
   if (!(s.to_goal.at(a.x(), a.y()) < nav::FastMarching::kInf)) {
-    // Unreachable (or on an obstacle): aim at the reachable cell nearest to it.
+    // Unreachable (or on an obstacle): aim at the reachable cell nearest to it (ties: the one nearest the agent).
+    // Reachability is a flood fill, ~50x cheaper per cell than a march; only the path to the chosen cell is marched.
     r.goal_reachable = false;
-    s.from_agent.start(g, s.traversable);
-    s.from_agent.add_source_cell(a.x(), a.y());
-    s.from_agent.run();
-    const std::vector<float>& d = s.from_agent.distances();
-    double best = 1e300, best_geo = 1e300;
+    flood_from(s, agent_index);  // again: the traversable grid may be the half-dilated one now
+    double best = 1e300, best_agent = 1e300;
     Eigen::Vector2i best_cell = a;
-    for (int iy = 0; iy < g.height; ++iy) {
-      for (int ix = 0; ix < g.width; ++ix) {
-        const float geo = d[static_cast<size_t>(g.index(ix, iy))];
-        if (!(geo < nav::FastMarching::kInf)) continue;
-        const double e = (Eigen::Vector2i(ix, iy) - gc).cast<double>().squaredNorm();
-        if (e < best || (e == best && geo < best_geo)) best = e, best_geo = geo, best_cell = {ix, iy};
-      }
+    for (const int32_t k : s.flood_queue) {
+      const Eigen::Vector2i c(k % g.width, k / g.width);
+      const double e = (c - gc).cast<double>().squaredNorm();
+      const double to_agent = (c - a).cast<double>().squaredNorm();
+      if (e < best || (e == best && to_agent < best_agent)) best = e, best_agent = to_agent, best_cell = c;
     }
     gc = best_cell;
     r.goal_used = g.center_of(gc.x(), gc.y());
-    s.to_goal.start(g, s.traversable);
-    s.to_goal.add_source_cell(gc.x(), gc.y());
-    s.to_goal.run(agent_index);
+    march_to_agent(s, gc.x(), gc.y(), agent_index);
   }
   r.goal_distance_m = s.to_goal.at(a.x(), a.y());
   const double straight = (r.goal_used - agent).norm();
@@ -239,7 +238,7 @@ PlanResult Planner::plan(PlannerState& s, std::span<const float> obstacle, const
     r.short_term_goal = r.goal_used;
   } else {
     // The cell nearest to the goal (by FMM distance) within step_m of the agent.
-    const int k = static_cast<int>(std::ceil(config_.step_m / g.cell_m)) + 1;
+    const int k = window_cells(g.cell_m);
     float best = s.to_goal.at(a.x(), a.y());
     r.short_term_goal = agent;
     for (int dy = -k; dy <= k; ++dy) {

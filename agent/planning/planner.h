@@ -11,12 +11,10 @@
 // obstacle edge smeared by pose error; half still closes one-cell holes in a thin mapped wall) before the nearest
 // reachable cell stands in for it.
 //
-// The goal's distance field is reused from the previous step when it is still exact where the plan reads it: a
-// Fast Marching value depends only on the cells below it (upwind), so a field marched until the agent's cell stays
-// the exact field below the agent's distance T as long as no cell that changed traversability since reaches below
-// T (a newly blocked cell's distance is > T, a newly freed cell's neighbours are all > T). The plan is then the
-// one a new march gives (tests/agent/policies/field_reuse_test.cpp: FBE episodes step for step), without the
-// march.
+// The march from the goal is guided toward the agent (PlannerConfig::guide_weight): it fixes a band around the path
+// and the window the short-term goal is read in, not the disk of the agent's distance; a goal cut off from the agent
+// is found by a flood fill after a budget of marched cells, not by marching the goal's whole side of the map
+// (tests/agent/planning/guided_plan_test.cpp compares the plans with the plain march's on recorded FBE maps).
 //
 // All positions are in the map frame of the grid (mapping/mapper.h); angles counter-clockwise, positive = left.
 #include <cstdint>
@@ -39,7 +37,12 @@ struct PlannerConfig {
   int collision_length_cells = 2, collision_buffer_cells = 3, collision_width_max = 9;
   int stuck_steps = 8;               // consecutive collisions after which the result says stuck
   double turn_threshold_deg = 15.0;  // deterministic local policy
-  bool reuse_field = true;           // keep the goal's distance field while it stays exact (false: march each plan)
+  // The march from the goal is guided toward the agent (nav::FastMarching::run_toward, A*-ordered with this weight
+  // on the straight distance to the agent): it visits a band around the path instead of a disk of the goal's
+  // distance (~1/3 of the cells on FBE maps). 0 = the plain march (every cell below the agent's distance). 0.7: the
+  // same deterministic action as the plain march on 99% of FBE steps, distances within ~3%; at 1 the first-order
+  // values it corrects cost more cells than it saves (tests/agent/planning/guided_plan_test.cpp, docs/BENCHMARKS.md).
+  float guide_weight = 0.7f;
   void validate() const;
 };
 
@@ -50,16 +53,13 @@ struct PlannerState {
   // The cell indices set in collision / visited, so planning visits them without scanning the grid.
   std::vector<int64_t> collision_cells, visited_cells;
   std::vector<uint8_t> traversable;
-  nav::FastMarching to_goal, from_agent;
+  nav::FastMarching to_goal;
+  std::vector<uint8_t> flooded;        // the cells reachable from the agent (when the goal is not)
+  std::vector<int32_t> flood_queue;    // ... in the order the flood fill found them
   int collision_width = 1;
   int consecutive_collisions = 0;
   std::vector<Eigen::Vector2i> dilation, clearance;  // disk offsets in cells, for the map's cell size
   std::vector<Eigen::Vector2i> half_dilation;        // the replan's, half the radius
-  // The goal's distance field (to_goal) is kept across steps while it stays exact where the plan reads it
-  // (Planner::plan): field_mask is the traversable grid it was marched on, field_goal its goal cell (-1: none).
-  std::vector<uint8_t> field_mask;
-  int64_t field_goal = -1;
-  std::uint64_t fields_reused = 0, fields_marched = 0;  // this episode's plans that reused it / marched anew
 };
 
 struct PlanResult {
@@ -90,9 +90,12 @@ class Planner {
                   const Eigen::Vector2d& goal) const;
 
  private:
-  // Whether state.to_goal, marched from `goal_cell` on state.field_mask, is exact on the new traversable grid
-  // below the agent's distance (all the plan reads).
-  bool field_still_exact(const PlannerState& state, int64_t goal_cell, int64_t agent_cell) const;
+  // state.flooded / flood_queue := the traversable cells 4-connected to `start`.
+  void flood_from(PlannerState& state, int64_t start) const;
+  // The half-size of the window around the agent the short-term goal is chosen in, in cells.
+  int window_cells(double cell_m) const;
+  // state.to_goal := the distance from goal cell (gx, gy), marched until the agent's cell and its window are fixed.
+  void march_to_agent(PlannerState& state, int gx, int gy, int64_t agent_index) const;
   // full: grow the map's obstacles by dilation_radius_m, else by half of it (collision cells fully either way).
   void build_traversable(PlannerState& state, std::span<const float> obstacle, const Pose2& T_map_agent,
                          bool full) const;

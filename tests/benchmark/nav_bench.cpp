@@ -2,6 +2,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <chrono>
 #include <map>
 
 #include <memory>
@@ -139,7 +140,9 @@ const RecordedEpisode& recorded(int map_size) {
   c.sim.max_steps = 250;
   c.mapper.map_size = map_size;
   c.threads = 1;
-  policies::FbePolicy policy(1);
+  policies::FbeConfig fbe;
+  fbe.planner.guide_weight = 0.0f;  // recorded with the plain march, so every variant below plans the same maps
+  policies::FbePolicy policy(1, fbe);
   policies::Explorer explorer(c, motion::MotionModel::builtin("locobot"), policy);
   Pose2 last{};
   explorer.on_step([&](const policies::Explorer& x, size_t env) {
@@ -156,30 +159,40 @@ const RecordedEpisode& recorded(int map_size) {
   return *slot;
 }
 
-// One plan per recorded step, in order (with the motion marked as FBE does), reusing the goal's distance field
-// where it stays exact (arg 1) or marching it at every plan (0, as before issue 31). Counter: the share of plans
-// that reused it.
+// One plan per recorded step, in order (with the motion marked as FBE does), with the guided march (arg 100) or the
+// plain one (0, as before issue 31). Counters: cells the last march of a plan took, the share of unreachable goals
+// and the mean time of each kind of plan.
 void BM_PlanEpisode(benchmark::State& st) {
   const RecordedEpisode& ep = recorded(static_cast<int>(st.range(0)));
   planning::PlannerConfig cfg;
-  cfg.reuse_field = st.range(1) != 0;
+  cfg.guide_weight = static_cast<float>(st.range(1)) / 100.0f;
   const planning::Planner planner(cfg);
   planning::PlannerState ps;
-  std::uint64_t reused = 0, plans = 0;
+  std::uint64_t plans = 0, unreachable = 0, marched = 0;
+  double t_ok = 0, t_bad = 0;
   for (auto _ : st) {
     planner.reset(ps, ep.spec);
     for (const auto& s : ep.steps) {
       planner.observe_motion(ps, s.before, s.after, s.forward);
+      const auto t0 = std::chrono::steady_clock::now();
       auto r = planner.plan(ps, s.obstacle, s.after, s.goal);
+      const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      (r.goal_reachable ? t_ok : t_bad) += dt;
+      unreachable += r.goal_reachable ? 0 : 1;
+      marched += static_cast<std::uint64_t>(ps.to_goal.cells_marched());
       benchmark::DoNotOptimize(r);
     }
-    reused += ps.fields_reused;
     plans += ep.steps.size();
   }
   st.counters["plans/s"] = benchmark::Counter(static_cast<double>(plans), benchmark::Counter::kIsRate);
-  st.counters["reused"] = static_cast<double>(reused) / static_cast<double>(std::max<std::uint64_t>(plans, 1));
+  // Mean time of a plan whose goal was reachable / not (the fallbacks' cost), milliseconds.
+  st.counters["ms/reachable"] = 1e3 * t_ok / static_cast<double>(std::max<std::uint64_t>(plans - unreachable, 1));
+  st.counters["ms/unreachable"] = 1e3 * t_bad / static_cast<double>(std::max<std::uint64_t>(unreachable, 1));
+  st.counters["marched/plan"] = static_cast<double>(marched) / static_cast<double>(std::max<std::uint64_t>(plans, 1));
+  st.counters["unreachable"] = static_cast<double>(unreachable) / static_cast<double>(std::max<std::uint64_t>(plans, 1));
 }
-BENCHMARK(BM_PlanEpisode)->Args({480, 0})->Args({480, 1})->Args({960, 0})->Args({960, 1})->Unit(benchmark::kMillisecond);
+// Args: map size, guide weight x 100 (0 = the plain march of every cell below the agent's distance).
+BENCHMARK(BM_PlanEpisode)->Args({480, 0})->Args({480, 50})->Args({480, 70})->Args({480, 100})->Args({960, 0})->Args({960, 50})->Args({960, 70})->Args({960, 100})->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
