@@ -1,5 +1,6 @@
 #include "agent/policies/frontier.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -21,72 +22,72 @@ const std::vector<FrontierCluster>& FrontierFinder::find(const nav::Grid<float>&
                                                           const nav::Grid<float>& explored,
                                                           std::span<const float> distance_m,
                                                           std::span<const uint8_t> excluded) {
+  label(obstacle, explored, excluded);
+  if (!distance_m.empty()) measure(distance_m);
+  return clusters_;
+}
+
+void FrontierFinder::label(const nav::Grid<float>& obstacle, const nav::Grid<float>& explored,
+                           std::span<const uint8_t> excluded) {
   const nav::GridSpec& s = obstacle.spec;
   require(explored.width() == s.width && explored.height() == s.height,
           "frontier: the explored map is " + std::to_string(explored.width()) + "x" +
               std::to_string(explored.height()) + ", the obstacle map " + std::to_string(s.width) + "x" +
               std::to_string(s.height));
-  require(distance_m.empty() || distance_m.size() == static_cast<size_t>(s.size()),
-          "frontier: the distance field does not match the map size");
   require(excluded.empty() || excluded.size() == static_cast<size_t>(s.size()),
           "frontier: the excluded mask does not match the map size");
+  spec_ = s;
   const int w = s.width, h = s.height;
   const size_t n = static_cast<size_t>(s.size());
   frontier_.assign(n, 0);
   labels_.assign(n, 0);
-  queue_.resize(n);
+  members_.clear();
+  members_.reserve(n / 8);
   clusters_.clear();
+  cluster_begin_.clear();
 
-  const float min_goal = static_cast<float>(config_.min_goal_distance_m);
   const float ot = config_.obstacle_threshold, et = config_.explored_threshold;
   auto is_explored = [&](int i) { return explored.data[static_cast<size_t>(i)] > et; };
-  for (int iy = 0; iy < h; ++iy)
-    for (int ix = 0; ix < w; ++ix) {
-      const int i = iy * w + ix;
-      if (!is_explored(i) || obstacle.data[static_cast<size_t>(i)] > ot) continue;
-      if (!excluded.empty() && excluded[static_cast<size_t>(i)]) continue;
+  candidates_.clear();
+  // Most of a map is unexplored: blocks of cells with no explored one are skipped by a compare the compiler
+  // vectorises, so the scan costs what was explored.
+  constexpr size_t kBlock = 32;
+  for (size_t b = 0; b < n; b += kBlock) {
+    const size_t end = std::min(n, b + kBlock);
+    bool any = false;
+    for (size_t k = b; k < end; ++k) any |= explored.data[k] > et;
+    if (!any) continue;
+    for (size_t k = b; k < end; ++k) {
+      const int i = static_cast<int>(k);
+      if (!is_explored(i) || obstacle.data[k] > ot) continue;
+      if (!excluded.empty() && excluded[k]) continue;
+      const int ix = i % w, iy = i / w;
       // Cells on the map border have no unexplored side we could go and look at.
       const bool next_to_unknown = (ix > 0 && !is_explored(i - 1)) || (ix + 1 < w && !is_explored(i + 1)) ||
                                    (iy > 0 && !is_explored(i - w)) || (iy + 1 < h && !is_explored(i + w));
-      frontier_[static_cast<size_t>(i)] = next_to_unknown ? 1 : 0;
+      if (next_to_unknown) {
+        frontier_[k] = 1;
+        candidates_.push_back(i);
+      }
     }
+  }
 
-  // 8-connected clusters by breadth-first search over the preallocated queue.
-  for (int seed = 0; seed < static_cast<int>(n); ++seed) {
-    if (!frontier_[static_cast<size_t>(seed)] || labels_[static_cast<size_t>(seed)]) continue;
+  // 8-connected clusters by breadth-first search; members_ is the queue, so each cluster's cells stay together.
+  for (const int seed : candidates_) {  // in index order, as a scan of the grid
+    if (labels_[static_cast<size_t>(seed)]) continue;
     FrontierCluster c;
     const int32_t label = static_cast<int32_t>(clusters_.size()) + 1;
-    size_t head = 0, tail = 0;
-    queue_[tail++] = seed;
+    size_t head = members_.size();
+    cluster_begin_.push_back(head);
+    members_.push_back(seed);
     labels_[static_cast<size_t>(seed)] = label;
     double sx = 0.0, sy = 0.0;
-    while (head < tail) {
-      const int i = queue_[head++];
+    while (head < members_.size()) {
+      const int i = members_[head++];
       const int ix = i % w, iy = i / w;
       ++c.cells;
       sx += ix;
       sy += iy;
-      if (!distance_m.empty()) {
-        // The frontier cell itself when reachable, else the reachable cell next to it nearest to the agent.
-        float d = distance_m[static_cast<size_t>(i)];
-        Eigen::Vector2i at(ix, iy);
-        const int r = d < std::numeric_limits<float>::infinity() ? 0 : config_.reach_cells;
-        for (int dy = -r; dy <= r; ++dy)
-          for (int dx = -r; dx <= r; ++dx) {
-            const int jx = ix + dx, jy = iy + dy;
-            if (jx < 0 || jy < 0 || jx >= w || jy >= h || dx * dx + dy * dy > r * r) continue;
-            const float dj = distance_m[static_cast<size_t>(jy * w + jx)];
-            if (dj < d) d = dj, at = {jx, jy};
-          }
-        if (d < c.distance_m) {
-          c.distance_m = d;
-          c.closest = at;
-        }
-        if (d >= min_goal && d < c.distance_far_m) {
-          c.distance_far_m = d;
-          c.closest_far = at;
-        }
-      }
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
           const int jx = ix + dx, jy = iy + dy;
@@ -94,14 +95,49 @@ const std::vector<FrontierCluster>& FrontierFinder::find(const nav::Grid<float>&
           const int j = jy * w + jx;
           if (frontier_[static_cast<size_t>(j)] && !labels_[static_cast<size_t>(j)]) {
             labels_[static_cast<size_t>(j)] = label;
-            queue_[tail++] = j;
+            members_.push_back(j);
           }
         }
     }
     c.centroid = {sx / c.cells, sy / c.cells};
     clusters_.push_back(c);
   }
-  return clusters_;
+  cluster_begin_.push_back(members_.size());
+}
+
+void FrontierFinder::measure(std::span<const float> distance_m) {
+  require(distance_m.size() == static_cast<size_t>(spec_.size()),
+          "frontier: the distance field does not match the map size");
+  const int w = spec_.width, h = spec_.height;
+  const float min_goal = static_cast<float>(config_.min_goal_distance_m);
+  for (size_t k = 0; k < clusters_.size(); ++k) {
+    FrontierCluster& c = clusters_[k];
+    c.closest = c.closest_far = {-1, -1};
+    c.distance_m = c.distance_far_m = std::numeric_limits<float>::infinity();
+    for (size_t m = cluster_begin_[k]; m < cluster_begin_[k + 1]; ++m) {
+      const int i = members_[m];
+      const int ix = i % w, iy = i / w;
+      // The frontier cell itself when reachable, else the reachable cell next to it nearest to the agent.
+      float d = distance_m[static_cast<size_t>(i)];
+      Eigen::Vector2i at(ix, iy);
+      const int r = d < std::numeric_limits<float>::infinity() ? 0 : config_.reach_cells;
+      for (int dy = -r; dy <= r; ++dy)
+        for (int dx = -r; dx <= r; ++dx) {
+          const int jx = ix + dx, jy = iy + dy;
+          if (jx < 0 || jy < 0 || jx >= w || jy >= h || dx * dx + dy * dy > r * r) continue;
+          const float dj = distance_m[static_cast<size_t>(jy * w + jx)];
+          if (dj < d) d = dj, at = {jx, jy};
+        }
+      if (d < c.distance_m) {
+        c.distance_m = d;
+        c.closest = at;
+      }
+      if (d >= min_goal && d < c.distance_far_m) {
+        c.distance_far_m = d;
+        c.closest_far = at;
+      }
+    }
+  }
 }
 
 bool FrontierFinder::closest(Eigen::Vector2i& cell, float& distance_m) const {

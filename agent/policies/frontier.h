@@ -46,6 +46,12 @@ class FrontierFinder {
                                            std::span<const float> distance_m = {},
                                            std::span<const uint8_t> excluded = {});
 
+  // find() in two parts, for a distance field that grows (a march bounded by doubling distances): label() finds the
+  // frontier cells and clusters (clusters keep distance inf), measure() sets the clusters' distances from a field.
+  void label(const nav::Grid<float>& obstacle, const nav::Grid<float>& explored,
+             std::span<const uint8_t> excluded = {});
+  void measure(std::span<const float> distance_m);
+
   // The closest reachable frontier cell of the last find() (clusters with >= min_cluster_cells), preferring
   // those at least min_goal_distance_m away; false when no reachable frontier is left.
   bool closest(Eigen::Vector2i& cell, float& distance_m) const;
@@ -59,8 +65,11 @@ class FrontierFinder {
   FrontierConfig config_;
   std::vector<uint8_t> frontier_;
   std::vector<int32_t> labels_;
-  std::vector<int32_t> queue_;
+  std::vector<int32_t> candidates_;     // the frontier cells in index order
+  std::vector<int32_t> members_;        // the frontier cells, cluster by cluster
+  std::vector<size_t> cluster_begin_;   // cluster k's cells: members_[cluster_begin_[k], cluster_begin_[k + 1])
   std::vector<FrontierCluster> clusters_;
+  nav::GridSpec spec_;
 };
 
 }  // namespace ans::policies

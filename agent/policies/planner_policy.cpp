@@ -10,6 +10,9 @@ namespace ans::policies {
 
 namespace {
 
+// The first bound of the march from the agent at a goal choice (doubled until the closest frontier is inside it).
+constexpr float kFirstFrontierBoundM = 4.0f;
+
 motion::Action to_action(planning::LocalAction a) {
   switch (a) {
     case planning::LocalAction::Forward: return motion::Action::Forward;
@@ -29,6 +32,7 @@ void FbeConfig::validate() const {
   require(visited_radius_m >= 0.0, "fbe: visited_radius_m must be >= 0");
   require(exclusion_radius_m >= 0.0, "fbe: exclusion_radius_m must be >= 0");
   require(max_goal_tries >= 1, "fbe: max_goal_tries must be >= 1");
+  require(no_frontier_retry_steps >= 1, "fbe: no_frontier_retry_steps must be >= 1");
   frontier.validate();
   planner.validate();
 }
@@ -61,6 +65,7 @@ void FbePolicy::reset(size_t env, const nav::GridSpec& map, uint64_t) {
   }
   e.has_goal = false;
   e.steps_since_goal = 0;
+  e.retry_at = 0;
   e.goal_tries = 0;
   e.history.clear();
   e.history.reserve(256);  // a goal every 25 steps of a 1000-step episode is 40; re-choices add some
@@ -97,14 +102,27 @@ bool FbePolicy::choose_goal(Env& e, const PolicyInput& in) const {
   planner_.plan(e.planner, cells(map.obstacle), in.T_map_agent, agent);
   e.from_agent.start(map.obstacle.spec, e.planner.traversable);
   e.from_agent.add_source_point(agent);
-  e.from_agent.run();
   for (size_t k = 0; k < e.known.data.size(); ++k)
     e.known.data[k] = e.visited.data[k] ? 1.0f : map.explored.data[k];
-  e.finder.find(map.obstacle, e.known, e.from_agent.distances(), e.excluded.data);
   Eigen::Vector2i cell;
   float distance_m = 0.0f;
   e.steps_since_goal = 0;
-  bool found = e.finder.closest(cell, distance_m);
+  // The nearest frontier is usually a few metres away: march the distances from the agent only as far as needed,
+  // doubling the bound until the closest frontier lies inside it by a margin (a frontier cell beyond the bound
+  // has no distance yet and counts as reached through a marched cell within reach_cells of it, as a blocked one
+  // does; the full march gives it its own, larger distance instead).
+  const float margin = static_cast<float>((config_.frontier.reach_cells + 2) * map.obstacle.spec.cell_m);
+  bool found = false;
+  e.finder.label(map.obstacle, e.known, e.excluded.data);
+  for (float bound = kFirstFrontierBoundM;; bound *= 2.0f) {
+    e.from_agent.run_until(bound);
+    const bool all = e.from_agent.done();
+    e.finder.measure(e.from_agent.distances());
+    found = e.finder.closest(cell, distance_m);
+    // A frontier nearer than min_goal_distance_m is taken only when no farther one exists at all.
+    const bool far_enough = distance_m >= static_cast<float>(config_.frontier.min_goal_distance_m);
+    if (all || (found && far_enough && distance_m + margin < bound)) break;
+  }
   if (!found) {
     // Only the blind spots along the way are left: go and look at them (approaching one reveals it).
     e.finder.find(map.obstacle, map.explored, e.from_agent.distances(), e.excluded.data);
@@ -112,6 +130,7 @@ bool FbePolicy::choose_goal(Env& e, const PolicyInput& in) const {
   }
   if (!found) {
     e.has_goal = false;
+    e.retry_at = config_.no_frontier_retry_steps;  // steps_since_goal is 0 now
     return false;
   }
   const Eigen::Vector2d goal = map.obstacle.spec.center_of(cell.x(), cell.y());
@@ -123,6 +142,7 @@ bool FbePolicy::choose_goal(Env& e, const PolicyInput& in) const {
     exclude_around(e, goal);
     e.goal_tries = 0;
     e.has_goal = false;
+    e.retry_at = 0;  // another goal at the next step
     return false;
   }
   if (e.history.size() < e.history.capacity()) e.history.push_back(e.goal);
@@ -135,6 +155,12 @@ motion::Action FbePolicy::act(size_t env, const PolicyInput& in) {
   const std::span<const float> obstacle = cells(in.map->obstacle);
   mark_visited(e, in.T_map_agent);
   planning::PlanResult plan;
+  // With no frontier found, look again only every no_frontier_retry_steps (turning meanwhile): the search is the
+  // costliest part of a step, and a turn in place reveals little in one step.
+  if (!e.has_goal && e.steps_since_goal < e.retry_at) {
+    ++e.steps_since_goal;
+    return motion::Action::TurnLeft;
+  }
   bool need_goal = !e.has_goal || e.steps_since_goal >= config_.goal_interval_steps;
   if (!need_goal) {
     plan = planner_.plan(e.planner, obstacle, in.T_map_agent, e.goal);

@@ -27,6 +27,8 @@ struct FbeConfig {
   // same goal (the robot keeps failing to get there).
   double exclusion_radius_m = 0.5;
   int max_goal_tries = 3;
+  // No frontier left: turn in place and search again after this many steps (1 = every step).
+  int no_frontier_retry_steps = 4;
   FrontierConfig frontier;
   planning::PlannerConfig planner;
   void validate() const;
@@ -57,6 +59,7 @@ class FbePolicy final : public Policy {
     Eigen::Vector2d goal{0, 0};
     bool has_goal = false;
     int steps_since_goal = 0;
+    int retry_at = 0;            // no goal: the steps_since_goal at which to search again
     std::vector<Eigen::Vector2d> history;
     explicit Env(const FrontierConfig& c) : finder(c) {}
   };

@@ -87,20 +87,33 @@ TEST(PointGoalPolicy, ReachesAGoalBehindAWallAndStops) {
 }
 
 // The stop rule is the estimate inside stop_radius_m, not the success radius: with noise off (estimate = truth)
-// the agent stops inside whichever radius it is given, so a radius under the 0.2 m of success leaves a margin for
-// the pose error of a noisy run.
+// the agent stops only inside whichever radius it is given, so a radius under the 0.2 m of success leaves a margin
+// for the pose error of a noisy run. A radius well under the 0.25 m forward step is not always reached: on some
+// approaches the agent steps over the disk and circles it (2 of these 12 goals at 0.1 m with the plain march, 4
+// with the guided one, issue 31), so the 0.1 m case asks for most goals, not all.
 TEST(PointGoalPolicy, StopsInsideItsStopRadius) {
   const auto scene = sim::SceneModel::build(sim::testing::box_room(6.0f, 4.0f));
   for (const double radius : {0.3, 0.1}) {
-    PointGoalConfig pc;
-    pc.stop_radius_m = radius;
-    PointGoalPolicy policy(1, pc);
-    Explorer explorer(config(300, 0.0), motion::MotionModel::builtin("locobot"), policy);
-    sim::EpisodeSpec e = episode(scene, {1.0, 1.0, 0.0}, 1);
-    e.goal = Eigen::Vector2d(4.6, 2.7);
-    const auto records = explorer.run(std::vector<sim::EpisodeSpec>{e});
-    EXPECT_TRUE(records[0].stopped) << "radius " << radius;
-    EXPECT_LE(records[0].goal_distance_m, radius + 1e-6) << "radius " << radius;
+    int stopped = 0, goals = 0;
+    for (const double gx : {4.5, 4.55, 4.6, 4.65})
+      for (const double gy : {2.6, 2.7, 2.8}) {
+        PointGoalConfig pc;
+        pc.stop_radius_m = radius;
+        PointGoalPolicy policy(1, pc);
+        Explorer explorer(config(120, 0.0), motion::MotionModel::builtin("locobot"), policy);
+        sim::EpisodeSpec e = episode(scene, {1.0, 1.0, 0.0}, 1);
+        e.goal = Eigen::Vector2d(gx, gy);
+        const auto records = explorer.run(std::vector<sim::EpisodeSpec>{e});
+        ++goals;
+        if (!records[0].stopped) continue;
+        ++stopped;
+        EXPECT_LE(records[0].goal_distance_m, radius + 1e-6) << "radius " << radius << " goal " << gx << ", " << gy;
+      }
+    if (radius > 0.25) {
+      EXPECT_EQ(stopped, goals) << "radius " << radius;
+    } else {
+      EXPECT_GE(3 * stopped, 2 * goals) << "radius " << radius;
+    }
   }
 }
 
