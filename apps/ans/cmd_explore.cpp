@@ -24,6 +24,7 @@
 #include "agent/viz/image.h"
 #include "apps/ans/agent_setup.h"
 #include "apps/ans/commands.h"
+#include "apps/ans/progress_line.h"
 #include "common/error.h"
 #include "common/files.h"
 #include "common/log.h"
@@ -153,7 +154,7 @@ void run_explore(const ExploreArgs& a) {
   std::vector<std::unique_ptr<viz::VideoWriter>> videos(envs);
   size_t finished = 0;
   long long total_steps = 0;
-  auto last_print = std::chrono::steady_clock::now();
+  cli::ProgressLine progress;
   explorer.on_step([&](const policies::Explorer& ex, size_t env) {
     ++total_steps;
     if (a.video) {
@@ -167,14 +168,13 @@ void run_explore(const ExploreArgs& a) {
       const viz::Image map = episode_figure(ex, env, ex.record(env));
       videos[env]->write(viz::hconcat(viz::resize_to_height(rgb, map.height), map));
     }
-    const auto now = std::chrono::steady_clock::now();
-    if (env == 0 && now - last_print > std::chrono::milliseconds(500)) {
-      last_print = now;
-      const double s = std::chrono::duration<double>(now - t0).count();
-      std::fprintf(stderr, "\r[explore] episodes %zu/%zu  step %4d/%d  %%Cov %.3f  %.0f env steps/s   ", finished,
-                   episodes.size(), ex.simulator().state(0).step, a.steps, ex.simulator().result(0).coverage_ratio,
-                   total_steps / s);
-      std::fflush(stderr);
+    if (env == 0 && progress.due()) {
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      char line[160];
+      std::snprintf(line, sizeof line, "[explore] episodes %zu/%zu  step %4d/%d  %%Cov %.3f  %.0f env steps/s",
+                    finished, episodes.size(), ex.simulator().state(0).step, a.steps,
+                    ex.simulator().result(0).coverage_ratio, total_steps / s);
+      progress.print(line);
     }
   });
   explorer.on_episode_end([&](const policies::Explorer& ex, size_t env, const policies::EpisodeRecord& r) {
@@ -185,7 +185,7 @@ void run_explore(const ExploreArgs& a) {
   const auto run_start = std::chrono::steady_clock::now();
   const std::vector<policies::EpisodeRecord> records = explorer.run(episodes);
   const double run_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - run_start).count();
-  std::fprintf(stderr, "\n");
+  progress.finish();
 
   // Metrics: per episode, overall and per size class (means over episodes, as the paper reports).
   Totals overall;
