@@ -60,7 +60,7 @@ void AnsAgent::Impl::flush() {
     if (sink != nullptr) sink->on_episode(e.summary);
   }
   if (sink != nullptr && round_k > 0)
-    sink->on_round(std::span<const StepSample>(steps_out.data(), round_k),
+    sink->on_round(std::span<const StepSample>(steps_out.data(), config.step_samples ? round_k : 0),
                    std::span<const GlobalSample>(globals_out.data(), globals_count));
   globals_count = 0;
   std::fill(round_row.begin(), round_row.end(), -1);

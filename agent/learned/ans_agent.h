@@ -62,6 +62,9 @@ struct AnsConfig {
   // success 0.929 / 0.964 / 1.000 / 1.000 at 0.2 / 0.15 / 0.12 / 0.1; Hard-Dist best at 0.12).
   double point_stop_radius_m = 0.12;
   double reward_per_m2 = 0.02;     // global reward = this x newly covered ground-truth m2
+  // Mode::Train: build a StepSample per env step (the SLAM and imitation samples, frames included). false: the
+  // global-policy training mode (docs/LEARNING.md "Training modes"): only the global decisions go to the sink.
+  bool step_samples = true;
   std::uint64_t seed = 1;          // initial (random) weights
   planning::PlannerConfig planner;
   void validate() const;

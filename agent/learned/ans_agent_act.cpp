@@ -99,7 +99,7 @@ void AnsAgent::Impl::act(std::span<const std::size_t> env_ids, std::span<const p
     e.last_action = out[j];
     timing.expert_ms += e.expert_ms;
     e.expert_ms = 0.0;
-    if (sink != nullptr) {
+    if (sink != nullptr && config.step_samples) {
       StepSample& s = steps_out[round_row[env_ids[j]]];
       s.local_bins = {static_cast<std::int32_t>(bins[3 * j]), static_cast<std::int32_t>(bins[3 * j + 1]),
                       static_cast<std::int32_t>(bins[3 * j + 2])};

@@ -121,7 +121,7 @@ void AnsAgent::Impl::perceive(std::span<const std::size_t> env_ids, std::span<co
     if (e.timed) e.step_ms += std::chrono::duration<double, std::milli>(now - e.last_round).count();
     e.last_round = now;
     e.timed = true;
-    if (sink != nullptr) {
+    if (sink != nullptr && config.step_samples) {
       StepSample& s = steps_out[r];
       s.env = static_cast<std::uint32_t>(env);
       s.episode = e.episode;

@@ -116,6 +116,9 @@ struct LearnedOptions {
   int torch_threads = 1;
   std::string precision = "auto";  // agent/networks/precision.h
   std::uint64_t seed = 1;  // initial random weights (when --weights has none)
+  // --train: false = the global-policy training mode (`ans agent --train-mode global`): no step samples, no
+  // supervision, the deterministic local policy; only the global decisions go to the trainer.
+  bool step_samples = true;
   double stop_radius_m = 0.0;  // PointGoal, learned and classical: Stop within this of the goal by the estimate;
                                // 0 = the policy's own default (AnsConfig, PointGoalConfig)
   void add_to(CLI::App& cmd) {

@@ -29,6 +29,7 @@ struct AgentArgs {
   std::size_t episodes = 0;  // 0 = until stopped
   std::uint64_t seed = 1;
   bool train = false;
+  std::string train_mode = "all";  // all | global (the global-policy training mode)
   DdsOptions dds;
   LearnedOptions learned;
 };
@@ -40,6 +41,8 @@ void run_agent(const AgentArgs& a) {
   require(a.envs >= 1, "agent: --envs must be >= 1");
   require(a.steps >= 1, "agent: --steps must be >= 1");
   require(!a.train || a.policy == "ans", "agent: --train needs --policy ans");
+  const bool global_only = a.train_mode == "global";
+  require(!global_only || a.train, "agent: --train-mode global needs --train");
   dds::ShutdownSignal signals;
   service::WorkerClient client(a.dds.config("ans-agent", "worker"));
   service::ServerInfo server;
@@ -58,7 +61,11 @@ void run_agent(const AgentArgs& a) {
   warn_if_camera_differs(a.policy == "ans", server);
   LearnedAgent ans;
   if (a.policy == "ans") {
-    ans = make_learned_agent(a.learned, a.train, envs.size(), stack_config.mapper);
+    LearnedOptions learned = a.learned;
+    learned.step_samples = !global_only;
+    if (global_only && learned.local != "deterministic")
+      log::info("agent", "--train-mode global: the deterministic local policy acts (nothing trains the network)");
+    ans = make_learned_agent(learned, a.train, envs.size(), stack_config.mapper);
     if (a.train) connect_trainer(ans, a.dds.config("ans-agent-trainer-link", "worker"));
   }
   const std::unique_ptr<policies::Policy> classical =
@@ -81,7 +88,7 @@ void run_agent(const AgentArgs& a) {
   };
   worker::DdsEnvsConfig dc;
   dc.max_steps = a.steps;
-  dc.want_supervision = a.train;  // the SLAM samples' ground truth
+  dc.want_supervision = a.train && !global_only;  // the SLAM samples' ground truth (rewards need none)
   // A lost server costs the episodes in progress; the worker rejoins (its trainer link is another participant and
   // carries on).
   dc.failover = true;
@@ -137,6 +144,12 @@ void add_agent_command(CLI::App& app) {
   cmd->add_flag("--train", args->train,
                 "--policy ans: a learning worker (supervision from the server, samples to `ans trainer`, its "
                 "weights applied; global goals sampled)");
+  cmd->add_option("--train-mode", args->train_mode,
+                  "--train: all (SLAM and imitation samples with frames, and global decisions) or global (the "
+                  "global-policy training mode: only global decisions, no supervision, the deterministic local "
+                  "policy; pair with `ans trainer --train-mode global`)")
+      ->check(CLI::IsMember({"all", "global"}))
+      ->capture_default_str();
   args->learned.add_to(*cmd);
   cmd->add_option("--envs", args->envs, "environments to ask for (M, at most 16)")->capture_default_str();
   cmd->add_option("--episodes", args->episodes, "stop after this many episodes; 0 = until SIGINT/SIGTERM")

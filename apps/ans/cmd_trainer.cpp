@@ -31,6 +31,7 @@ struct TrainerArgs {
   int threads = 0;
   std::string precision = "auto";
   bool no_slam = false, no_local = false, no_global = false, no_checkpoint_memory = false;
+  std::string train_mode = "all";  // all | global
   DdsOptions dds;
 };
 
@@ -43,6 +44,10 @@ void run(TrainerArgs& a) {
   c.learner.memory.codec = trainer::parse_frame_codec(a.codec);
   c.learner.mapper_input = networks::parse_mapper_input(a.mapper_input);
   c.learner.train_slam = !a.no_slam, c.learner.train_local = !a.no_local, c.learner.train_global = !a.no_global;
+  if (a.train_mode == "global") {
+    require(!a.no_global, "trainer: --train-mode global with --no-global trains nothing");
+    c.learner.train_slam = c.learner.train_local = false;
+  }
   c.checkpoint_memory = !a.no_checkpoint_memory;
   c.dds = a.dds.config("ans-trainer", "trainer");
   c.validate();
@@ -145,6 +150,11 @@ void add_trainer_command(CLI::App& app) {
   cmd->add_option("--dp-interface", dp.interface,
                   "network interface for the ranks' connections (default: GLOO_SOCKET_IFNAME, else the route to "
                   "the rendezvous host)");
+  cmd->add_option("--train-mode", a->train_mode,
+                  "all, or global: the global-policy training mode (PPO only, on the decisions of workers run with "
+                  "`ans agent --train --train-mode global`; the same as --no-slam --no-local)")
+      ->check(CLI::IsMember({"all", "global"}))
+      ->capture_default_str();
   cmd->add_flag("--no-slam", a->no_slam, "do not train the SLAM module");
   cmd->add_flag("--no-local", a->no_local, "do not train the local policy");
   cmd->add_flag("--no-global", a->no_global, "do not train the global policy");

@@ -44,6 +44,8 @@ LearnedAgent make_learned_agent(const LearnedOptions& o, bool train, std::size_t
   c.arch = o.arch;
   c.mode = train ? learned::Mode::Train : learned::Mode::Eval;
   c.local = learned::parse_local_mode(o.local);
+  c.step_samples = o.step_samples;
+  if (!o.step_samples) c.local = learned::LocalMode::Deterministic;  // nothing trains the local network
   c.pose_estimator = !o.no_pose_estimator;
   c.pose_if_better = !o.pose_estimator_always;
   c.eval_goals = learned::parse_goal_choice(o.global_goals);

@@ -87,5 +87,58 @@ TEST(TrainerProcesses, WorkerSamplesTrainTheTrainerAndItsWeightsReachTheWorker) 
   EXPECT_LT(losses.back(), 0.8 * losses.front()) << "map losses per record:" << series.str();
 }
 
+// The global-policy training mode (issue 31): workers send only their global decisions (no frames, no supervision)
+// and the trainer runs PPO alone. Its critic learns the decisions' returns (the value loss falls), and nothing else
+// trains or arrives.
+TEST(TrainerProcesses, TheGlobalModeTrainsPpoOnDecisionsAlone) {
+  test::TempDir tmp("ans-trainer-global-mode");
+  const fs::path split = test::make_split(ANS_BIN, tmp.path, 1);
+  ASSERT_FALSE(split.empty());
+  const fs::path run = tmp.path / "run";
+  const std::string domain = " --domain 161";
+  test::ChildProcess server = ans_process("--log-level warn server --scenes " + split.string() +
+                                          " --envs 2 --seed 1 --max-steps 100 --threads 1" + domain);
+  ASSERT_NE(test::line_starting(server, "server "), "");
+  test::ChildProcess trainer = ans_process("--log-level warn trainer --arch tiny --threads 1 --run " + run.string() +
+                                           " --train-mode global --ppo-envs 2 --ppo-steps 4 --ppo-lr 1e-3"
+                                           " --broadcast-every-s 1 --metrics-every-s 1" + domain);
+  ASSERT_NE(test::line_starting(trainer, "trainer ready"), "");
+  test::ChildProcess worker =
+      ans_process("--log-level info agent --policy ans --arch tiny --train --train-mode global --envs 2 --steps 100 "
+                  "--episodes 40 --map-size 320 --threads 1 --seed 3" + domain);
+  std::string link;
+  for (std::string l = worker.line(); !l.empty(); l = worker.line())
+    if (l.rfind("trainer link: ", 0) == 0) link = l;
+  EXPECT_EQ(worker.wait(), 0);
+  EXPECT_NE(link.find("trainer link: 0 step samples sent"), std::string::npos) << link;
+  std::this_thread::sleep_for(std::chrono::seconds(3));  // the last columns' update
+  EXPECT_EQ(trainer.stop(SIGTERM), 0);
+  EXPECT_EQ(server.stop(SIGTERM), 0);
+
+  std::vector<double> value_losses;
+  double env_steps = -1, slam = -1, local = -1, ppo = 0;
+  std::ifstream in(run / "metrics.jsonl");
+  for (std::string line; std::getline(in, line);) {
+    const auto j = nlohmann::json::parse(line);
+    if (j.contains("ppo_value_loss") && j["ppo_value_loss"].is_number())
+      value_losses.push_back(j["ppo_value_loss"].get<double>());
+    env_steps = std::max(env_steps, j.value("env_steps", 0.0));
+    slam = std::max(slam, j.value("slam_updates", 0.0));
+    local = std::max(local, j.value("local_updates", 0.0));
+    ppo = std::max(ppo, j.value("ppo_updates", 0.0));
+  }
+  EXPECT_EQ(env_steps, 0.0) << "step samples arrived";
+  EXPECT_EQ(slam, 0.0);
+  EXPECT_EQ(local, 0.0);
+  // 40 episodes x 4 decisions (steps 0, 25, 50, 75) in columns of 4, two columns an update: up to 20.
+  EXPECT_GE(ppo, 6.0);  // fewer when columns go stale (acted before more than 2 policy changes)
+  ASSERT_GE(value_losses.size(), 4u);
+  std::ostringstream series;
+  for (double l : value_losses) series << ' ' << l;
+  const double first = value_losses.front(), last = value_losses.back();
+  EXPECT_LT(last, 0.5 * first) << "PPO value losses per record:" << series.str();
+  std::printf("%g PPO updates, value losses per record:%s\n", ppo, series.str().c_str());
+}
+
 }  // namespace
 }  // namespace ans
