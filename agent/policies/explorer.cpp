@@ -1,5 +1,6 @@
 #include "agent/policies/explorer.h"
 
+#include <chrono>
 #include <string>
 
 #include "common/error.h"
@@ -18,8 +19,8 @@ void ExploreConfig::validate() const {
 // odometry) so the agent stack gets exactly what a DDS worker would get from a server stepping the same episode.
 class Explorer::Backend final : public EnvBackend {
  public:
-  Backend(sim::Simulator& sim, std::span<const sim::EpisodeSpec> episodes, bool supervision)
-      : sim_(sim), episodes_(episodes), supervision_(supervision) {
+  Backend(sim::Simulator& sim, std::span<const sim::EpisodeSpec> episodes, bool supervision, double& sim_seconds)
+      : sim_(sim), episodes_(episodes), supervision_(supervision), sim_seconds_(sim_seconds) {
     depth_.resize(sim.size());
     for (auto& d : depth_) d.resize(sim.frames().depth(0).size());
     if (supervision_) {
@@ -47,6 +48,7 @@ class Explorer::Backend final : public EnvBackend {
   }
 
   void step(std::span<const size_t> envs, std::span<const motion::Action> actions) override {
+    const auto t0 = std::chrono::steady_clock::now();
     // Every env in order: the full batched step (no copies); else only those envs.
     bool all = envs.size() == sim_.size();
     for (size_t k = 0; all && k < envs.size(); ++k) all = envs[k] == k;
@@ -55,6 +57,7 @@ class Explorer::Backend final : public EnvBackend {
     else
       sim_.step(envs, actions);
     for (size_t env : envs) round_trip(env);
+    sim_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
 
   AgentObservation observation(size_t env) const override {
@@ -88,6 +91,7 @@ class Explorer::Backend final : public EnvBackend {
   sim::Simulator& sim_;
   std::span<const sim::EpisodeSpec> episodes_;
   bool supervision_;
+  double& sim_seconds_;
   std::vector<std::vector<float>> depth_;
   std::vector<std::vector<std::uint8_t>> proj_bits_;  // the wire's bit-packed ground truth
 };
@@ -111,7 +115,7 @@ Explorer::Explorer(const ExploreConfig& config, const motion::MotionModel& model
 Explorer::~Explorer() = default;
 
 std::vector<EpisodeRecord> Explorer::run(std::span<const sim::EpisodeSpec> episodes) {
-  Backend backend(*sim_, episodes, config_.supervision);
+  Backend backend(*sim_, episodes, config_.supervision, sim_seconds_);
   EpisodeHooks hooks;
   if (step_hook_) hooks.on_step = [this](size_t env) { step_hook_(*this, env); };
   if (end_hook_) hooks.on_episode_end = [this](size_t env, const EpisodeRecord& r) { end_hook_(*this, env, r); };

@@ -57,6 +57,9 @@ class Explorer {
   Pose2 T_map_agent(size_t env) const { return stack_->T_map_agent(env); }
   const ExploreConfig& config() const { return config_; }
   const AgentStack& stack() const { return *stack_; }
+  // Wall seconds spent in the simulator's steps (and their wire round trip) over all run() calls: the rest of a
+  // run is the agent side (`ans bench agent`).
+  double sim_seconds() const { return sim_seconds_; }
 
  private:
   class Backend;  // EnvBackend over the simulator (explorer.cpp)
@@ -66,6 +69,7 @@ class Explorer {
   std::unique_ptr<AgentStack> stack_;
   StepHook step_hook_;
   EndHook end_hook_;
+  double sim_seconds_ = 0.0;
 };
 
 }  // namespace ans::policies

@@ -9,6 +9,7 @@ add_executable(ans
   cmd_shm.cpp
   cmd_explore.cpp
   cmd_bench_sim.cpp
+  cmd_bench_agent.cpp
   cmd_calib.cpp
   cmd_server.cpp
   cmd_agent.cpp

@@ -17,6 +17,7 @@ void add_calib_command(CLI::App& app);  // cmd_calib.cpp: calib compare|diagnose
 void add_explore_command(CLI::App& app);     // cmd_explore.cpp: explore (FBE / random / PointGoal episodes)
 void add_results_command(CLI::App& app);     // cmd_results.cpp: results (Cov / %Cov tables with intervals)
 void add_bench_sim_command(CLI::App& app);   // cmd_bench_sim.cpp: bench sim (env steps/s vs render-only)
+void add_bench_agent_command(CLI::App& app);  // cmd_bench_agent.cpp: bench agent (agent side vs simulator)
 
 void add_server_command(CLI::App& app);  // cmd_server.cpp: host environments over DDS
 void add_agent_command(CLI::App& app);   // cmd_agent.cpp: a worker running the policy stack over DDS

@@ -48,6 +48,7 @@ int main(int argc, char** argv) {
   ans::cli::add_shm_command(app);
   ans::cli::add_explore_command(app);
   ans::cli::add_bench_sim_command(app);
+  ans::cli::add_bench_agent_command(app);
   ans::cli::add_calib_command(app);
   ans::cli::add_server_command(app);
   ans::cli::add_agent_command(app);
