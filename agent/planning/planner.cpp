@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <sstream>
 
 #include "common/error.h"
@@ -51,6 +52,9 @@ void Planner::reset(PlannerState& s, const nav::GridSpec& map) const {
     cells->reserve(4096);  // a 1000-step episode marks a few hundred of each
   }
   s.traversable.resize(static_cast<size_t>(map.size()));
+  s.field_mask.resize(static_cast<size_t>(map.size()));
+  s.field_goal = -1;
+  s.fields_repaired = s.fields_marched = 0;
   s.flooded.resize(static_cast<size_t>(map.size()));
   s.flood_queue.reserve(static_cast<size_t>(map.size()));
   s.collision_width = 1;
@@ -170,6 +174,10 @@ int Planner::window_cells(double cell_m) const { return static_cast<int>(std::ce
 void Planner::march_to_agent(PlannerState& s, int gx, int gy, int64_t agent_index) const {
   s.to_goal.start(s.collision.spec, s.traversable);
   s.to_goal.add_source_cell(gx, gy);
+  finish_march(s, s.collision.spec.index(gx, gy), agent_index);
+}
+
+void Planner::finish_march(PlannerState& s, int64_t goal_cell, int64_t agent_index) const {
   if (config_.guide_weight > 0.0f) {
     // Every cell of the plan's window below the agent's distance has a key below the agent's + this.
     const float margin = config_.guide_weight * static_cast<float>((window_cells(s.collision.spec.cell_m) + 1) *
@@ -179,7 +187,7 @@ void Planner::march_to_agent(PlannerState& s, int gx, int gy, int64_t agent_inde
     constexpr int64_t kBudgetCells = 8192;
     if (s.to_goal.run_toward(agent_index, margin, config_.guide_weight, kBudgetCells)) return;
     flood_from(s, agent_index);
-    if (!s.flooded[static_cast<size_t>(s.collision.spec.index(gx, gy))]) {
+    if (!s.flooded[static_cast<size_t>(goal_cell)]) {
       s.to_goal.start(s.collision.spec, s.traversable);  // no field: the agent's distance stays +inf
       return;
     }
@@ -187,6 +195,38 @@ void Planner::march_to_agent(PlannerState& s, int gx, int gy, int64_t agent_inde
   } else {
     s.to_goal.run(agent_index);
   }
+}
+
+bool Planner::repair_field(PlannerState& s, int64_t goal_cell, int64_t agent_index) const {
+  if (!config_.repair_field || s.field_goal != goal_cell) return false;
+  const int w = s.collision.spec.width, h = s.collision.spec.height;
+  const std::vector<float>& d = s.to_goal.distances();
+  const auto fixed = [&](int64_t k) { return s.to_goal.is_final(k); };
+  float level = nav::FastMarching::kInf;
+  const std::size_t n = s.traversable.size();
+  const uint8_t* now = s.traversable.data();
+  const uint8_t* then = s.field_mask.data();
+  constexpr std::size_t kBlock = 64;  // equal blocks are skipped with one memcmp: most of the grid is unchanged
+  for (std::size_t b = 0; b < n; b += kBlock) {
+    const std::size_t e = std::min(n, b + kBlock);
+    if (std::memcmp(now + b, then + b, e - b) == 0) continue;
+    for (std::size_t k = b; k < e; ++k) {
+      if (now[k] == then[k]) continue;
+      const auto idx = static_cast<int64_t>(k);
+      if (!now[k]) {  // newly blocked: what lay above it may have come through it
+        if (fixed(idx)) level = std::min(level, d[k]);
+        continue;
+      }
+      // Newly free: it may open a shorter way to what lies above its fixed neighbours.
+      const int ix = static_cast<int>(idx % w), iy = static_cast<int>(idx / w);
+      for (const int64_t m : {ix > 0 ? idx - 1 : -1, ix + 1 < w ? idx + 1 : -1, iy > 0 ? idx - w : -1,
+                              iy + 1 < h ? idx + w : -1})
+        if (m >= 0 && fixed(m)) level = std::min(level, d[static_cast<size_t>(m)]);
+    }
+  }
+  s.to_goal.restart_above(level);
+  finish_march(s, goal_cell, agent_index);
+  return true;
 }
 
 PlanResult Planner::plan(PlannerState& s, std::span<const float> obstacle, const Pose2& T_map_agent,
@@ -209,7 +249,19 @@ PlanResult Planner::plan(PlannerState& s, std::span<const float> obstacle, const
   gc = gc.cwiseMax(0).cwiseMin(Eigen::Vector2i(g.width - 1, g.height - 1));
   r.goal_used = g.contains(g.cell_of(goal.x(), goal.y()).x(), g.cell_of(goal.x(), goal.y()).y()) ? goal
                                                                                                    : g.center_of(gc.x(), gc.y());
-  march_to_agent(s, gc.x(), gc.y(), agent_index);
+  const int64_t goal_index = g.index(gc.x(), gc.y());
+  if (repair_field(s, goal_index, agent_index)) {
+    ++s.fields_repaired;
+  } else {
+    march_to_agent(s, gc.x(), gc.y(), agent_index);
+    ++s.fields_marched;
+  }
+  // Only a field of the plain traversable grid that reached the agent is kept for the next plan.
+  s.field_goal = -1;
+  if (config_.repair_field && s.to_goal.at(a.x(), a.y()) < nav::FastMarching::kInf) {
+    std::copy(s.traversable.begin(), s.traversable.end(), s.field_mask.begin());
+    s.field_goal = goal_index;
+  }
   if (!(s.to_goal.at(a.x(), a.y()) < nav::FastMarching::kInf) && s.half_dilation.size() < s.dilation.size()) {
     build_traversable(s, obstacle, T_map_agent, /*full=*/false);
     march_to_agent(s, gc.x(), gc.y(), agent_index);

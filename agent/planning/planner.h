@@ -43,6 +43,9 @@ struct PlannerConfig {
   // same deterministic action as the plain march on 99% of FBE steps, distances within ~3%; at 1 the first-order
   // values it corrects cost more cells than it saves (tests/agent/planning/guided_plan_test.cpp, docs/BENCHMARKS.md).
   float guide_weight = 0.7f;
+  // The goal's distance field is repaired between plans to the same goal instead of marched anew: the cells below
+  // the lowest distance a changed cell touched are kept (nav::FastMarching::restart_above), the rest re-marched.
+  bool repair_field = true;
   void validate() const;
 };
 
@@ -54,6 +57,10 @@ struct PlannerState {
   std::vector<int64_t> collision_cells, visited_cells;
   std::vector<uint8_t> traversable;
   nav::FastMarching to_goal;
+  // The field in to_goal (for repair_field): marched from field_goal (-1: none) on field_mask.
+  std::vector<uint8_t> field_mask;
+  int64_t field_goal = -1;
+  std::uint64_t fields_repaired = 0, fields_marched = 0;  // this episode's plans
   std::vector<uint8_t> flooded;        // the cells reachable from the agent (when the goal is not)
   std::vector<int32_t> flood_queue;    // ... in the order the flood fill found them
   int collision_width = 1;
@@ -90,6 +97,11 @@ class Planner {
                   const Eigen::Vector2d& goal) const;
 
  private:
+  // When state.to_goal holds a field from goal_cell: restarts it above the lowest distance a cell whose
+  // traversability changed since touched, and marches on to the agent; false when there is nothing to repair.
+  bool repair_field(PlannerState& state, int64_t goal_cell, int64_t agent_index) const;
+  // The end of march_to_agent() and repair_field(): run_toward with the window's margin, a flood fill past a budget.
+  void finish_march(PlannerState& state, int64_t goal_cell, int64_t agent_index) const;
   // state.flooded / flood_queue := the traversable cells 4-connected to `start`.
   void flood_from(PlannerState& state, int64_t start) const;
   // The half-size of the window around the agent the short-term goal is chosen in, in cells.

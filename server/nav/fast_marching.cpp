@@ -80,6 +80,35 @@ float FastMarching::key_of(int32_t cell, float value) const {
   return value + weight_ * static_cast<float>(spec_.cell_m) * std::sqrt(dx * dx + dy * dy);
 }
 
+void FastMarching::restart_above(float level) {
+  for (const Entry& e : heap_) heap_pos_[e.cell] = -1;
+  heap_.clear();
+  std::size_t kept = 0;
+  for (const int32_t c : touched_) {
+    if (known_[c] == kFinal && dist_[c] < level && mask_[c]) {
+      touched_[kept++] = c;
+    } else {
+      dist_[c] = kInf;
+      known_[c] = 0;
+    }
+  }
+  touched_.resize(kept);
+  weight_ = 0.0f;  // the next run_toward() keys the heap for its target
+  marched_ = 0;
+  const int w = spec_.width, h = spec_.height;
+  for (std::size_t k = 0; k < kept; ++k) {
+    const int32_t c = touched_[k];
+    const int ix = c % w, iy = c / w;
+    const int32_t nb[4] = {ix > 0 ? c - 1 : -1, ix + 1 < w ? c + 1 : -1, iy > 0 ? c - w : -1, iy + 1 < h ? c + w : -1};
+    const int nx[4] = {ix - 1, ix + 1, ix, ix}, ny[4] = {iy, iy, iy - 1, iy + 1};
+    for (int j = 0; j < 4; ++j) {
+      const int32_t n = nb[j];
+      if (n < 0 || known_[n] || !mask_[n]) continue;
+      push_or_decrease(n, solve(n, nx[j], ny[j]));
+    }
+  }
+}
+
 void FastMarching::push_or_decrease(int32_t cell, float value) {
   if (!(value < dist_[cell])) return;
   if (dist_[cell] == kInf && known_[cell] == 0) touched_.push_back(cell);

@@ -50,6 +50,11 @@ class FastMarching {
   bool run_toward(int64_t target, float margin_m, float weight = 1.0f, int64_t max_cells = -1);
   // Whether every reachable cell is fixed (nothing left to march).
   bool done() const { return heap_.empty(); }
+  // Repair after the mask changed (the span given to start() holds the new mask): keeps the fixed cells of distance
+  // below `level` and drops the rest, then seeds the march from the kept cells' edge; run*() goes on from there. A
+  // value depends only on lower values (upwind), so a change at cells of distance >= level leaves those below it as a
+  // new march gives them. The caller picks level: the lowest distance a changed cell touched.
+  void restart_above(float level);
   // Cells taken off the heap since start() (the march's work).
   int64_t cells_marched() const { return marched_; }
 

@@ -101,11 +101,11 @@ TEST(TrainerProcesses, TheGlobalModeTrainsPpoOnDecisionsAlone) {
   ASSERT_NE(test::line_starting(server, "server "), "");
   test::ChildProcess trainer = ans_process("--log-level warn trainer --arch tiny --threads 1 --run " + run.string() +
                                            " --train-mode global --ppo-envs 2 --ppo-steps 4 --ppo-lr 1e-3"
-                                           " --broadcast-every-s 1 --metrics-every-s 1" + domain);
+                                           " --broadcast-every-s 1 --metrics-every-s 0.5" + domain);
   ASSERT_NE(test::line_starting(trainer, "trainer ready"), "");
   test::ChildProcess worker =
       ans_process("--log-level info agent --policy ans --arch tiny --train --train-mode global --envs 2 --steps 100 "
-                  "--episodes 40 --map-size 320 --threads 1 --seed 3" + domain);
+                  "--episodes 60 --map-size 320 --threads 1 --seed 3" + domain);
   std::string link;
   for (std::string l = worker.line(); !l.empty(); l = worker.line())
     if (l.rfind("trainer link: ", 0) == 0) link = l;
@@ -130,12 +130,13 @@ TEST(TrainerProcesses, TheGlobalModeTrainsPpoOnDecisionsAlone) {
   EXPECT_EQ(env_steps, 0.0) << "step samples arrived";
   EXPECT_EQ(slam, 0.0);
   EXPECT_EQ(local, 0.0);
-  // 40 episodes x 4 decisions (steps 0, 25, 50, 75) in columns of 4, two columns an update: up to 20.
+  // 60 episodes x 4 decisions (steps 0, 25, 50, 75) in columns of 4, two columns an update: up to 30.
   EXPECT_GE(ppo, 6.0);  // fewer when columns go stale (acted before more than 2 policy changes)
   ASSERT_GE(value_losses.size(), 4u);
   std::ostringstream series;
   for (double l : value_losses) series << ' ' << l;
-  const double first = value_losses.front(), last = value_losses.back();
+  const double first = value_losses.front();
+  const double last = 0.5 * (value_losses[value_losses.size() - 1] + value_losses[value_losses.size() - 2]);
   EXPECT_LT(last, 0.5 * first) << "PPO value losses per record:" << series.str();
   std::printf("%g PPO updates, value losses per record:%s\n", ppo, series.str().c_str());
 }

@@ -49,11 +49,13 @@ void compare_on_fbe_episodes(int map_size, std::uint64_t scene_seed, Comparison&
   c.mapper.map_size = map_size;
   policies::FbeConfig fbe;
   fbe.planner.guide_weight = 0.0f;  // the robot itself follows the plain march: the maps are today's
+  fbe.planner.repair_field = false;
   policies::FbePolicy policy(1, fbe);
   policies::Explorer explorer(c, motion::MotionModel::builtin("locobot"), policy);
 
   PlannerConfig plain_config, guided_config;
   plain_config.guide_weight = 0.0f;
+  plain_config.repair_field = false;  // the reference: a plain march at every plan
   guided_config.guide_weight = PlannerConfig{}.guide_weight;  // the default
   const Planner plain(plain_config), guided(guided_config);
   PlannerState plain_state, guided_state;

@@ -197,6 +197,47 @@ TEST(FastMarching, AGuidedMarchWithABudgetStopsAndGoesOnToTheSameResult) {
   EXPECT_EQ(whole.distances(), fresh.distances());
 }
 
+// A repair (restart_above the lowest distance a changed cell touched) gives what a new march gives: exactly for the
+// plain march, on cells blocked and freed far from and near to the source.
+TEST(FastMarching, ARepairAboveTheChangedLevelEqualsANewMarch) {
+  const GridSpec s = grid(160, 160);
+  for (std::uint32_t seed = 1; seed <= 6; ++seed) {
+    std::vector<uint8_t> mask = cluttered(s, seed);
+    mask[static_cast<size_t>(s.index(20, 20))] = 1;
+    FastMarching repaired, fresh;
+    repaired.start(s, mask);
+    repaired.add_source_cell(20, 20);
+    repaired.run();
+    // Block a segment and free another one, both away from the source.
+    std::vector<int64_t> changed;
+    for (int t = 0; t < 15; ++t) {
+      changed.push_back(s.index(60 + t, 90));
+      changed.push_back(s.index(120, 40 + t));
+    }
+    float level = FastMarching::kInf;
+    for (const int64_t k : changed) {
+      const size_t i = static_cast<size_t>(k);
+      if (mask[i]) {
+        if (repaired.is_final(k)) level = std::min(level, repaired.distances()[i]);
+      } else {
+        for (const int64_t m : {k - 1, k + 1, k - s.width, k + s.width})
+          if (repaired.is_final(m)) level = std::min(level, repaired.distances()[static_cast<size_t>(m)]);
+      }
+      mask[i] = mask[i] ? 0 : 1;
+    }
+    ASSERT_LT(level, FastMarching::kInf);
+    repaired.restart_above(level);  // the span still points at `mask`, now changed
+    repaired.run();
+    fresh.start(s, mask);
+    fresh.add_source_cell(20, 20);
+    fresh.run();
+    EXPECT_LT(repaired.cells_marched(), fresh.cells_marched()) << "seed " << seed;
+    for (int64_t k = 0; k < s.size(); ++k)
+      ASSERT_EQ(repaired.distances()[static_cast<size_t>(k)], fresh.distances()[static_cast<size_t>(k)])
+          << "seed " << seed << " cell " << k;
+  }
+}
+
 TEST(FastMarching, RunUntilFixesEveryCellUpToTheBoundAndGoesOn) {
   const GridSpec s = grid(100, 100);
   const std::vector<uint8_t> mask = cluttered(s, 9);
