@@ -142,6 +142,7 @@ const RecordedEpisode& recorded(int map_size) {
   c.threads = 1;
   policies::FbeConfig fbe;
   fbe.planner.guide_weight = 0.0f;  // recorded with the plain march, so every variant below plans the same maps
+  fbe.planner.repair_field = false;
   policies::FbePolicy policy(1, fbe);
   policies::Explorer explorer(c, motion::MotionModel::builtin("locobot"), policy);
   Pose2 last{};
@@ -159,13 +160,14 @@ const RecordedEpisode& recorded(int map_size) {
   return *slot;
 }
 
-// One plan per recorded step, in order (with the motion marked as FBE does), with the guided march (arg 100) or the
-// plain one (0, as before issue 31). Counters: cells the last march of a plan took, the share of unreachable goals
+// One plan per recorded step, in order (with the motion marked as FBE does), with the guided march (arg 70) or the
+// plain one (0, as before issue 31), the field repaired between plans to the same goal (1) or marched anew (0). Counters: cells the last march of a plan took, the share of unreachable goals
 // and the mean time of each kind of plan.
 void BM_PlanEpisode(benchmark::State& st) {
   const RecordedEpisode& ep = recorded(static_cast<int>(st.range(0)));
   planning::PlannerConfig cfg;
   cfg.guide_weight = static_cast<float>(st.range(1)) / 100.0f;
+  cfg.repair_field = st.range(2) != 0;
   const planning::Planner planner(cfg);
   planning::PlannerState ps;
   std::uint64_t plans = 0, unreachable = 0, marched = 0;
@@ -191,8 +193,14 @@ void BM_PlanEpisode(benchmark::State& st) {
   st.counters["marched/plan"] = static_cast<double>(marched) / static_cast<double>(std::max<std::uint64_t>(plans, 1));
   st.counters["unreachable"] = static_cast<double>(unreachable) / static_cast<double>(std::max<std::uint64_t>(plans, 1));
 }
-// Args: map size, guide weight x 100 (0 = the plain march of every cell below the agent's distance).
-BENCHMARK(BM_PlanEpisode)->Args({480, 0})->Args({480, 50})->Args({480, 70})->Args({480, 100})->Args({960, 0})->Args({960, 50})->Args({960, 70})->Args({960, 100})->Unit(benchmark::kMillisecond);
+// Args: map size, guide weight x 100 (0 = the plain march of every cell below the agent's distance), field repair.
+BENCHMARK(BM_PlanEpisode)
+    ->Args({480, 0, 0})
+    ->Args({480, 70, 0})
+    ->Args({480, 70, 1})
+    ->Args({960, 0, 0})
+    ->Args({960, 70, 0})
+    ->Args({960, 70, 1})->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
