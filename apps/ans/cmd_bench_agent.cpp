@@ -192,10 +192,12 @@ void add_bench_agent_command(CLI::App& app) {
                   "comma-separated: fbe | ans:ARCH[:depth][:det] (ARCH paper|small|tiny; depth: the depth "
                   "projection as the map and raw odometry; det: the deterministic local policy)")
       ->capture_default_str();
-  cmd->add_option("--weights", args->weights, "weights for the small learned agent (folder or shipped name; default random)");
+  cmd->add_option("--weights", args->weights,
+                  "weights for the small learned agent (folder or shipped name; default random)");
   cmd->add_option("--envs", args->envs, "environments stepped together")->capture_default_str();
   cmd->add_option("--steps", args->steps, "steps per episode (one episode an env)")->capture_default_str();
-  cmd->add_option("--map-size", args->map_size, "agent map cells per side (480 train, 960 eval)")->capture_default_str();
+  cmd->add_option("--map-size", args->map_size, "agent map cells per side (480 train, 960 eval)")
+      ->capture_default_str();
   cmd->add_option("--threads", args->threads, "render and agent threads (0 = all cores)")->capture_default_str();
   cmd->add_option("--seed", args->seed, "seed of scenes and starts")->capture_default_str();
   cmd->callback([args] { run_bench_agent(*args); });

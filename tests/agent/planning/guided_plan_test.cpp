@@ -85,9 +85,10 @@ void compare_on_fbe_episodes(int map_size, std::uint64_t scene_seed, Comparison&
     out.same_action += deterministic_action(p, plain_config) == deterministic_action(q, guided_config);
     out.same_reachability += p.goal_reachable == q.goal_reachable;
     out.stg_within_2_cells += (p.short_term_goal - q.short_term_goal).norm() <= 2.0 * obstacle.spec.cell_m + 1e-9;
-    if (std::isfinite(p.goal_distance_m) && p.goal_distance_m > 0.5 && p.goal_reachable && q.goal_reachable)
-      out.max_goal_distance_rel_error =
-          std::max(out.max_goal_distance_rel_error, std::abs(q.goal_distance_m - p.goal_distance_m) / p.goal_distance_m);
+    if (std::isfinite(p.goal_distance_m) && p.goal_distance_m > 0.5 && p.goal_reachable && q.goal_reachable) {
+      const double e = std::abs(q.goal_distance_m - p.goal_distance_m) / p.goal_distance_m;
+      out.max_goal_distance_rel_error = std::max(out.max_goal_distance_rel_error, e);
+    }
   });
   explorer.run(episodes);
 }
