@@ -109,6 +109,7 @@ bool Planner::observe_motion(PlannerState& s, const Pose2& before, const Pose2& 
 
 void Planner::build_traversable(PlannerState& s, std::span<const float> obstacle, const Pose2& T_map_agent,
                                 bool full) const {
+  s.flood_current = false;  // the grid changes
   const nav::GridSpec& g = s.collision.spec;
   const int w = g.width, h = g.height;
   std::fill(s.traversable.begin(), s.traversable.end(), uint8_t{1});
@@ -151,6 +152,8 @@ void Planner::build_traversable(PlannerState& s, std::span<const float> obstacle
 }
 
 void Planner::flood_from(PlannerState& s, int64_t start) const {
+  if (s.flood_current) return;  // this plan's march already flooded this grid from the agent
+  s.flood_current = true;
   const int w = s.collision.spec.width, h = s.collision.spec.height;
   std::fill(s.flooded.begin(), s.flooded.end(), uint8_t{0});
   s.flood_queue.clear();
@@ -270,7 +273,7 @@ PlanResult Planner::plan(PlannerState& s, std::span<const float> obstacle, const
     // Unreachable (or on an obstacle): aim at the reachable cell nearest to it (ties: the one nearest the agent).
     // Reachability is a flood fill, ~50x cheaper per cell than a march; only the path to the chosen cell is marched.
     r.goal_reachable = false;
-    flood_from(s, agent_index);  // again: the traversable grid may be the half-dilated one now
+    flood_from(s, agent_index);  // a no-op when the last march flooded this grid already
     double best = 1e300, best_agent = 1e300;
     Eigen::Vector2i best_cell = a;
     for (const int32_t k : s.flood_queue) {

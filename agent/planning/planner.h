@@ -13,8 +13,10 @@
 //
 // The march from the goal is guided toward the agent (PlannerConfig::guide_weight): it fixes a band around the path
 // and the window the short-term goal is read in, not the disk of the agent's distance; a goal cut off from the agent
-// is found by a flood fill after a budget of marched cells, not by marching the goal's whole side of the map
-// (tests/agent/planning/guided_plan_test.cpp compares the plans with the plain march's on recorded FBE maps).
+// is found by a flood fill after a budget of marched cells, not by marching the goal's whole side of the map; and
+// between plans to the same goal the field is repaired above the lowest distance the map's changes touched
+// (PlannerConfig::repair_field) instead of marched anew (tests/agent/planning/guided_plan_test.cpp compares the plans
+// with the plain march's on recorded FBE maps).
 //
 // All positions are in the map frame of the grid (mapping/mapper.h); angles counter-clockwise, positive = left.
 #include <cstdint>
@@ -63,6 +65,7 @@ struct PlannerState {
   std::uint64_t fields_repaired = 0, fields_marched = 0;  // this episode's plans
   std::vector<uint8_t> flooded;        // the cells reachable from the agent (when the goal is not)
   std::vector<int32_t> flood_queue;    // ... in the order the flood fill found them
+  bool flood_current = false;          // flooded is of the traversable grid as it is now
   int collision_width = 1;
   int consecutive_collisions = 0;
   std::vector<Eigen::Vector2i> dilation, clearance;  // disk offsets in cells, for the map's cell size
@@ -102,7 +105,8 @@ class Planner {
   bool repair_field(PlannerState& state, int64_t goal_cell, int64_t agent_index) const;
   // The end of march_to_agent() and repair_field(): run_toward with the window's margin, a flood fill past a budget.
   void finish_march(PlannerState& state, int64_t goal_cell, int64_t agent_index) const;
-  // state.flooded / flood_queue := the traversable cells 4-connected to `start`.
+  // state.flooded / flood_queue := the traversable cells 4-connected to `start` (always the agent's cell; done once
+  // per traversable grid).
   void flood_from(PlannerState& state, int64_t start) const;
   // The half-size of the window around the agent the short-term goal is chosen in, in cells.
   int window_cells(double cell_m) const;

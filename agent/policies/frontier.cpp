@@ -42,7 +42,8 @@ void FrontierFinder::label(const nav::Grid<float>& obstacle, const nav::Grid<flo
   frontier_.assign(n, 0);
   labels_.assign(n, 0);
   members_.clear();
-  members_.reserve(n / 8);
+  members_.reserve(n);  // a no-op after the first call on this map size (as candidates_)
+  candidates_.reserve(n);
   clusters_.clear();
   cluster_begin_.clear();
 

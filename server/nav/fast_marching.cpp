@@ -259,7 +259,7 @@ bool FastMarching::run_toward(int64_t target, float margin_m, float weight, int6
   if (marched_ > 0) {
     require(weight == weight_ && tx == target_x_ && ty == target_y_,
             "fast marching: run_toward's weight or target changed in the middle of a march");
-  } else {  // re-key the heap (only sources are in it) for this weight and target
+  } else {  // re-key the heap (sources, or a repair's seeds) for this weight and target
     weight_ = weight;
     target_x_ = tx;
     target_y_ = ty;
